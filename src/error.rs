@@ -1,0 +1,121 @@
+//! The crate's error type.
+//!
+//! Every constructor and entry point validates its input and answers with a typed
+//! [`Error`] whose message names the parameter, the offending value and the allowed
+//! range. No user input makes the library panic.
+
+use thiserror::Error;
+
+/// Everything that can go wrong in `arching`.
+///
+/// Each invalid parameter has its own variant, so a caller can match on what was wrong;
+/// the `Display` text names the parameter, its value and the allowed range.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// The half-width `L` is zero or too large.
+    #[error("half-width L = {value} is out of range: allowed 1..={max}")]
+    HalfWidth {
+        /// The value given.
+        value: usize,
+        /// The largest allowed value.
+        max: usize,
+    },
+    /// The height `H` is zero or too large.
+    #[error("height H = {value} is out of range: allowed 1..={max}")]
+    Height {
+        /// The value given (after rounding `2 b L` when it came from an aspect ratio).
+        value: usize,
+        /// The largest allowed value.
+        max: usize,
+    },
+    /// The aspect ratio `b` is not a positive finite number.
+    #[error("aspect ratio b = {value} is out of range: allowed finite b > 0 with round(2 b L) >= 1")]
+    AspectRatio {
+        /// The value given.
+        value: f64,
+    },
+    /// The slip threshold `R_c` is negative or NaN.
+    #[error("slip threshold R_c = {value} is out of range: allowed 0 <= R_c <= +inf (R_c > 1 switches the arching rule off)")]
+    Threshold {
+        /// The value given.
+        value: f64,
+    },
+    /// The walls' jamming ability `alpha` is outside [0, 1].
+    #[error("jamming ability alpha = {value} is out of range: allowed 0 <= alpha <= 1")]
+    Alpha {
+        /// The value given.
+        value: f64,
+    },
+    /// The mechanical noise `p` is outside [0, 1].
+    #[error("noise p = {value} is out of range: allowed 0 <= p <= 1")]
+    Noise {
+        /// The value given.
+        value: f64,
+    },
+    /// The force step `dF` is not a positive finite number.
+    #[error("force step dF = {value} is out of range: allowed finite dF > 0")]
+    ForceStep {
+        /// The value given.
+        value: f64,
+    },
+    /// The time step `dt` is not a positive finite number.
+    #[error("time step dt = {value} is out of range: allowed finite dt > 0")]
+    TimeStep {
+        /// The value given.
+        value: f64,
+    },
+    /// The lattice would hold more grains than the crate allows itself to allocate.
+    #[error("lattice of (2L + 1)(H + 1) = {grains} grains is too large: allowed at most {max}")]
+    LatticeTooLarge {
+        /// The number of grains asked for (saturated at `usize::MAX`).
+        grains: usize,
+        /// The largest allowed number of grains.
+        max: usize,
+    },
+    /// A q law produced a value outside [0, 1] (or NaN).
+    #[error("q law produced q = {value}: allowed 0 <= q <= 1")]
+    Coefficient {
+        /// The value the law produced.
+        value: f64,
+    },
+    /// The friction wall's fraction `mu` is outside [0, 1].
+    #[error("wall friction mu = {value} is out of range: allowed 0 <= mu <= 1")]
+    Friction {
+        /// The value given.
+        value: f64,
+    },
+    /// A user-written wall rule returned a wall fraction outside [0, 1] (or NaN).
+    #[error("wall rule returned wall fraction {value}: allowed 0 <= fraction <= 1")]
+    WallFraction {
+        /// The value the rule returned.
+        value: f64,
+    },
+    /// The applied force is negative, infinite or NaN.
+    #[error("applied force F = {value} is out of range: allowed finite F >= 0")]
+    Force {
+        /// The value given.
+        value: f64,
+    },
+    /// An integer counter (`k` or `t`) would overflow `u64`.
+    #[error("{counter} would overflow u64 (current value {value})")]
+    Overflow {
+        /// Which counter: `"force index k"` or `"time index t"`.
+        counter: &'static str,
+        /// Its current value.
+        value: u64,
+    },
+    /// A step count, time or capacity given to a run or an accumulator is out of range.
+    #[error("{name} = {value} is out of range: allowed {allowed}")]
+    Setting {
+        /// The setting's name.
+        name: &'static str,
+        /// The value given.
+        value: u64,
+        /// The allowed range, in words.
+        allowed: &'static str,
+    },
+}
+
+/// `Result` with the crate's [`Error`].
+pub type Result<T> = core::result::Result<T, Error>;

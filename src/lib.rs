@@ -1,0 +1,82 @@
+//! # arching
+//!
+//! The stick-slip **Scalar Arching Model** of granular media (P. Claudin and
+//! J.-P. Bouchaud, *Stick-slip transition in the Scalar Arching Model*, 1998).
+//!
+//! Grains of a 2D silo pass the piston's upward force to their two upper neighbours
+//! with random weights `q` and `1 - q`; a strongly sheared grain sends everything
+//! straight on (the arching rule, threshold `R_c`); wall grains are anchored at random
+//! with probability `alpha`. When no load reaches the free surface the column
+//! *sticks* and the force grows by `dF`; when some does, it *slips*, the force drops
+//! by `dF` and the packing is redrawn. Depending on `alpha` and the noise `p` the
+//! column jams or slides, with a critical point between.
+//!
+//! The data flow one way:
+//! [`Params`] -> [`Lattice`] -> [`Propagator`] -> [`StickSlipProcess`] ->
+//! [`Observer`]s ([`Observables`]).
+//!
+//! # Quick start
+//!
+//! ```
+//! use arching::{Observables, Params, StickSlipProcess};
+//!
+//! // The paper's figure 2 parameters, on the sliding side of the transition.
+//! let params = Params::builder()
+//!     .with_half_width(30) // L: columns -30..=30
+//!     .with_aspect_ratio(1.0) // b: H = 60
+//!     .with_threshold(0.5) // R_c
+//!     .with_alpha(0.83)
+//!     .with_noise(0.01) // p
+//!     .build()?;
+//! let mut process = StickSlipProcess::new(params, 2026)?; // seeded, reproducible
+//! let mut obs = Observables::new();
+//! process.run_until_time(20_000, &mut obs)?;
+//! println!(
+//!     "F = {}, {} returns to zero, <tau> = {:.1}, p_s = {:.3}",
+//!     process.force(),
+//!     obs.returns.count(),
+//!     obs.returns.mean(),
+//!     obs.transitions.p_s(),
+//! );
+//! assert!(obs.returns.count() > 0);
+//! # Ok::<(), arching::Error>(())
+//! ```
+//!
+//! # Conventions
+//!
+//! Every rule of the model, as pinned down in the project's `MODEL.md`, is stated in
+//! the docs of the type that implements it: the geometry and the configuration in
+//! [`Lattice`], the propagation rules in [`Propagator`], the wall rules in [`wall`],
+//! the dynamics in [`StickSlipProcess`], the observables in [`observables`].
+//!
+//! Randomness always comes in explicitly: a `u64` seed for the default generator
+//! [`DefaultRng`] (Xoshiro256++, a stable stream), or any [`rand::Rng`].
+
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+#![deny(missing_debug_implementations)]
+
+pub mod coefficients;
+pub mod error;
+pub mod lattice;
+pub mod observables;
+pub mod params;
+pub mod process;
+pub mod propagator;
+pub mod wall;
+
+pub use coefficients::{ConstantQ, UniformQ};
+pub use error::{Error, Result};
+pub use lattice::{Lattice, Side};
+pub use observables::{
+    Estimate, ForceTrace, Histogram, Moments, Observables, Observer, ReturnTimes, SlipStats,
+    Slope, StickFraction, Transitions,
+};
+pub use params::{Params, ParamsBuilder};
+pub use process::{
+    ConfigurationChain, DefaultRng, Phase, Return, SlipEvent, Step, StickSlipProcess,
+};
+pub use propagator::{ForceBalance, LoadField, Propagator};
+pub use wall::{
+    AnchoringWall, Boundary, FrictionWall, PeriodicSides, ReflectingWall, WallGrain, WallRule,
+};

@@ -1,0 +1,823 @@
+//! Observers of the stick-slip process and streaming accumulators (MODEL.md 5).
+//!
+//! An [`Observer`] implements only the hooks it cares about; the others default to
+//! doing nothing. Observers combine in one pass as tuples `(a, b, ...)` or through the
+//! [`Observables`] bundle, which collects everything the paper measures. Accumulators
+//! stream: their memory does not grow with the length of the run (histograms have a
+//! bounded number of bins), except for [`ForceTrace`], the one that is asked to keep a
+//! trace.
+
+use core::fmt;
+
+use crate::error::{Error, Result};
+use crate::process::{Phase, Return, SlipEvent, Step};
+
+/// Hooks called by [`StickSlipProcess`](crate::StickSlipProcess) as it runs. Every hook
+/// does nothing by default.
+pub trait Observer {
+    /// After a stick step.
+    fn on_stick(&mut self, _step: &Step) {}
+    /// After a slip step.
+    fn on_slip(&mut self, _step: &Step) {}
+    /// When a slip event ends (by a stick, or by reaching zero force).
+    fn on_slip_event_end(&mut self, _event: &SlipEvent) {}
+    /// When the force comes back to exactly zero.
+    fn on_return_to_zero(&mut self, _ret: &Return) {}
+}
+
+impl Observer for () {}
+
+impl<O: Observer + ?Sized> Observer for &mut O {
+    fn on_stick(&mut self, step: &Step) {
+        (**self).on_stick(step);
+    }
+    fn on_slip(&mut self, step: &Step) {
+        (**self).on_slip(step);
+    }
+    fn on_slip_event_end(&mut self, event: &SlipEvent) {
+        (**self).on_slip_event_end(event);
+    }
+    fn on_return_to_zero(&mut self, ret: &Return) {
+        (**self).on_return_to_zero(ret);
+    }
+}
+
+macro_rules! tuple_observer {
+    ($($name:ident $idx:tt),+) => {
+        impl<$($name: Observer),+> Observer for ($($name,)+) {
+            fn on_stick(&mut self, step: &Step) {
+                $(self.$idx.on_stick(step);)+
+            }
+            fn on_slip(&mut self, step: &Step) {
+                $(self.$idx.on_slip(step);)+
+            }
+            fn on_slip_event_end(&mut self, event: &SlipEvent) {
+                $(self.$idx.on_slip_event_end(event);)+
+            }
+            fn on_return_to_zero(&mut self, ret: &Return) {
+                $(self.$idx.on_return_to_zero(ret);)+
+            }
+        }
+    };
+}
+tuple_observer!(A 0);
+tuple_observer!(A 0, B 1);
+tuple_observer!(A 0, B 1, C 2);
+tuple_observer!(A 0, B 1, C 2, D 3);
+tuple_observer!(A 0, B 1, C 2, D 3, E 4);
+tuple_observer!(A 0, B 1, C 2, D 3, E 4, F 5);
+tuple_observer!(A 0, B 1, C 2, D 3, E 4, F 5, G 6);
+
+/// A value with its standard error.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// The estimate.
+    pub value: f64,
+    /// Its standard error (NaN when it cannot be estimated from the data).
+    pub std_error: f64,
+}
+
+impl fmt::Display for Estimate {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match f.precision() {
+            Some(p) => write!(f, "{:.*} +- {:.*}", p, self.value, p, self.std_error),
+            None => write!(f, "{} +- {}", self.value, self.std_error),
+        }
+    }
+}
+
+/// Streaming mean and variance (Welford's algorithm).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Moments {
+    count: u64,
+    mean: f64,
+    m2: f64,
+}
+
+impl Moments {
+    /// No data yet.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds one value.
+    pub fn add(&mut self, x: f64) {
+        self.count += 1;
+        let delta = x - self.mean;
+        self.mean += delta / self.count as f64;
+        self.m2 += delta * (x - self.mean);
+    }
+
+    /// The number of values.
+    #[must_use]
+    pub fn count(&self) -> u64 {
+        self.count
+    }
+
+    /// The mean (NaN with no data).
+    #[must_use]
+    pub fn mean(&self) -> f64 {
+        if self.count == 0 { f64::NAN } else { self.mean }
+    }
+
+    /// The unbiased sample variance (NaN with fewer than two values).
+    #[must_use]
+    pub fn variance(&self) -> f64 {
+        if self.count < 2 {
+            f64::NAN
+        } else {
+            self.m2 / (self.count - 1) as f64
+        }
+    }
+
+    /// The standard error of the mean, `sqrt(variance / count)`, for independent values.
+    #[must_use]
+    pub fn std_error(&self) -> f64 {
+        (self.variance() / self.count as f64).sqrt()
+    }
+
+    /// The mean with its standard error.
+    #[must_use]
+    pub fn estimate(&self) -> Estimate {
+        Estimate {
+            value: self.mean(),
+            std_error: self.std_error(),
+        }
+    }
+}
+
+/// Values below this are counted exactly, one bin each.
+const LINEAR_BINS: u64 = 1024;
+/// Above [`LINEAR_BINS`], each octave `[2^o, 2^(o+1))` is split into this many bins.
+const SUB_BINS: u64 = 64;
+const LINEAR_OCTAVE: u32 = 10; // 2^10 = LINEAR_BINS
+const SUB_BITS: u32 = 6; // 2^6 = SUB_BINS
+
+/// A histogram of non-negative integers (return times, slip heights, intervals) with
+/// bounded memory.
+///
+/// Values below 1024 have a bin each; above, each octave `[2^o, 2^(o+1))` has 64
+/// equal bins (a relative resolution better than 1/64). At most 4,480 bins exist
+/// whatever the data, and [`survival`](Self::survival) is exact at every bin's lower
+/// edge.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Histogram {
+    counts: Vec<u64>,
+    total: u64,
+}
+
+/// One bin of a [`Histogram`]: the values `lower ..= upper` and how many fell in it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Bin {
+    /// The smallest value in the bin.
+    pub lower: u64,
+    /// The largest value in the bin.
+    pub upper: u64,
+    /// The number of values in the bin.
+    pub count: u64,
+}
+
+impl Histogram {
+    /// An empty histogram.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn bin_of(v: u64) -> usize {
+        if v < LINEAR_BINS {
+            v as usize
+        } else {
+            let o = 63 - v.leading_zeros(); // >= 10
+            let sub = (v >> (o - SUB_BITS)) & (SUB_BINS - 1);
+            (LINEAR_BINS + u64::from(o - LINEAR_OCTAVE) * SUB_BINS + sub) as usize
+        }
+    }
+
+    fn lower_of(bin: usize) -> u64 {
+        let b = bin as u64;
+        if b < LINEAR_BINS {
+            b
+        } else {
+            let o = (b - LINEAR_BINS) / SUB_BINS + u64::from(LINEAR_OCTAVE);
+            let sub = (b - LINEAR_BINS) % SUB_BINS;
+            (1u64 << o) + (sub << (o - u64::from(SUB_BITS)))
+        }
+    }
+
+    fn upper_of(bin: usize) -> u64 {
+        let b = bin as u64;
+        if b < LINEAR_BINS {
+            b
+        } else {
+            let o = (b - LINEAR_BINS) / SUB_BINS + u64::from(LINEAR_OCTAVE);
+            Self::lower_of(bin) + (1u64 << (o - u64::from(SUB_BITS))) - 1
+        }
+    }
+
+    /// Adds one value.
+    pub fn add(&mut self, v: u64) {
+        let b = Self::bin_of(v);
+        if b >= self.counts.len() {
+            self.counts.resize(b + 1, 0);
+        }
+        self.counts[b] += 1;
+        self.total += 1;
+    }
+
+    /// The number of values added.
+    #[must_use]
+    pub fn total(&self) -> u64 {
+        self.total
+    }
+
+    /// The non-empty bins, in increasing order.
+    pub fn bins(&self) -> impl Iterator<Item = Bin> + '_ {
+        self.counts
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| **c > 0)
+            .map(|(b, &count)| Bin {
+                lower: Self::lower_of(b),
+                upper: Self::upper_of(b),
+                count,
+            })
+    }
+
+    /// The number of values `>= x`.
+    #[must_use]
+    pub fn count_at_least(&self, x: u64) -> u64 {
+        // Bins entirely at or above x, plus the part of x's own bin that is exact.
+        let b = Self::bin_of(x);
+        let above: u64 = self.counts.iter().skip(b + 1).sum();
+        let own = self.counts.get(b).copied().unwrap_or(0);
+        if Self::lower_of(b) == x { above + own } else { above }
+    }
+
+    /// The integrated histogram `P(X >= x)` at the lower edge `x` of every non-empty
+    /// bin, in increasing `x` (exact there).
+    #[must_use]
+    pub fn survival(&self) -> Vec<(u64, f64)> {
+        let mut remaining = self.total;
+        let n = self.total as f64;
+        let mut out = Vec::new();
+        for (b, &c) in self.counts.iter().enumerate() {
+            if c > 0 {
+                out.push((Self::lower_of(b), remaining as f64 / n));
+                remaining -= c;
+            }
+        }
+        out
+    }
+}
+
+/// The force trace `F(t)`: `(t, k)` after every `every`-th stick step.
+///
+/// This accumulator keeps what it records, so its memory grows with the run; it stops
+/// recording at a capacity limit (by default 2^24 samples, 256 MiB) and says so in
+/// [`is_truncated`](Self::is_truncated).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForceTrace {
+    every: u64,
+    limit: usize,
+    samples: Vec<(u64, u64)>,
+    truncated: bool,
+}
+
+impl ForceTrace {
+    /// The default capacity limit, in samples.
+    pub const DEFAULT_LIMIT: usize = 1 << 24;
+
+    /// A trace recording after every `every`-th stick (`every = 1`: every stick).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Setting`] if `every` is 0.
+    pub fn new(every: u64) -> Result<Self> {
+        if every == 0 {
+            return Err(Error::Setting {
+                name: "trace decimation",
+                value: 0,
+                allowed: ">= 1",
+            });
+        }
+        Ok(Self {
+            every,
+            limit: Self::DEFAULT_LIMIT,
+            samples: Vec::new(),
+            truncated: false,
+        })
+    }
+
+    /// Sets the capacity limit (default [`Self::DEFAULT_LIMIT`]).
+    #[must_use]
+    pub fn with_limit(mut self, limit: usize) -> Self {
+        self.limit = limit;
+        self
+    }
+
+    /// The samples `(t, k)`: time index and force index after the stick.
+    #[must_use]
+    pub fn samples(&self) -> &[(u64, u64)] {
+        &self.samples
+    }
+
+    /// Whether samples were dropped at the capacity limit.
+    #[must_use]
+    pub fn is_truncated(&self) -> bool {
+        self.truncated
+    }
+}
+
+impl Observer for ForceTrace {
+    fn on_stick(&mut self, step: &Step) {
+        if step.t % self.every == 0 {
+            if self.samples.len() < self.limit {
+                self.samples.push((step.t, step.k));
+            } else {
+                self.truncated = true;
+            }
+        }
+    }
+}
+
+/// Return times `tau` of the force to zero: histogram, integrated histogram and mean.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ReturnTimes {
+    histogram: Histogram,
+    moments: Moments,
+}
+
+impl ReturnTimes {
+    /// No returns yet.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The number of returns.
+    #[must_use]
+    pub fn count(&self) -> u64 {
+        self.moments.count()
+    }
+
+    /// `<tau>` with its standard error (return times of a renewal process are
+    /// independent).
+    #[must_use]
+    pub fn mean(&self) -> Estimate {
+        self.moments.estimate()
+    }
+
+    /// The histogram of `tau`.
+    #[must_use]
+    pub fn histogram(&self) -> &Histogram {
+        &self.histogram
+    }
+
+    /// `P(tau >= x)` at the histogram's bin edges.
+    #[must_use]
+    pub fn survival(&self) -> Vec<(u64, f64)> {
+        self.histogram.survival()
+    }
+}
+
+impl Observer for ReturnTimes {
+    fn on_return_to_zero(&mut self, ret: &Return) {
+        self.histogram.add(ret.tau);
+        self.moments.add(ret.tau as f64);
+    }
+}
+
+/// The slope `s = F(t) / t` at the last step seen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Slope {
+    force: f64,
+    time: f64,
+}
+
+impl Slope {
+    /// Nothing seen yet.
+    #[must_use]
+    pub fn new() -> Self {
+        Self {
+            force: 0.0,
+            time: 0.0,
+        }
+    }
+
+    /// `s = F / t` (NaN before the first stick).
+    #[must_use]
+    pub fn slope(&self) -> f64 {
+        if self.time > 0.0 {
+            self.force / self.time
+        } else {
+            f64::NAN
+        }
+    }
+}
+
+impl Default for Slope {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Observer for Slope {
+    fn on_stick(&mut self, step: &Step) {
+        self.force = step.force;
+        self.time = step.time;
+    }
+    fn on_slip(&mut self, step: &Step) {
+        self.force = step.force;
+        self.time = step.time;
+    }
+}
+
+/// Slip events: heights (in `dF`) and the intervals of time between consecutive events.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SlipStats {
+    heights: Histogram,
+    height_moments: Moments,
+    intervals: Histogram,
+    interval_moments: Moments,
+    last: Option<u64>,
+}
+
+impl SlipStats {
+    /// No events yet.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The number of slip events.
+    #[must_use]
+    pub fn events(&self) -> u64 {
+        self.height_moments.count()
+    }
+
+    /// Histogram of slip heights.
+    #[must_use]
+    pub fn heights(&self) -> &Histogram {
+        &self.heights
+    }
+
+    /// Mean slip height with its standard error.
+    #[must_use]
+    pub fn mean_height(&self) -> Estimate {
+        self.height_moments.estimate()
+    }
+
+    /// Histogram of intervals (in units of `t`) between consecutive slip events.
+    #[must_use]
+    pub fn intervals(&self) -> &Histogram {
+        &self.intervals
+    }
+
+    /// Mean interval between slip events with its standard error.
+    #[must_use]
+    pub fn mean_interval(&self) -> Estimate {
+        self.interval_moments.estimate()
+    }
+}
+
+impl Observer for SlipStats {
+    fn on_slip_event_end(&mut self, event: &SlipEvent) {
+        self.heights.add(event.height);
+        self.height_moments.add(event.height as f64);
+        if let Some(last) = self.last {
+            let dt = event.t - last;
+            self.intervals.add(dt);
+            self.interval_moments.add(dt as f64);
+        }
+        self.last = Some(event.t);
+    }
+}
+
+/// Counts of transitions between consecutive tested steps (both at positive force).
+///
+/// After a slip every number is redrawn, so the configuration tested next is fresh:
+/// the fraction of slips after a slip estimates `p_s`. After a stick only a fraction
+/// `p` is redrawn: the fraction of slips after a stick estimates `q_s(p)`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Transitions {
+    /// `counts[from][to]`, index 0 = stick, 1 = slip.
+    counts: [[u64; 2]; 2],
+}
+
+fn phase_index(p: Phase) -> usize {
+    match p {
+        Phase::Stick => 0,
+        Phase::Slip => 1,
+    }
+}
+
+impl Transitions {
+    /// No transitions yet.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The number of `from -> to` transitions seen.
+    #[must_use]
+    pub fn count(&self, from: Phase, to: Phase) -> u64 {
+        self.counts[phase_index(from)][phase_index(to)]
+    }
+
+    fn fraction_of_slips_after(&self, from: Phase) -> Estimate {
+        let row = self.counts[phase_index(from)];
+        let n = (row[0] + row[1]) as f64;
+        let f = row[1] as f64 / n;
+        Estimate {
+            value: f,
+            std_error: (f * (1.0 - f) / n).sqrt(),
+        }
+    }
+
+    /// Empirical `q_s`: the fraction of stick -> slip among transitions from a stick,
+    /// with its binomial standard error.
+    #[must_use]
+    pub fn q_s(&self) -> Estimate {
+        self.fraction_of_slips_after(Phase::Stick)
+    }
+
+    /// Empirical `p_s`: the fraction of slip -> slip among transitions from a slip, with
+    /// its binomial standard error.
+    #[must_use]
+    pub fn p_s(&self) -> Estimate {
+        self.fraction_of_slips_after(Phase::Slip)
+    }
+}
+
+impl Observer for Transitions {
+    fn on_stick(&mut self, step: &Step) {
+        if let Some(prev) = step.previous {
+            self.counts[phase_index(prev)][0] += 1;
+        }
+    }
+    fn on_slip(&mut self, step: &Step) {
+        if let Some(prev) = step.previous {
+            self.counts[phase_index(prev)][1] += 1;
+        }
+    }
+}
+
+/// The stick fraction `pi_J` over tested steps, with a batch-means standard error.
+///
+/// The steps of the process are correlated (a stuck configuration is only partly
+/// redrawn), so the error comes from the spread of the means of consecutive batches of
+/// `batch` steps, which are nearly independent when `batch` is much longer than the
+/// correlation time (about `1/p` steps).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StickFraction {
+    batch: u64,
+    steps: u64,
+    sticks: u64,
+    in_batch: u64,
+    batch_sticks: u64,
+    batch_means: Moments,
+}
+
+impl StickFraction {
+    /// An accumulator with batches of `batch` tested steps.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Setting`] if `batch` is 0.
+    pub fn new(batch: u64) -> Result<Self> {
+        if batch == 0 {
+            return Err(Error::Setting {
+                name: "batch size",
+                value: 0,
+                allowed: ">= 1",
+            });
+        }
+        Ok(Self {
+            batch,
+            steps: 0,
+            sticks: 0,
+            in_batch: 0,
+            batch_sticks: 0,
+            batch_means: Moments::new(),
+        })
+    }
+
+    /// Records one tested step (for [`ConfigurationChain`](crate::ConfigurationChain)).
+    pub fn record(&mut self, phase: Phase) {
+        let stick = u64::from(phase == Phase::Stick);
+        self.steps += 1;
+        self.sticks += stick;
+        self.in_batch += 1;
+        self.batch_sticks += stick;
+        if self.in_batch == self.batch {
+            self.batch_means
+                .add(self.batch_sticks as f64 / self.batch as f64);
+            self.in_batch = 0;
+            self.batch_sticks = 0;
+        }
+    }
+
+    /// The number of tested steps.
+    #[must_use]
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The number of completed batches.
+    #[must_use]
+    pub fn batches(&self) -> u64 {
+        self.batch_means.count()
+    }
+
+    /// `pi_J` over all recorded steps, with the batch-means standard error (NaN with
+    /// fewer than two completed batches).
+    #[must_use]
+    pub fn estimate(&self) -> Estimate {
+        Estimate {
+            value: self.sticks as f64 / self.steps as f64,
+            std_error: self.batch_means.std_error(),
+        }
+    }
+
+    /// The drift `2 pi_J - 1` of the unreflected force, with its standard error.
+    #[must_use]
+    pub fn drift(&self) -> Estimate {
+        let e = self.estimate();
+        Estimate {
+            value: 2.0 * e.value - 1.0,
+            std_error: 2.0 * e.std_error,
+        }
+    }
+}
+
+impl Observer for StickFraction {
+    fn on_stick(&mut self, step: &Step) {
+        if step.tested {
+            self.record(Phase::Stick);
+        }
+    }
+    fn on_slip(&mut self, step: &Step) {
+        if step.tested {
+            self.record(Phase::Slip);
+        }
+    }
+}
+
+/// Everything the paper measures, collected in one pass.
+///
+/// # Example
+///
+/// ```
+/// use arching::{Observables, Params, StickSlipProcess};
+///
+/// let params = Params::builder().with_half_width(8).with_alpha(0.3).build()?;
+/// let mut obs = Observables::new().with_trace(10)?; // every 10th stick
+/// let mut process = StickSlipProcess::new(params, 1)?;
+/// process.run_until_time(500, &mut obs)?;
+/// assert_eq!(obs.trace.as_ref().unwrap().samples().len(), 50);
+/// # Ok::<(), arching::Error>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observables {
+    /// The force trace, if asked for ([`with_trace`](Self::with_trace)).
+    pub trace: Option<ForceTrace>,
+    /// Return times to zero force.
+    pub returns: ReturnTimes,
+    /// The slope `F / t`.
+    pub slope: Slope,
+    /// Slip heights and intervals.
+    pub slips: SlipStats,
+    /// Transition counts (`q_s`, `p_s`).
+    pub transitions: Transitions,
+    /// The stick fraction `pi_J` of tested steps.
+    pub stick_fraction: StickFraction,
+}
+
+impl Observables {
+    /// The default batch size of [`StickFraction`] in the bundle: 10,000 tested steps.
+    pub const DEFAULT_BATCH: u64 = 10_000;
+
+    /// All accumulators, no trace. Nothing is allocated up front; the histograms grow
+    /// to at most a few thousand bins.
+    #[must_use]
+    pub fn new() -> Self {
+        Self {
+            trace: None,
+            returns: ReturnTimes::new(),
+            slope: Slope::new(),
+            slips: SlipStats::new(),
+            transitions: Transitions::new(),
+            stick_fraction: StickFraction::new(Self::DEFAULT_BATCH)
+                .expect("the default batch size is positive"),
+        }
+    }
+
+    /// Also records the force trace, after every `every`-th stick.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Setting`] if `every` is 0.
+    pub fn with_trace(mut self, every: u64) -> Result<Self> {
+        self.trace = Some(ForceTrace::new(every)?);
+        Ok(self)
+    }
+
+    /// Uses batches of `batch` tested steps for the stick fraction's error.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Setting`] if `batch` is 0.
+    pub fn with_batch(mut self, batch: u64) -> Result<Self> {
+        self.stick_fraction = StickFraction::new(batch)?;
+        Ok(self)
+    }
+}
+
+impl Default for Observables {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Observer for Observables {
+    fn on_stick(&mut self, step: &Step) {
+        if let Some(t) = self.trace.as_mut() {
+            t.on_stick(step);
+        }
+        self.slope.on_stick(step);
+        self.transitions.on_stick(step);
+        self.stick_fraction.on_stick(step);
+    }
+    fn on_slip(&mut self, step: &Step) {
+        self.slope.on_slip(step);
+        self.transitions.on_slip(step);
+        self.stick_fraction.on_slip(step);
+    }
+    fn on_slip_event_end(&mut self, event: &SlipEvent) {
+        self.slips.on_slip_event_end(event);
+    }
+    fn on_return_to_zero(&mut self, ret: &Return) {
+        self.returns.on_return_to_zero(ret);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn histogram_bins_cover_every_value_once() {
+        let mut prev_upper = None;
+        for b in 0..4000usize {
+            let (lo, hi) = (Histogram::lower_of(b), Histogram::upper_of(b));
+            assert!(lo <= hi);
+            if let Some(u) = prev_upper {
+                assert_eq!(lo, u + 1, "bin {b}");
+            }
+            assert_eq!(Histogram::bin_of(lo), b);
+            assert_eq!(Histogram::bin_of(hi), b);
+            prev_upper = Some(hi);
+        }
+        assert!(Histogram::bin_of(u64::MAX) < 4480);
+    }
+
+    #[test]
+    fn survival_is_exact_at_edges() {
+        let mut h = Histogram::new();
+        for v in [1, 1, 2, 5, 5000, 5001] {
+            h.add(v);
+        }
+        let s = h.survival();
+        assert_eq!(s[0], (1, 1.0));
+        assert_eq!(s[1], (2, 4.0 / 6.0));
+        assert_eq!(h.count_at_least(5), 3);
+        assert_eq!(h.count_at_least(6), 2);
+        assert_eq!(h.count_at_least(0), 6);
+    }
+
+    #[test]
+    fn moments_match_two_pass() {
+        let xs = [1.0, 4.0, 2.5, 8.0, -3.0];
+        let mut m = Moments::new();
+        xs.iter().for_each(|&x| m.add(x));
+        let mean = xs.iter().sum::<f64>() / 5.0;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / 4.0;
+        assert!((m.mean() - mean).abs() < 1e-14);
+        assert!((m.variance() - var).abs() < 1e-12);
+    }
+
+    #[test]
+    fn stick_fraction_batches() {
+        let mut s = StickFraction::new(2).unwrap();
+        for p in [Phase::Stick, Phase::Slip, Phase::Stick, Phase::Stick, Phase::Slip] {
+            s.record(p);
+        }
+        assert_eq!(s.batches(), 2);
+        assert_eq!(s.estimate().value, 0.6);
+        // batch means 0.5 and 1.0: sd = sqrt(0.125), se = sd / sqrt(2) = 0.25
+        assert!((s.estimate().std_error - 0.25).abs() < 1e-15);
+        assert!(StickFraction::new(0).is_err());
+    }
+}

@@ -1,0 +1,373 @@
+//! Validated model parameters and their builder.
+
+use crate::error::{Error, Result};
+
+/// The largest lattice, in grains `(2L + 1)(H + 1)`, that the crate will allocate:
+/// 2^27 grains, about 1 GiB of `q` coefficients. Larger requests are refused with
+/// [`Error::LatticeTooLarge`] instead of exhausting memory.
+pub const MAX_GRAINS: usize = 1 << 27;
+
+/// The largest half-width `L` (so that `2L + 1` grains fit in one row of a lattice of
+/// at most [`MAX_GRAINS`] grains with at least two rows).
+pub const MAX_HALF_WIDTH: usize = (MAX_GRAINS / 2 - 1) / 2;
+
+/// The largest height `H` (so that `H + 1` rows of three grains fit in [`MAX_GRAINS`]).
+pub const MAX_HEIGHT: usize = MAX_GRAINS / 3 - 1;
+
+/// Validated parameters of the stick-slip Scalar Arching Model.
+///
+/// # Model
+///
+/// The silo has columns `i = -L ..= L` (width `W = 2L + 1`) and rows `n = 0 ..= H`;
+/// `H = round(2 b L)` from the aspect ratio `b` unless `H` is given directly. A bulk
+/// grain fed unevenly, `|w_minus - w_plus| / w >= R_c`, sends its whole load straight on
+/// (the arching rule; `R_c > 1` switches it off). A wall grain is anchored when its wall
+/// number is below `alpha`. While the column sticks each random number is redrawn with
+/// probability `p`. The applied force is `F = k dF` and the time `t dt`.
+///
+/// # Example
+///
+/// ```
+/// use arching::Params;
+///
+/// let params = Params::builder()
+///     .with_half_width(30)
+///     .with_aspect_ratio(3.0)
+///     .with_alpha(0.85)
+///     .with_noise(0.01)
+///     .build()?;
+/// assert_eq!(params.height(), 180);
+/// assert_eq!(params.width(), 61);
+/// # Ok::<(), arching::Error>(())
+/// ```
+///
+/// # Errors
+///
+/// [`ParamsBuilder::build`] returns the [`Error`] variant of the first invalid value, in
+/// the order: `L`, `H` or `b`, lattice size, `R_c`, `alpha`, `p`, `dF`, `dt`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Params {
+    half_width: usize,
+    height: usize,
+    threshold: f64,
+    alpha: f64,
+    noise: f64,
+    force_step: f64,
+    time_step: f64,
+}
+
+impl Params {
+    /// A builder with the paper's defaults (see [`ParamsBuilder`]).
+    #[must_use]
+    pub fn builder() -> ParamsBuilder {
+        ParamsBuilder::default()
+    }
+
+    /// The half-width `L`: columns run over `i = -L ..= L`.
+    #[must_use]
+    pub fn half_width(&self) -> usize {
+        self.half_width
+    }
+
+    /// The height `H`: rows run over `n = 0 ..= H`.
+    #[must_use]
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// The width `W = 2L + 1` (grains per row).
+    #[must_use]
+    pub fn width(&self) -> usize {
+        2 * self.half_width + 1
+    }
+
+    /// The number of rows, `H + 1`.
+    #[must_use]
+    pub fn rows(&self) -> usize {
+        self.height + 1
+    }
+
+    /// The number of grains, `(2L + 1)(H + 1)`.
+    #[must_use]
+    pub fn grains(&self) -> usize {
+        self.width() * self.rows()
+    }
+
+    /// The number of random numbers in a configuration,
+    /// `N = (2L + 1)(H + 1) + 2(H + 1)`: one `q` per grain and one wall number per wall
+    /// grain.
+    #[must_use]
+    pub fn random_numbers(&self) -> usize {
+        self.grains() + 2 * self.rows()
+    }
+
+    /// The aspect ratio `H / (2L)`.
+    #[must_use]
+    pub fn aspect_ratio(&self) -> f64 {
+        self.height as f64 / (2 * self.half_width) as f64
+    }
+
+    /// The slip threshold `R_c` (may be `+inf`).
+    #[must_use]
+    pub fn threshold(&self) -> f64 {
+        self.threshold
+    }
+
+    /// Whether the arching rule can act at all (`R_c <= 1`).
+    #[must_use]
+    pub fn arching(&self) -> bool {
+        self.threshold <= 1.0
+    }
+
+    /// The walls' jamming ability `alpha`.
+    #[must_use]
+    pub fn alpha(&self) -> f64 {
+        self.alpha
+    }
+
+    /// The mechanical noise `p`: the probability that each random number is redrawn after
+    /// a stick.
+    #[must_use]
+    pub fn noise(&self) -> f64 {
+        self.noise
+    }
+
+    /// The force step `dF`.
+    #[must_use]
+    pub fn force_step(&self) -> f64 {
+        self.force_step
+    }
+
+    /// The time step `dt`.
+    #[must_use]
+    pub fn time_step(&self) -> f64 {
+        self.time_step
+    }
+
+    /// A builder starting from these parameters, to change a few of them.
+    #[must_use]
+    pub fn to_builder(&self) -> ParamsBuilder {
+        ParamsBuilder {
+            half_width: self.half_width,
+            shape: Shape::Height(self.height),
+            threshold: self.threshold,
+            alpha: self.alpha,
+            noise: self.noise,
+            force_step: self.force_step,
+            time_step: self.time_step,
+        }
+    }
+}
+
+impl Default for Params {
+    /// The paper's reference point: `L = 30`, `b = 1`, `R_c = 0.5`, `alpha = 0.838`,
+    /// `p = 0.01`, `dF = dt = 1`.
+    fn default() -> Self {
+        ParamsBuilder::default()
+            .build()
+            .expect("the default parameters are valid")
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Shape {
+    AspectRatio(f64),
+    Height(usize),
+}
+
+/// Builder for [`Params`]; every setter documents its default.
+///
+/// The defaults are the paper's reference point (Claudin & Bouchaud 1998, figure 2):
+/// `L = 30`, `b = 1`, `R_c = 0.5`, `alpha = 0.838` (the critical point there),
+/// `p = 0.01`, `dF = 1`, `dt = 1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[must_use]
+pub struct ParamsBuilder {
+    half_width: usize,
+    shape: Shape,
+    threshold: f64,
+    alpha: f64,
+    noise: f64,
+    force_step: f64,
+    time_step: f64,
+}
+
+impl Default for ParamsBuilder {
+    fn default() -> Self {
+        Self {
+            half_width: 30,
+            shape: Shape::AspectRatio(1.0),
+            threshold: 0.5,
+            alpha: 0.838,
+            noise: 0.01,
+            force_step: 1.0,
+            time_step: 1.0,
+        }
+    }
+}
+
+impl ParamsBuilder {
+    /// Half-width `L >= 1` (default 30).
+    pub fn with_half_width(mut self, half_width: usize) -> Self {
+        self.half_width = half_width;
+        self
+    }
+
+    /// Aspect ratio `b > 0`, giving `H = round(2 b L)` (default 1). Replaces an earlier
+    /// [`with_height`](Self::with_height).
+    pub fn with_aspect_ratio(mut self, b: f64) -> Self {
+        self.shape = Shape::AspectRatio(b);
+        self
+    }
+
+    /// Height `H >= 1` given directly. Replaces an earlier
+    /// [`with_aspect_ratio`](Self::with_aspect_ratio).
+    pub fn with_height(mut self, height: usize) -> Self {
+        self.shape = Shape::Height(height);
+        self
+    }
+
+    /// Slip threshold `R_c >= 0` (default 0.5); any value above 1, `+inf` included,
+    /// switches the arching rule off.
+    pub fn with_threshold(mut self, threshold: f64) -> Self {
+        self.threshold = threshold;
+        self
+    }
+
+    /// Jamming ability of the walls, `0 <= alpha <= 1` (default 0.838).
+    pub fn with_alpha(mut self, alpha: f64) -> Self {
+        self.alpha = alpha;
+        self
+    }
+
+    /// Mechanical noise `0 <= p <= 1` (default 0.01).
+    pub fn with_noise(mut self, p: f64) -> Self {
+        self.noise = p;
+        self
+    }
+
+    /// Force step `dF > 0`, finite (default 1).
+    pub fn with_force_step(mut self, force_step: f64) -> Self {
+        self.force_step = force_step;
+        self
+    }
+
+    /// Time step `dt > 0`, finite (default 1).
+    pub fn with_time_step(mut self, time_step: f64) -> Self {
+        self.time_step = time_step;
+        self
+    }
+
+    /// Validates and builds the parameters.
+    ///
+    /// # Errors
+    ///
+    /// The [`Error`] variant named after the first invalid value.
+    pub fn build(self) -> Result<Params> {
+        let half_width = self.half_width;
+        if half_width == 0 || half_width > MAX_HALF_WIDTH {
+            return Err(Error::HalfWidth {
+                value: half_width,
+                max: MAX_HALF_WIDTH,
+            });
+        }
+        let height = match self.shape {
+            Shape::Height(h) => h,
+            Shape::AspectRatio(b) => {
+                if !(b.is_finite() && b > 0.0) {
+                    return Err(Error::AspectRatio { value: b });
+                }
+                let h = (2.0 * b * half_width as f64).round();
+                if h < 1.0 {
+                    return Err(Error::AspectRatio { value: b });
+                }
+                // Saturating conversion; an absurd height is caught just below.
+                if h >= MAX_HEIGHT as f64 + 1.0 {
+                    usize::MAX
+                } else {
+                    h as usize
+                }
+            }
+        };
+        if height == 0 || height > MAX_HEIGHT {
+            return Err(Error::Height {
+                value: height,
+                max: MAX_HEIGHT,
+            });
+        }
+        let grains = (2 * half_width + 1).saturating_mul(height + 1);
+        if grains > MAX_GRAINS {
+            return Err(Error::LatticeTooLarge {
+                grains,
+                max: MAX_GRAINS,
+            });
+        }
+        if self.threshold.is_nan() || self.threshold < 0.0 {
+            return Err(Error::Threshold {
+                value: self.threshold,
+            });
+        }
+        if !(0.0..=1.0).contains(&self.alpha) {
+            return Err(Error::Alpha { value: self.alpha });
+        }
+        if !(0.0..=1.0).contains(&self.noise) {
+            return Err(Error::Noise { value: self.noise });
+        }
+        if !(self.force_step.is_finite() && self.force_step > 0.0) {
+            return Err(Error::ForceStep {
+                value: self.force_step,
+            });
+        }
+        if !(self.time_step.is_finite() && self.time_step > 0.0) {
+            return Err(Error::TimeStep {
+                value: self.time_step,
+            });
+        }
+        Ok(Params {
+            half_width,
+            height,
+            threshold: self.threshold,
+            alpha: self.alpha,
+            noise: self.noise,
+            force_step: self.force_step,
+            time_step: self.time_step,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_geometry() {
+        let p = Params::default();
+        assert_eq!((p.half_width(), p.height(), p.width()), (30, 60, 61));
+        assert_eq!(p.grains(), 61 * 61);
+        assert_eq!(p.random_numbers(), 61 * 61 + 2 * 61);
+        let p3 = Params::builder().with_aspect_ratio(3.0).build().unwrap();
+        assert_eq!(p3.height(), 180);
+        assert_eq!(p3.aspect_ratio(), 3.0);
+    }
+
+    #[test]
+    fn height_rounds_half_away() {
+        // 2 * 0.25 * 3 = 1.5 -> 2
+        let p = Params::builder()
+            .with_half_width(3)
+            .with_aspect_ratio(0.25)
+            .build()
+            .unwrap();
+        assert_eq!(p.height(), 2);
+    }
+
+    #[test]
+    fn to_builder_round_trips() {
+        let p = Params::builder()
+            .with_height(7)
+            .with_alpha(0.2)
+            .build()
+            .unwrap();
+        assert_eq!(p.to_builder().build().unwrap(), p);
+    }
+}

@@ -1,0 +1,445 @@
+//! The stick-slip process: the state machine over configurations (MODEL.md 4).
+
+use rand::{Rng, SeedableRng};
+use rand_distr::Distribution;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use crate::coefficients::UniformQ;
+use crate::error::{Error, Result};
+use crate::lattice::Lattice;
+use crate::observables::Observer;
+use crate::params::Params;
+use crate::propagator::Propagator;
+use crate::wall::{AnchoringWall, WallRule};
+
+/// The crate's default generator: Xoshiro256++ seeded from a `u64` through SplitMix64.
+///
+/// Its stream is fixed by its published definition and by `rand_xoshiro`'s documented
+/// seeding, so the same seed gives the same numbers on every platform and in every
+/// version of this crate that keeps this alias (a change would be a breaking change,
+/// announced in the changelog).
+pub type DefaultRng = Xoshiro256PlusPlus;
+
+/// Whether a step stuck or slipped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Phase {
+    /// No load reached the free surface: the force grows.
+    Stick,
+    /// Some load reached the free surface: the force drops.
+    Slip,
+}
+
+/// What one step did, reported by [`StickSlipProcess::step`] and given to observers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    /// Stick or slip.
+    pub phase: Phase,
+    /// Whether the configuration decided the phase: `true` when the force was positive
+    /// before the step; a step taken at `k = 0` sticks without looking.
+    pub tested: bool,
+    /// The phase of the previous step when both it and this step were tested (the
+    /// transitions that estimate `q_s` and `p_s`); `None` otherwise.
+    pub previous: Option<Phase>,
+    /// The force index `k` after the step (`F = k dF`).
+    pub k: u64,
+    /// The time index `t` after the step.
+    pub t: u64,
+    /// The force `k dF` after the step.
+    pub force: f64,
+    /// The time `t dt` after the step.
+    pub time: f64,
+    /// Whether this step was a slip that brought the force back to exactly zero.
+    pub returned_to_zero: bool,
+    /// The slip event that this step ended: by sticking after slips, or by reaching
+    /// `k = 0`.
+    pub ended_slip_event: Option<SlipEvent>,
+    /// The return time `tau` (in units of `t`) when the force came back to zero.
+    pub return_time: Option<u64>,
+}
+
+/// A run of consecutive slip steps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SlipEvent {
+    /// Its height: the number of `dF` decrements.
+    pub height: u64,
+    /// The time index at which it happened (slips take no time).
+    pub t: u64,
+    /// The force index just before it.
+    pub k_before: u64,
+    /// Whether it ended by reaching `k = 0`.
+    pub reached_zero: bool,
+}
+
+/// A return of the force to zero.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Return {
+    /// The time index of the return.
+    pub t: u64,
+    /// The time since the previous return (or since `t = 0` for the first one).
+    pub tau: u64,
+}
+
+/// The stick-slip dynamics over random configurations.
+///
+/// # Model
+///
+/// MODEL.md section 4. The state is two integers, `k` (force `F = k dF`) and `t`
+/// (time `t dt`), both starting at 0, and a fresh configuration. Each step:
+/// 1. the configuration **sticks** if no load reaches the free surface, which includes
+///    every step with `k = 0`; otherwise it **slips**;
+/// 2. stick: `k += 1`, `t += 1`, then each of the `N` random numbers is redrawn
+///    independently with probability `p`;
+/// 3. slip: `k -= 1`, `t` unchanged, then all `N` numbers are redrawn.
+///
+/// Consecutive slips form one slip event, ending when a configuration sticks or `k`
+/// reaches 0. Since propagation is linear, whether a configuration slips does not
+/// depend on the force, so the step asks the propagator's early-exit
+/// [`transmits`](Propagator::transmits) path. `k` and `t` are `u64`: a return to zero is
+/// exact after any number of steps, and an overflow is an error, never a wrap.
+///
+/// # Example
+///
+/// ```
+/// use arching::{Observables, Params, StickSlipProcess};
+///
+/// let params = Params::builder().with_half_width(10).with_alpha(0.5).build()?;
+/// let mut process = StickSlipProcess::new(params, 42)?;
+/// let mut obs = Observables::new();
+/// process.run_until_time(1000, &mut obs)?;
+/// assert_eq!(process.t(), 1000);
+/// println!("{} returns to zero, <tau> = {}", obs.returns.count(), obs.returns.mean());
+/// # Ok::<(), arching::Error>(())
+/// ```
+///
+/// # Errors
+///
+/// [`step`](Self::step) fails with [`Error::Overflow`] before `k` or `t` would
+/// overflow (the state is left unchanged), with [`Error::Coefficient`] if the q law
+/// misbehaves, and with [`Error::WallFraction`] if the wall rule does.
+#[derive(Debug, Clone)]
+pub struct StickSlipProcess<R = DefaultRng, D = UniformQ, W = AnchoringWall> {
+    params: Params,
+    lattice: Lattice<D>,
+    propagator: Propagator<W>,
+    rng: R,
+    k: u64,
+    t: u64,
+    slip_height: u64,
+    slip_k_before: u64,
+    last_return: u64,
+    last_tested: Option<Phase>,
+}
+
+impl StickSlipProcess<DefaultRng, UniformQ, AnchoringWall> {
+    /// The paper's process (uniform q, anchoring walls) with the default generator
+    /// seeded from `seed`.
+    ///
+    /// # Errors
+    ///
+    /// None in practice; the `Result` is the one of [`with_rules`](Self::with_rules).
+    pub fn new(params: Params, seed: u64) -> Result<Self> {
+        Self::with_rules(params, UniformQ, AnchoringWall, DefaultRng::seed_from_u64(seed))
+    }
+}
+
+impl<R: Rng> StickSlipProcess<R, UniformQ, AnchoringWall> {
+    /// The paper's process driven by the caller's generator (`&mut rng` works too).
+    ///
+    /// # Errors
+    ///
+    /// None in practice; see [`with_rules`](Self::with_rules).
+    pub fn with_rng(params: Params, rng: R) -> Result<Self> {
+        Self::with_rules(params, UniformQ, AnchoringWall, rng)
+    }
+}
+
+impl<R: Rng, D: Distribution<f64>, W: WallRule> StickSlipProcess<R, D, W> {
+    /// A process with the q law `law`, the wall rule `wall` and the generator `rng`;
+    /// the first configuration is drawn from `rng` at once.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Coefficient`] if `law` produces a value outside `[0, 1]`.
+    pub fn with_rules(params: Params, law: D, wall: W, mut rng: R) -> Result<Self> {
+        let lattice = Lattice::new(&params, law, &mut rng)?;
+        let propagator = Propagator::with_wall(&params, wall);
+        Ok(Self {
+            params,
+            lattice,
+            propagator,
+            rng,
+            k: 0,
+            t: 0,
+            slip_height: 0,
+            slip_k_before: 0,
+            last_return: 0,
+            last_tested: None,
+        })
+    }
+
+    /// One step of the dynamics.
+    ///
+    /// # Errors
+    ///
+    /// See the type's `# Errors`.
+    pub fn step(&mut self) -> Result<Step> {
+        let tested = self.k > 0;
+        let slips = tested && self.propagator.transmits(&self.lattice)?;
+        let previous = if tested { self.last_tested } else { None };
+        let phase = if slips { Phase::Slip } else { Phase::Stick };
+        let mut ended_slip_event = None;
+        let mut return_time = None;
+        if slips {
+            if self.slip_height == 0 {
+                self.slip_k_before = self.k;
+            }
+            self.lattice.redraw_all(&mut self.rng)?;
+            self.k -= 1;
+            self.slip_height += 1;
+            if self.k == 0 {
+                ended_slip_event = Some(self.end_slip_event(true));
+                return_time = Some(self.t - self.last_return);
+                self.last_return = self.t;
+            }
+        } else {
+            let k = self.k.checked_add(1).ok_or(Error::Overflow {
+                counter: "force index k",
+                value: self.k,
+            })?;
+            let t = self.t.checked_add(1).ok_or(Error::Overflow {
+                counter: "time index t",
+                value: self.t,
+            })?;
+            self.lattice
+                .redraw_fraction(self.params.noise(), &mut self.rng)?;
+            if self.slip_height > 0 {
+                ended_slip_event = Some(self.end_slip_event(false));
+            }
+            self.k = k;
+            self.t = t;
+        }
+        self.last_tested = tested.then_some(phase);
+        Ok(Step {
+            phase,
+            tested,
+            previous,
+            k: self.k,
+            t: self.t,
+            force: self.force(),
+            time: self.time(),
+            returned_to_zero: return_time.is_some(),
+            ended_slip_event,
+            return_time,
+        })
+    }
+
+    fn end_slip_event(&mut self, reached_zero: bool) -> SlipEvent {
+        let event = SlipEvent {
+            height: self.slip_height,
+            t: self.t,
+            k_before: self.slip_k_before,
+            reached_zero,
+        };
+        self.slip_height = 0;
+        event
+    }
+
+    /// One step, reported to `observer`.
+    ///
+    /// Hooks are called in this order: for a stick, `on_slip_event_end` (if it ended a
+    /// slip event) then `on_stick`; for a slip, `on_slip`, then, if the force reached
+    /// zero, `on_slip_event_end` and `on_return_to_zero`.
+    ///
+    /// # Errors
+    ///
+    /// As [`step`](Self::step).
+    pub fn step_observed<O: Observer + ?Sized>(&mut self, observer: &mut O) -> Result<Step> {
+        let step = self.step()?;
+        match step.phase {
+            Phase::Stick => {
+                if let Some(event) = &step.ended_slip_event {
+                    observer.on_slip_event_end(event);
+                }
+                observer.on_stick(&step);
+            }
+            Phase::Slip => {
+                observer.on_slip(&step);
+                if let Some(event) = &step.ended_slip_event {
+                    observer.on_slip_event_end(event);
+                }
+                if let Some(tau) = step.return_time {
+                    observer.on_return_to_zero(&Return { t: step.t, tau });
+                }
+            }
+        }
+        Ok(step)
+    }
+
+    /// Runs `steps` steps (sticks and slips alike), feeding `observer`.
+    ///
+    /// # Errors
+    ///
+    /// The first error of [`step`](Self::step); the steps before it have been taken.
+    pub fn run_steps<O: Observer + ?Sized>(&mut self, steps: u64, observer: &mut O) -> Result<()> {
+        for _ in 0..steps {
+            self.step_observed(observer)?;
+        }
+        Ok(())
+    }
+
+    /// Runs until the time index reaches `t_end` (nothing if it already has), feeding
+    /// `observer`. The run ends right after the stick that reaches `t_end`.
+    ///
+    /// It always ends: from any state, at most `k` slips can follow one another before
+    /// the force is zero, and a step at zero force sticks.
+    ///
+    /// # Errors
+    ///
+    /// The first error of [`step`](Self::step).
+    pub fn run_until_time<O: Observer + ?Sized>(&mut self, t_end: u64, observer: &mut O) -> Result<()> {
+        while self.t < t_end {
+            self.step_observed(observer)?;
+        }
+        Ok(())
+    }
+}
+
+impl<R, D, W> StickSlipProcess<R, D, W> {
+    /// The parameters.
+    #[must_use]
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// The current configuration.
+    #[must_use]
+    pub fn lattice(&self) -> &Lattice<D> {
+        &self.lattice
+    }
+
+    /// The propagator (with its wall rule).
+    #[must_use]
+    pub fn propagator(&self) -> &Propagator<W> {
+        &self.propagator
+    }
+
+    /// The generator.
+    #[must_use]
+    pub fn rng(&self) -> &R {
+        &self.rng
+    }
+
+    /// The force index `k` (`F = k dF`).
+    #[must_use]
+    pub fn k(&self) -> u64 {
+        self.k
+    }
+
+    /// The time index `t`.
+    #[must_use]
+    pub fn t(&self) -> u64 {
+        self.t
+    }
+
+    /// The force `F = k dF`.
+    #[must_use]
+    pub fn force(&self) -> f64 {
+        self.k as f64 * self.params.force_step()
+    }
+
+    /// The time `t dt`.
+    #[must_use]
+    pub fn time(&self) -> f64 {
+        self.t as f64 * self.params.time_step()
+    }
+}
+
+/// The configuration chain: steps 1-3 of the dynamics without the floor at `k = 0`.
+///
+/// # Model
+///
+/// Each step tests the configuration as if the force were positive: it sticks
+/// (`F_fs = 0`) and has each number redrawn with probability `p`, or slips and has all
+/// redrawn. The chain of configurations is a Markov chain on its own; its stationary
+/// fraction of sticks `pi_J` gives the drift `2 pi_J - 1` of the unreflected force, whose
+/// zero is the critical point `alpha_c` (MODEL.md 5).
+///
+/// # Example
+///
+/// ```
+/// use arching::{ConfigurationChain, Params, Phase, StickFraction};
+///
+/// let params = Params::builder().with_half_width(10).build()?;
+/// let mut chain = ConfigurationChain::new(params, 5)?;
+/// let mut pi = StickFraction::new(100)?;
+/// for _ in 0..2000 {
+///     pi.record(chain.step()?);
+/// }
+/// assert!(pi.estimate().value >= 0.0 && pi.estimate().value <= 1.0);
+/// # Ok::<(), arching::Error>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct ConfigurationChain<R = DefaultRng, D = UniformQ, W = AnchoringWall> {
+    params: Params,
+    lattice: Lattice<D>,
+    propagator: Propagator<W>,
+    rng: R,
+}
+
+impl ConfigurationChain<DefaultRng, UniformQ, AnchoringWall> {
+    /// The paper's chain with the default generator seeded from `seed`.
+    ///
+    /// # Errors
+    ///
+    /// None in practice; see [`with_rules`](Self::with_rules).
+    pub fn new(params: Params, seed: u64) -> Result<Self> {
+        Self::with_rules(params, UniformQ, AnchoringWall, DefaultRng::seed_from_u64(seed))
+    }
+}
+
+impl<R: Rng, D: Distribution<f64>, W: WallRule> ConfigurationChain<R, D, W> {
+    /// A chain with the given q law, wall rule and generator.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Coefficient`] if `law` produces a value outside `[0, 1]`.
+    pub fn with_rules(params: Params, law: D, wall: W, mut rng: R) -> Result<Self> {
+        let lattice = Lattice::new(&params, law, &mut rng)?;
+        let propagator = Propagator::with_wall(&params, wall);
+        Ok(Self {
+            params,
+            lattice,
+            propagator,
+            rng,
+        })
+    }
+
+    /// One step: tests the configuration, then redraws a fraction `p` (stick) or all
+    /// (slip) of its numbers.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Coefficient`] or [`Error::WallFraction`] for a misbehaving law or rule.
+    pub fn step(&mut self) -> Result<Phase> {
+        if self.propagator.transmits(&self.lattice)? {
+            self.lattice.redraw_all(&mut self.rng)?;
+            Ok(Phase::Slip)
+        } else {
+            self.lattice
+                .redraw_fraction(self.params.noise(), &mut self.rng)?;
+            Ok(Phase::Stick)
+        }
+    }
+
+    /// The parameters.
+    #[must_use]
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// The current configuration.
+    #[must_use]
+    pub fn lattice(&self) -> &Lattice<D> {
+        &self.lattice
+    }
+}
