@@ -127,7 +127,10 @@ mod tests {
     fn check_rejects_outside() {
         assert!(check(0.0).is_ok() && check(1.0).is_ok());
         assert!(matches!(check(-1e-300), Err(Error::Coefficient { .. })));
-        assert!(matches!(check(1.0 + f64::EPSILON), Err(Error::Coefficient { .. })));
+        assert!(matches!(
+            check(1.0 + f64::EPSILON),
+            Err(Error::Coefficient { .. })
+        ));
         assert!(check(f64::NAN).is_err());
         assert!(ConstantQ::new(2.0).is_err());
     }

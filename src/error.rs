@@ -30,13 +30,17 @@ pub enum Error {
         max: usize,
     },
     /// The aspect ratio `b` is not a positive finite number.
-    #[error("aspect ratio b = {value} is out of range: allowed finite b > 0 with round(2 b L) >= 1")]
+    #[error(
+        "aspect ratio b = {value} is out of range: allowed finite b > 0 with round(2 b L) >= 1"
+    )]
     AspectRatio {
         /// The value given.
         value: f64,
     },
     /// The slip threshold `R_c` is negative or NaN.
-    #[error("slip threshold R_c = {value} is out of range: allowed 0 <= R_c <= +inf (R_c > 1 switches the arching rule off)")]
+    #[error(
+        "slip threshold R_c = {value} is out of range: allowed 0 <= R_c <= +inf (R_c > 1 switches the arching rule off)"
+    )]
     Threshold {
         /// The value given.
         value: f64,

@@ -309,11 +309,14 @@ impl<D> Lattice<D> {
     /// [`Error::Setting`] outside the lattice, [`Error::Coefficient`] for a value outside
     /// `[0, 1]`.
     pub fn set_q(&mut self, i: isize, n: usize, q: f64) -> Result<()> {
-        let j = self.column(i).filter(|_| n <= self.height).ok_or(Error::Setting {
-            name: "grain (i, n)",
-            value: n as u64,
-            allowed: "-L <= i <= L and 0 <= n <= H",
-        })?;
+        let j = self
+            .column(i)
+            .filter(|_| n <= self.height)
+            .ok_or(Error::Setting {
+                name: "grain (i, n)",
+                value: n as u64,
+                allowed: "-L <= i <= L and 0 <= n <= H",
+            })?;
         let w = self.width();
         self.q[n * w + j] = coefficients::check(q)?;
         Ok(())

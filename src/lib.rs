@@ -69,8 +69,8 @@ pub use coefficients::{ConstantQ, UniformQ};
 pub use error::{Error, Result};
 pub use lattice::{Lattice, Side};
 pub use observables::{
-    Estimate, ForceTrace, Histogram, Moments, Observables, Observer, ReturnTimes, SlipStats,
-    Slope, StickFraction, Transitions,
+    Estimate, ForceTrace, Histogram, Moments, Observables, Observer, ReturnTimes, SlipStats, Slope,
+    StickFraction, Transitions,
 };
 pub use params::{Params, ParamsBuilder};
 pub use process::{

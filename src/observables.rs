@@ -252,7 +252,11 @@ impl Histogram {
         let b = Self::bin_of(x);
         let above: u64 = self.counts.iter().skip(b + 1).sum();
         let own = self.counts.get(b).copied().unwrap_or(0);
-        if Self::lower_of(b) == x { above + own } else { above }
+        if Self::lower_of(b) == x {
+            above + own
+        } else {
+            above
+        }
     }
 
     /// The integrated histogram `P(X >= x)` at the lower edge `x` of every non-empty
@@ -811,7 +815,13 @@ mod tests {
     #[test]
     fn stick_fraction_batches() {
         let mut s = StickFraction::new(2).unwrap();
-        for p in [Phase::Stick, Phase::Slip, Phase::Stick, Phase::Stick, Phase::Slip] {
+        for p in [
+            Phase::Stick,
+            Phase::Slip,
+            Phase::Stick,
+            Phase::Stick,
+            Phase::Slip,
+        ] {
             s.record(p);
         }
         assert_eq!(s.batches(), 2);

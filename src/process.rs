@@ -138,7 +138,12 @@ impl StickSlipProcess<DefaultRng, UniformQ, AnchoringWall> {
     ///
     /// None in practice; the `Result` is the one of [`with_rules`](Self::with_rules).
     pub fn new(params: Params, seed: u64) -> Result<Self> {
-        Self::with_rules(params, UniformQ, AnchoringWall, DefaultRng::seed_from_u64(seed))
+        Self::with_rules(
+            params,
+            UniformQ,
+            AnchoringWall,
+            DefaultRng::seed_from_u64(seed),
+        )
     }
 }
 
@@ -296,7 +301,11 @@ impl<R: Rng, D: Distribution<f64>, W: WallRule> StickSlipProcess<R, D, W> {
     /// # Errors
     ///
     /// The first error of [`step`](Self::step).
-    pub fn run_until_time<O: Observer + ?Sized>(&mut self, t_end: u64, observer: &mut O) -> Result<()> {
+    pub fn run_until_time<O: Observer + ?Sized>(
+        &mut self,
+        t_end: u64,
+        observer: &mut O,
+    ) -> Result<()> {
         while self.t < t_end {
             self.step_observed(observer)?;
         }
@@ -393,7 +402,12 @@ impl ConfigurationChain<DefaultRng, UniformQ, AnchoringWall> {
     ///
     /// None in practice; see [`with_rules`](Self::with_rules).
     pub fn new(params: Params, seed: u64) -> Result<Self> {
-        Self::with_rules(params, UniformQ, AnchoringWall, DefaultRng::seed_from_u64(seed))
+        Self::with_rules(
+            params,
+            UniformQ,
+            AnchoringWall,
+            DefaultRng::seed_from_u64(seed),
+        )
     }
 }
 

@@ -171,9 +171,9 @@ impl LoadField {
             Side::Left => 0,
             Side::Right => 1,
         };
-        self.wall
-            .get(n)
-            .map_or(0.0, |pair| scale_by_pow2(self.unit * pair[s], self.row_exp[n]))
+        self.wall.get(n).map_or(0.0, |pair| {
+            scale_by_pow2(self.unit * pair[s], self.row_exp[n])
+        })
     }
 }
 
@@ -250,7 +250,12 @@ struct Scratch {
 
 impl Scratch {
     fn reset(&mut self, width: usize) {
-        for b in [&mut self.lo, &mut self.ro, &mut self.lo_next, &mut self.ro_next] {
+        for b in [
+            &mut self.lo,
+            &mut self.ro,
+            &mut self.lo_next,
+            &mut self.ro_next,
+        ] {
             b.clear();
             b.resize(width + 1, 0.0);
         }
@@ -481,7 +486,6 @@ impl<W: WallRule> Propagator<W> {
             free_exp: exp,
         })
     }
-
 }
 
 /// Applies a wall rule to the two wall grains of a row.
