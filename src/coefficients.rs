@@ -42,6 +42,7 @@ pub fn open01(bits: u64) -> f64 {
 /// assert!(q > 0.0 && q < 1.0);
 /// ```
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct UniformQ;
 
 impl Distribution<f64> for UniformQ {
@@ -61,7 +62,22 @@ impl Distribution<f64> for UniformQ {
 /// [`ConstantQ::new`] refuses a value outside `[0, 1]` with
 /// [`Error::Coefficient`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "f64", into = "f64"))]
 pub struct ConstantQ(f64);
+
+impl TryFrom<f64> for ConstantQ {
+    type Error = Error;
+    fn try_from(q: f64) -> Result<Self> {
+        Self::new(q)
+    }
+}
+
+impl From<ConstantQ> for f64 {
+    fn from(c: ConstantQ) -> f64 {
+        c.0
+    }
+}
 
 impl ConstantQ {
     /// The law that always gives `q`.

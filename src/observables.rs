@@ -70,6 +70,7 @@ tuple_observer!(A 0, B 1, C 2, D 3, E 4, F 5, G 6);
 
 /// A value with its standard error.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Estimate {
     /// The estimate.
     pub value: f64,
@@ -88,6 +89,7 @@ impl fmt::Display for Estimate {
 
 /// Streaming mean and variance (Welford's algorithm).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Moments {
     count: u64,
     mean: f64,
@@ -162,6 +164,8 @@ const SUB_BITS: u32 = 6; // 2^6 = SUB_BINS
 /// whatever the data, and [`survival`](Self::survival) is exact at every bin's lower
 /// edge.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "HistogramRepr"))]
 pub struct Histogram {
     counts: Vec<u64>,
     total: u64,
@@ -169,6 +173,7 @@ pub struct Histogram {
 
 /// One bin of a [`Histogram`]: the values `lower ..= upper` and how many fell in it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Bin {
     /// The smallest value in the bin.
     pub lower: u64,
@@ -176,6 +181,41 @@ pub struct Bin {
     pub upper: u64,
     /// The number of values in the bin.
     pub count: u64,
+}
+
+/// The serialized form of a [`Histogram`], checked on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct HistogramRepr {
+    counts: Vec<u64>,
+    total: u64,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<HistogramRepr> for Histogram {
+    type Error = Error;
+    fn try_from(r: HistogramRepr) -> Result<Self> {
+        let max = Histogram::bin_of(u64::MAX) + 1;
+        if r.counts.len() > max {
+            return Err(Error::Setting {
+                name: "histogram bins",
+                value: r.counts.len() as u64,
+                allowed: "at most 4480",
+            });
+        }
+        let sum = r.counts.iter().try_fold(0u64, |a, &c| a.checked_add(c));
+        if sum != Some(r.total) {
+            return Err(Error::Setting {
+                name: "histogram total",
+                value: r.total,
+                allowed: "the sum of the bin counts",
+            });
+        }
+        Ok(Histogram {
+            counts: r.counts,
+            total: r.total,
+        })
+    }
 }
 
 impl Histogram {
@@ -282,11 +322,34 @@ impl Histogram {
 /// recording at a capacity limit (by default 2^24 samples, 256 MiB) and says so in
 /// [`is_truncated`](Self::is_truncated).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "ForceTraceRepr"))]
 pub struct ForceTrace {
     every: u64,
     limit: usize,
     samples: Vec<(u64, u64)>,
     truncated: bool,
+}
+
+/// The serialized form of a [`ForceTrace`], checked on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct ForceTraceRepr {
+    every: u64,
+    limit: usize,
+    samples: Vec<(u64, u64)>,
+    truncated: bool,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<ForceTraceRepr> for ForceTrace {
+    type Error = Error;
+    fn try_from(r: ForceTraceRepr) -> Result<Self> {
+        let mut trace = ForceTrace::new(r.every)?.with_limit(r.limit);
+        trace.samples = r.samples;
+        trace.truncated = r.truncated;
+        Ok(trace)
+    }
 }
 
 impl ForceTrace {
@@ -348,6 +411,7 @@ impl Observer for ForceTrace {
 
 /// Return times `tau` of the force to zero: histogram, integrated histogram and mean.
 #[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ReturnTimes {
     histogram: Histogram,
     moments: Moments,
@@ -395,6 +459,7 @@ impl Observer for ReturnTimes {
 
 /// The slope `s = F(t) / t` at the last step seen.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Slope {
     force: f64,
     time: f64,
@@ -440,6 +505,7 @@ impl Observer for Slope {
 
 /// Slip events: heights (in `dF`) and the intervals of time between consecutive events.
 #[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SlipStats {
     heights: Histogram,
     height_moments: Moments,
@@ -505,6 +571,7 @@ impl Observer for SlipStats {
 /// the fraction of slips after a slip estimates `p_s`. After a stick only a fraction
 /// `p` is redrawn: the fraction of slips after a stick estimates `q_s(p)`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Transitions {
     /// `counts[from][to]`, index 0 = stick, 1 = slip.
     counts: [[u64; 2]; 2],
@@ -575,6 +642,7 @@ impl Observer for Transitions {
 /// `batch` steps, which are nearly independent when `batch` is much longer than the
 /// correlation time (about `1/p` steps).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct StickFraction {
     batch: u64,
     steps: u64,
@@ -684,6 +752,7 @@ impl Observer for StickFraction {
 /// # Ok::<(), arching::Error>(())
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Observables {
     /// The force trace, if asked for ([`with_trace`](Self::with_trace)).
     pub trace: Option<ForceTrace>,

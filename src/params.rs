@@ -46,6 +46,8 @@ pub const MAX_HEIGHT: usize = MAX_GRAINS / 3 - 1;
 /// [`ParamsBuilder::build`] returns the [`Error`] variant of the first invalid value, in
 /// the order: `L`, `H` or `b`, lattice size, `R_c`, `alpha`, `p`, `dF`, `dt`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "ParamsRepr", into = "ParamsRepr"))]
 pub struct Params {
     half_width: usize,
     height: usize,
@@ -54,6 +56,51 @@ pub struct Params {
     noise: f64,
     force_step: f64,
     time_step: f64,
+}
+
+/// The serialized form of [`Params`]: the same fields, `R_c = +inf` written as `None`
+/// (formats such as JSON have no infinity), and validated by the builder on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Serialize, serde::Deserialize)]
+struct ParamsRepr {
+    half_width: usize,
+    height: usize,
+    threshold: Option<f64>,
+    alpha: f64,
+    noise: f64,
+    force_step: f64,
+    time_step: f64,
+}
+
+#[cfg(feature = "serde")]
+impl From<Params> for ParamsRepr {
+    fn from(p: Params) -> Self {
+        Self {
+            half_width: p.half_width,
+            height: p.height,
+            threshold: p.threshold.is_finite().then_some(p.threshold),
+            alpha: p.alpha,
+            noise: p.noise,
+            force_step: p.force_step,
+            time_step: p.time_step,
+        }
+    }
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<ParamsRepr> for Params {
+    type Error = Error;
+    fn try_from(r: ParamsRepr) -> Result<Self> {
+        ParamsBuilder::default()
+            .with_half_width(r.half_width)
+            .with_height(r.height)
+            .with_threshold(r.threshold.unwrap_or(f64::INFINITY))
+            .with_alpha(r.alpha)
+            .with_noise(r.noise)
+            .with_force_step(r.force_step)
+            .with_time_step(r.time_step)
+            .build()
+    }
 }
 
 impl Params {

@@ -77,6 +77,7 @@ impl WallGrain {
 
 /// The side boundaries a rule implies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Boundary {
     /// Wall grains at `i = +-L`, handled by [`WallRule::wall_fraction`].
     Walls,
@@ -130,6 +131,7 @@ impl<T: WallRule + ?Sized> WallRule for Box<T> {
 /// P. Claudin and J.-P. Bouchaud, *Stick-slip transition in the Scalar Arching Model*
 /// (1998); `alpha` is the walls' "jamming ability".
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct AnchoringWall;
 
 impl WallRule for AnchoringWall {
@@ -147,8 +149,25 @@ impl WallRule for AnchoringWall {
 /// load, and the rest goes to the interior neighbour. `alpha`, `a` and `q` play no
 /// part.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "FrictionWallRepr"))]
 pub struct FrictionWall {
     mu: f64,
+}
+
+/// The serialized form of a [`FrictionWall`], checked on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct FrictionWallRepr {
+    mu: f64,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<FrictionWallRepr> for FrictionWall {
+    type Error = Error;
+    fn try_from(r: FrictionWallRepr) -> Result<Self> {
+        Self::new(r.mu)
+    }
 }
 
 impl FrictionWall {
@@ -183,6 +202,7 @@ impl WallRule for FrictionWall {
 /// grain sends all its load to its interior neighbour and the walls carry nothing.
 /// With it every load reaches the free surface.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ReflectingWall;
 
 impl WallRule for ReflectingWall {
@@ -197,6 +217,7 @@ impl WallRule for ReflectingWall {
 /// rule acts everywhere above row 0) and the wall numbers are not used. This is the
 /// pure q-model geometry of the exact oracle (MODEL.md 7).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PeriodicSides;
 
 impl WallRule for PeriodicSides {
