@@ -119,6 +119,29 @@ pub enum Error {
         /// The allowed range, in words.
         allowed: &'static str,
     },
+    /// A real-valued setting of an analysis (a bracket, a tolerance, a fit range) is out of
+    /// range.
+    #[error("{name} = {value} is out of range: allowed {allowed}")]
+    AnalysisSetting {
+        /// The setting's name.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The allowed range, in words.
+        allowed: &'static str,
+    },
+    /// An estimator was given too little usable data (too few points, or degenerate ones).
+    #[error("{estimator} needs at least {needed} usable {what}, got {got}")]
+    InsufficientData {
+        /// The estimator.
+        estimator: &'static str,
+        /// What it counts: points, samples, ...
+        what: &'static str,
+        /// How many it needs.
+        needed: usize,
+        /// How many usable ones it got.
+        got: usize,
+    },
 }
 
 /// `Result` with the crate's [`Error`].

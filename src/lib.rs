@@ -56,6 +56,7 @@
 #![deny(missing_docs)]
 #![deny(missing_debug_implementations)]
 
+pub mod analysis;
 pub mod coefficients;
 pub mod error;
 pub mod lattice;

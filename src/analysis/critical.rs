@@ -1,0 +1,511 @@
+//! The critical point `alpha_c(p, R_c, b)` by three estimators (MODEL.md 5).
+//!
+//! 1. **Drift zero** ([`find_drift_zero`], [`drift_zero_fit`]): the configuration chain
+//!    (the dynamics without the floor at `k = 0`, [`ConfigurationChain`]) has a
+//!    stationary stick fraction `pi_J(alpha)`; the unreflected force drifts by
+//!    `2 pi_J - 1` per step, so `alpha_c` is where `pi_J = 1/2`. `pi_J` is smooth in
+//!    `alpha` and has honest batch-means errors from one run per `alpha`; a weighted
+//!    straight line through the points around the root gives `alpha_c` with its
+//!    propagated error. This estimator uses every step (no waiting for returns to zero
+//!    or for the force to settle on a slope) and is the sharpest per CPU second.
+//! 2. **`1/<tau>`** ([`tau_fit`]), the paper's estimator on the sliding side:
+//!    `<tau> ~ 1 / (alpha_c - alpha)`, so a straight line through `1/<tau>` against
+//!    `alpha` vanishes at `alpha_c`.
+//! 3. **`<s>`** ([`slope_fit`]), the paper's estimator on the jammed side:
+//!    `<s> ~ alpha - alpha_c` for the slope `s = F(t)/t`.
+//!
+//! Points are measured in parallel through [`sweep`](super::sweep), so every estimate is
+//! the same on any number of threads.
+
+use crate::analysis::fit::{LinearFit, Point, fit_line};
+use crate::analysis::sweep::{self, point_seed};
+use crate::error::{Error, Result};
+use crate::observables::{Estimate, Moments, ReturnTimes, Slope, StickFraction};
+use crate::params::Params;
+use crate::process::{ConfigurationChain, StickSlipProcess};
+
+/// How long to run the configuration chain at one `alpha`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ChainRun {
+    /// Steps discarded first (relaxation from the fresh configuration).
+    pub burn_in: u64,
+    /// Steps recorded.
+    pub steps: u64,
+    /// Batch length for the batch-means error; should be many correlation times (the
+    /// correlation time of the stick/slip sequence is of order `1/p` steps at most).
+    pub batch: u64,
+}
+
+impl ChainRun {
+    /// A run of `steps` recorded steps with a burn-in and batch length scaled to the
+    /// noise `p`: batches of `max(1000, 50 / p)` steps (capped at `steps / 20`, so there
+    /// are at least 20 batches) and a burn-in of two batches.
+    #[must_use]
+    pub fn for_noise(p: f64, steps: u64) -> Self {
+        let corr = if p > 0.0 { 50.0 / p } else { f64::INFINITY };
+        let batch = corr.max(1000.0).min((steps / 20).max(1) as f64) as u64;
+        Self {
+            burn_in: 2 * batch,
+            steps,
+            batch: batch.max(1),
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        if self.batch == 0 || self.steps < 2 * self.batch {
+            return Err(Error::Setting {
+                name: "chain steps",
+                value: self.steps,
+                allowed: ">= 2 batches (and batch >= 1)",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The stick fraction `pi_J` of the configuration chain at one `alpha`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriftPoint {
+    /// The jamming ability.
+    pub alpha: f64,
+    /// `pi_J` with its batch-means standard error.
+    pub stick_fraction: Estimate,
+    /// The number of recorded steps.
+    pub steps: u64,
+}
+
+impl DriftPoint {
+    /// The drift `2 pi_J - 1` of the unreflected force, with its error.
+    #[must_use]
+    pub fn drift(&self) -> Estimate {
+        Estimate {
+            value: 2.0 * self.stick_fraction.value - 1.0,
+            std_error: 2.0 * self.stick_fraction.std_error,
+        }
+    }
+}
+
+/// Runs the configuration chain of `params` and measures `pi_J`.
+///
+/// # Example
+///
+/// ```
+/// use arching::Params;
+/// use arching::analysis::critical::{ChainRun, stick_fraction};
+///
+/// let params = Params::builder().with_half_width(8).with_alpha(0.9).build()?;
+/// let run = ChainRun { burn_in: 200, steps: 4000, batch: 200 };
+/// let point = stick_fraction(&params, &run, 1)?;
+/// assert!(point.stick_fraction.value > 0.0 && point.stick_fraction.std_error > 0.0);
+/// # Ok::<(), arching::Error>(())
+/// ```
+///
+/// # Errors
+///
+/// [`Error::Setting`] if `run` has fewer than two batches of steps; the chain's own
+/// errors.
+pub fn stick_fraction(params: &Params, run: &ChainRun, seed: u64) -> Result<DriftPoint> {
+    run.validate()?;
+    let mut chain = ConfigurationChain::new(*params, seed)?;
+    for _ in 0..run.burn_in {
+        chain.step()?;
+    }
+    let mut pi = StickFraction::new(run.batch)?;
+    for _ in 0..run.steps {
+        pi.record(chain.step()?);
+    }
+    Ok(DriftPoint {
+        alpha: params.alpha(),
+        stick_fraction: pi.estimate(),
+        steps: run.steps,
+    })
+}
+
+/// A critical point from a straight-line fit, with the fit and the points it used.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CriticalEstimate {
+    /// `alpha_c` with its standard error (propagated from the fit's covariance, and
+    /// inflated by `sqrt(chi2 / dof)` when that exceeds 1).
+    pub alpha_c: Estimate,
+    /// The fitted line (`y` against `alpha`).
+    pub fit: LinearFit,
+    /// The points `(alpha, y +- sigma)` the fit went through.
+    pub points: Vec<Point>,
+}
+
+fn critical_from_fit(
+    points: Vec<Point>,
+    level: f64,
+    estimator: &'static str,
+) -> Result<CriticalEstimate> {
+    let fit = fit_line(&points).map_err(|_| Error::InsufficientData {
+        estimator,
+        what: "points with finite errors and distinct alpha",
+        needed: 2,
+        got: points
+            .iter()
+            .filter(|p| p.sigma.is_finite() && p.sigma > 0.0)
+            .count(),
+    })?;
+    let mut alpha_c = fit.crossing(level)?;
+    let r = fit.reduced_chi2();
+    if r.is_finite() && r > 1.0 {
+        alpha_c.std_error *= r.sqrt();
+    }
+    Ok(CriticalEstimate {
+        alpha_c,
+        fit,
+        points,
+    })
+}
+
+/// `alpha_c` where a straight line through `pi_J(alpha)` crosses `1/2`.
+///
+/// Uses every point given; choose points around the root (where `pi_J` is close to
+/// linear), or let [`find_drift_zero`] choose them.
+///
+/// # Errors
+///
+/// [`Error::InsufficientData`] with fewer than two points with finite errors, or a flat
+/// line.
+pub fn drift_zero_fit(points: &[DriftPoint]) -> Result<CriticalEstimate> {
+    let pts = points
+        .iter()
+        .map(|d| Point::from_estimate(d.alpha, d.stick_fraction))
+        .collect();
+    critical_from_fit(pts, 0.5, "drift-zero fit")
+}
+
+/// Settings of the drift-zero root search.
+///
+/// # Model
+///
+/// Round 1 measures `points_per_round` values of `alpha` evenly spread over
+/// `[lower, upper]`. After each round a weighted line through the points inside the
+/// current window gives the root `alpha*` and its error `sigma`; the next window is
+/// `alpha* +- max(3 sigma, min_half_width)` (or the neighbouring interval when all
+/// points lie on one side of 1/2), and the next round adds points there. The search
+/// stops when `sigma <= tolerance` or after `rounds` rounds; the final estimate is the
+/// fit through the points in the final window (at least the four nearest the root).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriftZeroSearch {
+    /// Lower end of the first bracket.
+    pub lower: f64,
+    /// Upper end of the first bracket.
+    pub upper: f64,
+    /// New `alpha` values per round (>= 2).
+    pub points_per_round: usize,
+    /// The largest number of rounds (>= 1).
+    pub rounds: usize,
+    /// Stop when the root's standard error is at most this.
+    pub tolerance: f64,
+    /// The smallest half-width of the window around the root.
+    pub min_half_width: f64,
+    /// The chain run at each point.
+    pub run: ChainRun,
+}
+
+impl DriftZeroSearch {
+    fn validate(&self) -> Result<()> {
+        let ok = |x: f64| (0.0..=1.0).contains(&x);
+        if !ok(self.lower) {
+            return Err(Error::AnalysisSetting {
+                name: "lower end of the alpha bracket",
+                value: self.lower,
+                allowed: "0 <= lower < upper <= 1",
+            });
+        }
+        if !ok(self.upper) || self.upper <= self.lower {
+            return Err(Error::AnalysisSetting {
+                name: "upper end of the alpha bracket",
+                value: self.upper,
+                allowed: "0 <= lower < upper <= 1",
+            });
+        }
+        if self.points_per_round < 2 {
+            return Err(Error::Setting {
+                name: "points per round",
+                value: self.points_per_round as u64,
+                allowed: ">= 2",
+            });
+        }
+        if self.rounds == 0 {
+            return Err(Error::Setting {
+                name: "rounds",
+                value: 0,
+                allowed: ">= 1",
+            });
+        }
+        if !(self.tolerance >= 0.0) {
+            return Err(Error::AnalysisSetting {
+                name: "tolerance",
+                value: self.tolerance,
+                allowed: ">= 0",
+            });
+        }
+        if !(self.min_half_width > 0.0 && self.min_half_width.is_finite()) {
+            return Err(Error::AnalysisSetting {
+                name: "minimum window half-width",
+                value: self.min_half_width,
+                allowed: "finite > 0",
+            });
+        }
+        self.run.validate()
+    }
+}
+
+/// The result of [`find_drift_zero`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct DriftZero {
+    /// The final estimate (fit through the points around the root).
+    pub estimate: CriticalEstimate,
+    /// Every point measured, in the order measured.
+    pub points: Vec<DriftPoint>,
+    /// The number of rounds run.
+    pub rounds: usize,
+}
+
+/// Finds `alpha_c` (where `pi_J = 1/2`) for the other parameters of `params`, by the
+/// bracketing search of [`DriftZeroSearch`]; each round's points run in parallel.
+///
+/// Point `j` of the search (counted over all rounds) is seeded by
+/// [`point_seed`]`(seed, j)`.
+///
+/// # Example
+///
+/// ```
+/// use arching::Params;
+/// use arching::analysis::critical::{ChainRun, DriftZeroSearch, find_drift_zero};
+///
+/// let params = Params::builder().with_half_width(6).with_noise(0.1).build()?;
+/// let search = DriftZeroSearch {
+///     lower: 0.3,
+///     upper: 1.0,
+///     points_per_round: 4,
+///     rounds: 2,
+///     tolerance: 0.01,
+///     min_half_width: 0.05,
+///     run: ChainRun { burn_in: 500, steps: 5000, batch: 500 },
+/// };
+/// let found = find_drift_zero(&params, &search, 3)?;
+/// let a = found.estimate.alpha_c;
+/// assert!(a.value > 0.3 && a.value < 1.0 && a.std_error > 0.0);
+/// # Ok::<(), arching::Error>(())
+/// ```
+///
+/// # Errors
+///
+/// [`Error::AnalysisSetting`] / [`Error::Setting`] for invalid settings;
+/// [`Error::InsufficientData`] if no crossing of 1/2 can be fitted (for instance when
+/// `pi_J` stays on one side of 1/2 over all of `[0, 1]`).
+pub fn find_drift_zero(params: &Params, search: &DriftZeroSearch, seed: u64) -> Result<DriftZero> {
+    search.validate()?;
+    let (mut lo, mut hi) = (search.lower, search.upper);
+    let mut points: Vec<DriftPoint> = Vec::new();
+    let mut best: Option<(f64, f64)> = None;
+    let mut rounds = 0;
+    for _ in 0..search.rounds {
+        rounds += 1;
+        let m = search.points_per_round;
+        let alphas: Vec<f64> = (0..m)
+            .map(|j| lo + (hi - lo) * j as f64 / (m - 1) as f64)
+            .collect();
+        let first = points.len() as u64;
+        let new = sweep::run_range(&alphas, first, seed, |_, &alpha, s| {
+            let p = params.to_builder().with_alpha(alpha).build()?;
+            stick_fraction(&p, &search.run, s)
+        })?;
+        points.extend(new);
+        let inside: Vec<DriftPoint> = points
+            .iter()
+            .copied()
+            .filter(|d| d.alpha >= lo - 1e-12 && d.alpha <= hi + 1e-12)
+            .collect();
+        let above = inside
+            .iter()
+            .filter(|d| d.stick_fraction.value > 0.5)
+            .count();
+        let width = hi - lo;
+        if above == inside.len() {
+            // Sticks too much everywhere: alpha_c is lower.
+            if lo <= 0.0 {
+                break;
+            }
+            (lo, hi) = ((lo - width).max(0.0), lo);
+            continue;
+        }
+        if above == 0 {
+            if hi >= 1.0 {
+                break;
+            }
+            (lo, hi) = (hi, (hi + width).min(1.0));
+            continue;
+        }
+        let est = match drift_zero_fit(&inside) {
+            Ok(e) => e,
+            Err(_) => break,
+        };
+        let (root, err) = (est.alpha_c.value, est.alpha_c.std_error);
+        best = Some((root, err));
+        if err <= search.tolerance {
+            break;
+        }
+        let half = (3.0 * err).max(search.min_half_width);
+        (lo, hi) = ((root - half).max(0.0), (root + half).min(1.0));
+    }
+    let (root, err) = best.ok_or(Error::InsufficientData {
+        estimator: "drift-zero search",
+        what: "brackets with pi_J on both sides of 1/2",
+        needed: 1,
+        got: 0,
+    })?;
+    let estimate = final_fit(&points, root, err, search.min_half_width)?;
+    Ok(DriftZero {
+        estimate,
+        points,
+        rounds,
+    })
+}
+
+fn final_fit(
+    points: &[DriftPoint],
+    root: f64,
+    err: f64,
+    min_half: f64,
+) -> Result<CriticalEstimate> {
+    let half = (3.0 * err).max(min_half);
+    let mut used: Vec<DriftPoint> = points
+        .iter()
+        .copied()
+        .filter(|d| (d.alpha - root).abs() <= half + 1e-12)
+        .collect();
+    if used.len() < 4 {
+        let mut sorted = points.to_vec();
+        sorted.sort_by(|a, b| (a.alpha - root).abs().total_cmp(&(b.alpha - root).abs()));
+        used = sorted.into_iter().take(4).collect();
+    }
+    used.sort_by(|a, b| a.alpha.total_cmp(&b.alpha));
+    drift_zero_fit(&used)
+}
+
+/// How long to run the stick-slip process at one `alpha`, and how many times.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ProcessRun {
+    /// Each replica runs until this time index.
+    pub t_end: u64,
+    /// Independent replicas (their seeds are [`point_seed`]`(seed, r)`).
+    pub replicas: usize,
+}
+
+/// What the paper's estimators need at one `alpha`: `<tau>` and `<s>`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProcessPoint {
+    /// The jamming ability.
+    pub alpha: f64,
+    /// The return times of all replicas together.
+    pub returns: ReturnTimes,
+    /// `<s>` over the replicas, `s = F(t_end) / t_end`, with the replicas' standard
+    /// error (NaN with one replica).
+    pub slope: Estimate,
+}
+
+impl ProcessPoint {
+    /// `<tau>` with its standard error.
+    #[must_use]
+    pub fn mean_tau(&self) -> Estimate {
+        self.returns.mean()
+    }
+}
+
+/// Runs `run.replicas` independent stick-slip processes of `params` until `run.t_end`
+/// and collects return times and slopes.
+///
+/// # Errors
+///
+/// [`Error::Setting`] if `t_end` or `replicas` is 0; the process's own errors.
+pub fn measure_process(params: &Params, run: &ProcessRun, seed: u64) -> Result<ProcessPoint> {
+    if run.t_end == 0 {
+        return Err(Error::Setting {
+            name: "t_end",
+            value: 0,
+            allowed: ">= 1",
+        });
+    }
+    if run.replicas == 0 {
+        return Err(Error::Setting {
+            name: "replicas",
+            value: 0,
+            allowed: ">= 1",
+        });
+    }
+    let mut returns = ReturnTimes::new();
+    let mut slopes = Moments::new();
+    for r in 0..run.replicas {
+        let mut process = StickSlipProcess::new(*params, point_seed(seed, r as u64))?;
+        let mut slope = Slope::new();
+        process.run_until_time(run.t_end, &mut (&mut returns, &mut slope))?;
+        slopes.add(slope.slope());
+    }
+    Ok(ProcessPoint {
+        alpha: params.alpha(),
+        returns,
+        slope: slopes.estimate(),
+    })
+}
+
+/// Measures [`measure_process`] at each `alpha` in parallel (point `j` seeded by
+/// [`point_seed`]`(seed, j)`).
+///
+/// # Errors
+///
+/// As [`measure_process`], and [`Error::Alpha`] for an `alpha` outside `[0, 1]`.
+pub fn measure_process_sweep(
+    params: &Params,
+    alphas: &[f64],
+    run: &ProcessRun,
+    seed: u64,
+) -> Result<Vec<ProcessPoint>> {
+    sweep::run(alphas, seed, |_, &alpha, s| {
+        let p = params.to_builder().with_alpha(alpha).build()?;
+        measure_process(&p, run, s)
+    })
+}
+
+/// The paper's sliding-side estimator: a weighted line through `1/<tau>` against
+/// `alpha` (error of `1/<tau>` = `se(<tau>) / <tau>^2`), `alpha_c` where it vanishes.
+///
+/// Points without returns are skipped. Give points on the sliding side only.
+///
+/// # Errors
+///
+/// [`Error::InsufficientData`] with fewer than two usable points.
+pub fn tau_fit(points: &[ProcessPoint]) -> Result<CriticalEstimate> {
+    let pts = points
+        .iter()
+        .filter(|p| p.returns.count() >= 2)
+        .map(|p| {
+            let t = p.mean_tau();
+            Point {
+                x: p.alpha,
+                y: 1.0 / t.value,
+                sigma: t.std_error / (t.value * t.value),
+            }
+        })
+        .collect();
+    critical_from_fit(pts, 0.0, "1/<tau> fit")
+}
+
+/// The paper's jammed-side estimator: a weighted line through `<s>` against `alpha`,
+/// `alpha_c` where it vanishes. Give points on the jammed side only.
+///
+/// # Errors
+///
+/// [`Error::InsufficientData`] with fewer than two points with finite errors (at least
+/// two replicas each).
+pub fn slope_fit(points: &[ProcessPoint]) -> Result<CriticalEstimate> {
+    let pts = points
+        .iter()
+        .map(|p| Point::from_estimate(p.alpha, p.slope))
+        .collect();
+    critical_from_fit(pts, 0.0, "<s> fit")
+}
