@@ -252,7 +252,8 @@ impl Histogram {
             b
         } else {
             let o = (b - LINEAR_BINS) / SUB_BINS + u64::from(LINEAR_OCTAVE);
-            Self::lower_of(bin) + (1u64 << (o - u64::from(SUB_BITS))) - 1
+            // width - 1 first: the last bin ends exactly at u64::MAX.
+            Self::lower_of(bin) + ((1u64 << (o - u64::from(SUB_BITS))) - 1)
         }
     }
 
@@ -285,7 +286,9 @@ impl Histogram {
             })
     }
 
-    /// The number of values `>= x`.
+    /// The number of values `>= x`: exact when `x` is the lower edge of a bin (every
+    /// `x < 1024` is); otherwise the values of `x`'s own bin are left out, a lower bound
+    /// off by at most that bin's count.
     #[must_use]
     pub fn count_at_least(&self, x: u64) -> u64 {
         // Bins entirely at or above x, plus the part of x's own bin that is exact.
