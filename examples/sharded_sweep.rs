@@ -1,0 +1,116 @@
+//! A sweep spread over many processes: the stick fraction `pi_J(alpha)` of the
+//! configuration chain on a grid of `alpha`, run shard by shard, resumable, and merged.
+//!
+//! Each shard is an independent process (a SLURM array task, a GNU parallel job, or a
+//! terminal of your own); every finished point is appended to the shard's JSON-lines
+//! file at once, so a killed shard restarted with the same arguments redoes nothing that
+//! was saved. Merging checks that all points are there exactly once and prints the table,
+//! identical to what one unsharded run on any number of threads prints.
+//!
+//! ```text
+//! cargo run --release --features serde --example sharded_sweep -- --shard 0/4 --out output/shard-0.jsonl
+//! ... (shards 1/4, 2/4, 3/4, in any order, anywhere)
+//! cargo run --release --features serde --example sharded_sweep -- --merge output/shard-*.jsonl
+//! ```
+//!
+//! Options: `--points N` (default 24), `--steps S` chain steps per point (default
+//! 200,000), `--seed B` base seed (default 1998). Use the same values for every shard
+//! and for the merge. `docs/sharded_sweep.sh` is a sample SLURM array job.
+
+use std::error::Error as StdError;
+use std::path::PathBuf;
+
+use arching::Params;
+use arching::analysis::critical::{ChainRun, stick_fraction};
+use arching::analysis::shard::{self, Shard};
+
+/// One saved point: `(alpha, pi_J, standard error, steps)`.
+type Saved = (f64, f64, f64, u64);
+
+struct Args {
+    shard: Shard,
+    out: Option<PathBuf>,
+    merge: Vec<PathBuf>,
+    points: usize,
+    steps: u64,
+    seed: u64,
+}
+
+fn parse_args() -> Result<Args, Box<dyn StdError>> {
+    let mut args = Args {
+        shard: Shard::WHOLE,
+        out: None,
+        merge: Vec::new(),
+        points: 24,
+        steps: 200_000,
+        seed: 1998,
+    };
+    let mut it = std::env::args().skip(1).peekable();
+    while let Some(flag) = it.next() {
+        let mut value = || it.next().ok_or_else(|| format!("{flag} needs a value"));
+        match flag.as_str() {
+            "--shard" => args.shard = value()?.parse()?,
+            "--out" => args.out = Some(PathBuf::from(value()?)),
+            "--points" => args.points = value()?.parse()?,
+            "--steps" => args.steps = value()?.parse()?,
+            "--seed" => args.seed = value()?.parse()?,
+            "--merge" => {
+                while let Some(p) = it.next_if(|a| !a.starts_with("--")) {
+                    args.merge.push(PathBuf::from(p));
+                }
+            }
+            "--help" | "-h" => {
+                println!(
+                    "sharded_sweep --shard I/N --out FILE | --merge FILE... [--points N] [--steps S] [--seed B]"
+                );
+                std::process::exit(0);
+            }
+            other => return Err(format!("unknown argument {other}").into()),
+        }
+    }
+    Ok(args)
+}
+
+fn alphas(points: usize) -> Vec<f64> {
+    (0..points)
+        .map(|j| 0.80 + 0.08 * j as f64 / (points.max(2) - 1) as f64)
+        .collect()
+}
+
+fn main() -> Result<(), Box<dyn StdError>> {
+    let args = parse_args()?;
+    let points = alphas(args.points);
+    if !args.merge.is_empty() {
+        let paths: Vec<&std::path::Path> = args.merge.iter().map(PathBuf::as_path).collect();
+        let merged: Vec<Saved> = shard::merge(&paths, args.seed, points.len() as u64)?;
+        println!("alpha,pi_J,std_error,steps");
+        for (alpha, pi, se, steps) in merged {
+            println!("{alpha:.4},{pi:.6},{se:.6},{steps}");
+        }
+        return Ok(());
+    }
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from(format!("output/shard-{}.jsonl", args.shard.index())));
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let run = ChainRun::for_noise(0.01, args.steps);
+    let results = shard::run_resumable(&points, args.seed, args.shard, &out, |_, &alpha, seed| {
+        let params = Params::builder().with_alpha(alpha).build()?;
+        let point = stick_fraction(&params, &run, seed)?;
+        Ok::<Saved, arching::Error>((
+            alpha,
+            point.stick_fraction.value,
+            point.stick_fraction.std_error,
+            point.steps,
+        ))
+    })?;
+    println!(
+        "shard {}: {} points done, saved in {}",
+        args.shard,
+        results.len(),
+        out.display()
+    );
+    Ok(())
+}
