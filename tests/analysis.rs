@@ -66,7 +66,10 @@ fn sweep_shards_reproduce_the_whole() {
     shards.extend(sweep::run_range(&xs[4..], 4, 5, f).unwrap());
     assert_eq!(whole, shards);
     for (j, &(index, x, seed)) in whole.iter().enumerate() {
-        assert_eq!((index, x, seed), (j as u64, j as u64, point_seed(5, j as u64)));
+        assert_eq!(
+            (index, x, seed),
+            (j as u64, j as u64, point_seed(5, j as u64))
+        );
     }
     let mut seeds: Vec<u64> = (0..10_000).map(|j| point_seed(1, j)).collect();
     seeds.sort_unstable();
@@ -155,7 +158,11 @@ fn power_law_fit_and_bad_input() {
         fit_line(&pts[..1]),
         Err(Error::InsufficientData { got: 1, .. })
     ));
-    let same_x = [Point { x: 1.0, y: 0.0, sigma: 1.0 }; 3];
+    let same_x = [Point {
+        x: 1.0,
+        y: 0.0,
+        sigma: 1.0,
+    }; 3];
     assert!(fit_line(&same_x).is_err());
     assert!(fit_line_unweighted(&[1.0, 2.0], &[1.0]).is_err());
 }
@@ -193,7 +200,10 @@ fn batch_means_error_matches_the_exact_markov_variance() {
     assert!(within(e.value, pi, exact_se, 4.0), "{e} vs {pi}");
     // 100 batches: the batch-means error is itself uncertain by ~1/sqrt(2 * 99) = 7 %.
     let ratio = e.std_error / exact_se;
-    assert!((ratio - 1.0).abs() < 0.3, "batch-means se / exact = {ratio}");
+    assert!(
+        (ratio - 1.0).abs() < 0.3,
+        "batch-means se / exact = {ratio}"
+    );
 }
 
 #[test]
@@ -239,13 +249,26 @@ fn drift_zero_search_settings_are_validated() {
         find_drift_zero(&params, &bad, 1),
         Err(Error::AnalysisSetting { value, .. }) if value == 0.1
     ));
-    let bad = DriftZeroSearch { points_per_round: 1, ..ok };
-    assert!(matches!(find_drift_zero(&params, &bad, 1), Err(Error::Setting { .. })));
     let bad = DriftZeroSearch {
-        run: ChainRun { burn_in: 0, steps: 10, batch: 50 },
+        points_per_round: 1,
         ..ok
     };
-    assert!(matches!(find_drift_zero(&params, &bad, 1), Err(Error::Setting { .. })));
+    assert!(matches!(
+        find_drift_zero(&params, &bad, 1),
+        Err(Error::Setting { .. })
+    ));
+    let bad = DriftZeroSearch {
+        run: ChainRun {
+            burn_in: 0,
+            steps: 10,
+            batch: 50,
+        },
+        ..ok
+    };
+    assert!(matches!(
+        find_drift_zero(&params, &bad, 1),
+        Err(Error::Setting { .. })
+    ));
 }
 
 // ---------------------------------------------------------------- tails
@@ -274,10 +297,19 @@ fn tail_exponent_of_an_exact_random_walk() {
     for x in [1u64, 2, 5, 30] {
         let s = hist.count_at_least(x) as f64 / excursions as f64;
         let exact = random_walk_survival(x);
-        let se = (exact * (1.0 - exact) / excursions as f64).sqrt().max(1e-12);
+        let se = (exact * (1.0 - exact) / excursions as f64)
+            .sqrt()
+            .max(1e-12);
         assert!(within(s, exact, se, 4.0), "P(tau >= {x}) = {s} vs {exact}");
     }
-    let g = power_law_tail(&hist, TailRange { min: 30, max: Some(10_000) }).unwrap();
+    let g = power_law_tail(
+        &hist,
+        TailRange {
+            min: 30,
+            max: Some(10_000),
+        },
+    )
+    .unwrap();
     assert!(within(g.value, 0.5, g.std_error, 4.0), "gamma = {g}");
     assert!(g.std_error < 0.03);
 }
@@ -320,7 +352,10 @@ fn q_s_of_a_full_redraw_is_p_s() {
     let qs1 = q_s_fresh(&params, 1.0, n, 12).unwrap();
     let se = ps.std_error.hypot(qs1.std_error);
     assert!(ps.value > 0.05 && ps.value < 0.95, "p_s = {ps}");
-    assert!(within(qs1.value, ps.value, se, 4.0), "q_s(1) = {qs1}, p_s = {ps}");
+    assert!(
+        within(qs1.value, ps.value, se, 4.0),
+        "q_s(1) = {qs1}, p_s = {ps}"
+    );
     let qs0 = q_s_fresh(&params, 0.0, 200, 13).unwrap();
     assert_eq!(qs0.value, 0.0);
     assert!(matches!(

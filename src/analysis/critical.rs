@@ -181,10 +181,13 @@ pub fn drift_zero_fit(points: &[DriftPoint]) -> Result<CriticalEstimate> {
 /// # Model
 ///
 /// Round 1 measures `points_per_round` values of `alpha` evenly spread over
-/// `[lower, upper]`. After each round a weighted line through the points inside the
-/// current window gives the root `alpha*` and its error `sigma`; the next window is
-/// `alpha* +- max(3 sigma, min_half_width)` (or the neighbouring interval when all
-/// points lie on one side of 1/2), and the next round adds points there. The search
+/// `[lower, upper]` (or, when all lie on one side of 1/2, the neighbouring interval of
+/// the same width next). Since `pi_J` grows with `alpha`, the two neighbouring points
+/// that straddle 1/2 bracket the root; while that bracket is wider than
+/// `2 min_half_width` the next round spreads its points inside it (a bisection with
+/// several points). Once it is narrow, a weighted line through the points within
+/// `max(3 sigma, min_half_width)` of the root gives the root `alpha*` and its error
+/// `sigma`, and the next round adds points in `alpha* +- max(3 sigma, min_half_width)`. The search
 /// stops when `sigma <= tolerance` or after `rounds` rounds; the final estimate is the
 /// fit through the points in the final window (at least the four nearest the root).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -236,7 +239,7 @@ impl DriftZeroSearch {
                 allowed: ">= 1",
             });
         }
-        if !(self.tolerance >= 0.0) {
+        if self.tolerance.is_nan() || self.tolerance < 0.0 {
             return Err(Error::AnalysisSetting {
                 name: "tolerance",
                 value: self.tolerance,
@@ -304,47 +307,54 @@ pub fn find_drift_zero(params: &Params, search: &DriftZeroSearch, seed: u64) -> 
     let mut points: Vec<DriftPoint> = Vec::new();
     let mut best: Option<(f64, f64)> = None;
     let mut rounds = 0;
-    for _ in 0..search.rounds {
+    for round in 0..search.rounds {
         rounds += 1;
         let m = search.points_per_round;
-        let alphas: Vec<f64> = (0..m)
-            .map(|j| lo + (hi - lo) * j as f64 / (m - 1) as f64)
-            .collect();
+        // The first round includes the bracket's ends; later rounds put their points
+        // strictly inside the window (its ends are usually measured already).
+        let alphas: Vec<f64> = if round == 0 {
+            (0..m)
+                .map(|j| lo + (hi - lo) * j as f64 / (m - 1) as f64)
+                .collect()
+        } else {
+            (1..=m)
+                .map(|j| lo + (hi - lo) * j as f64 / (m + 1) as f64)
+                .collect()
+        };
         let first = points.len() as u64;
         let new = sweep::run_range(&alphas, first, seed, |_, &alpha, s| {
             let p = params.to_builder().with_alpha(alpha).build()?;
             stick_fraction(&p, &search.run, s)
         })?;
         points.extend(new);
-        let inside: Vec<DriftPoint> = points
-            .iter()
-            .copied()
-            .filter(|d| d.alpha >= lo - 1e-12 && d.alpha <= hi + 1e-12)
-            .collect();
-        let above = inside
-            .iter()
-            .filter(|d| d.stick_fraction.value > 0.5)
-            .count();
-        let width = hi - lo;
-        if above == inside.len() {
-            // Sticks too much everywhere: alpha_c is lower.
-            if lo <= 0.0 {
-                break;
+        points.sort_by(|a, b| a.alpha.total_cmp(&b.alpha));
+        // pi_J grows with alpha: the first neighbours straddling 1/2 bracket the root.
+        let Some(j) = points
+            .windows(2)
+            .position(|w| w[0].stick_fraction.value <= 0.5 && w[1].stick_fraction.value > 0.5)
+        else {
+            let width = hi - lo;
+            if points.iter().all(|d| d.stick_fraction.value > 0.5) && lo > 0.0 {
+                (lo, hi) = ((lo - width).max(0.0), lo);
+                continue;
             }
-            (lo, hi) = ((lo - width).max(0.0), lo);
-            continue;
-        }
-        if above == 0 {
-            if hi >= 1.0 {
-                break;
+            if points.iter().all(|d| d.stick_fraction.value <= 0.5) && hi < 1.0 {
+                (lo, hi) = (hi, (hi + width).min(1.0));
+                continue;
             }
-            (lo, hi) = (hi, (hi + width).min(1.0));
-            continue;
-        }
-        let est = match drift_zero_fit(&inside) {
-            Ok(e) => e,
-            Err(_) => break,
+            break;
         };
+        let (a0, a1) = (points[j].alpha, points[j + 1].alpha);
+        if a1 - a0 > 2.0 * search.min_half_width {
+            // Still coarse: refine the straddling interval (a bisection with m points).
+            (lo, hi) = (a0, a1);
+            best = Some((0.5 * (a0 + a1), 0.5 * (a1 - a0)));
+            continue;
+        }
+        // Fine enough for a straight line through the points around the root.
+        let guess = 0.5 * (a0 + a1);
+        let window = (best.map_or(0.0, |b| 3.0 * b.1)).max(search.min_half_width);
+        let est = final_fit(&points, guess, window / 3.0, search.min_half_width)?;
         let (root, err) = (est.alpha_c.value, est.alpha_c.std_error);
         best = Some((root, err));
         if err <= search.tolerance {

@@ -95,12 +95,12 @@ pub fn power_law_tail(hist: &Histogram, range: TailRange) -> Result<Estimate> {
         });
     };
     let ln_r = (a / (max as f64 + 0.5)).ln();
-    // Score of the truncated Pareto likelihood; decreasing in gamma.
-    let score = |g: f64| {
-        let rg = (g * ln_r).exp();
-        nf / g + nf * rg * ln_r / (1.0 - rg) - sum_log
-    };
-    let (mut lo, mut hi) = (1e-9, 1e3);
+    // Score of the truncated Pareto likelihood, decreasing in gamma; written with
+    // `expm1` so that it stays accurate near gamma = 0 (where the two terms cancel) and
+    // valid for gamma < 0 (data that do not decay over the range).
+    let score = |g: f64| nf / g + nf * ln_r / (-g * ln_r).exp_m1() - sum_log;
+    // An asymmetric bracket, so that no midpoint lands on the singular gamma = 0.
+    let (mut lo, mut hi) = (-49.9, 50.3);
     if score(hi) > 0.0 || score(lo) < 0.0 {
         return Err(Error::InsufficientData {
             estimator: "power-law tail",
@@ -118,8 +118,9 @@ pub fn power_law_tail(hist: &Histogram, range: TailRange) -> Result<Estimate> {
         }
     }
     let g = 0.5 * (lo + hi);
-    let rg = (g * ln_r).exp();
-    let info = nf / (g * g) - nf * rg * ln_r * ln_r / ((1.0 - rg) * (1.0 - rg));
+    // Fisher information n / g^2 - n ln(r)^2 / (4 sinh^2(g ln(r) / 2)).
+    let sh = (0.5 * g * ln_r).sinh();
+    let info = nf / (g * g) - nf * ln_r * ln_r / (4.0 * sh * sh);
     Ok(Estimate {
         value: g,
         std_error: (1.0 / info).sqrt(),
@@ -165,7 +166,7 @@ pub fn exponential_tail(hist: &Histogram, range: TailRange) -> Result<Estimate> 
         .map(|&(x, c)| c as f64 * (x - range.min as f64))
         .sum::<f64>()
         / nf;
-    if n < 10 || !(m > 0.0) {
+    if n < 10 || m.is_nan() || m <= 0.0 {
         return Err(Error::InsufficientData {
             estimator: "exponential tail",
             what: "samples in range above its minimum",

@@ -1,0 +1,20 @@
+//! Figure: the load field of one sliding and one jammed configuration (log colour scale), showing the arches.
+//!
+//! ```text
+//! cargo run --release --example arches [-- --quick | --full] [--out DIR] [--seed S]
+//! ```
+//!
+//! Writes CSV and SVG into the output folder (default `output/`).
+
+mod common;
+
+use common::{BoxResult, figures, parse_args};
+
+fn main() -> BoxResult<()> {
+    let ctx = parse_args("arches")?;
+    let lines = figures::arches(&ctx)?;
+    for line in lines {
+        println!("{line}");
+    }
+    Ok(())
+}
