@@ -9,6 +9,7 @@ use crate::params::Params;
 
 /// One of the two walls.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Side {
     /// The wall at `i = -L`.
     Left,
@@ -44,9 +45,31 @@ impl Side {
 /// default), and one wall number `a(side, n)`, uniform on (0, 1), per wall grain:
 /// `N = (2L + 1)(H + 1) + 2(H + 1)` numbers in all (MODEL.md sections 1 and 2).
 ///
-/// The numbers are indexed in a fixed order, which fixes the random stream: the `q` of
-/// row 0 from `i = -L` to `+L`, then row 1, ..., row `H`; then the wall numbers
-/// `a(left, 0), a(right, 0), a(left, 1), ...`.
+/// The numbers are indexed in a fixed order, which fixes the random stream: row by row
+/// from `n = 0` to `H`, and within row `n` the `q` from `i = -L` to `+L`, then
+/// `a(left, n)`, then `a(right, n)` (`W + 2` numbers per row).
+///
+/// # Lazy drawing
+///
+/// [`redraw_all_lazy`](Self::redraw_all_lazy) redraws every number *in distribution*
+/// without touching the generator: it marks every row as not drawn yet, and a row is
+/// drawn (its `W + 2` numbers, in the order above) only when propagation reaches it
+/// ([`draw_rows`](Self::draw_rows), called by
+/// [`Propagator::transmits_drawing`](crate::Propagator::transmits_drawing)). Rows not
+/// drawn yet always form a top block `n >= drawn_rows()`, since propagation reaches rows
+/// in order.
+///
+/// This is exact in distribution. The numbers of a row not drawn yet have been read by
+/// nobody, so drawing them later, from the same law and independently of everything
+/// else, gives them the same joint law with everything observed so far as drawing them
+/// at once. A fraction-p redraw ([`redraw_fraction`](Self::redraw_fraction)) then only
+/// needs to act on the rows already drawn: a fresh independent number that is replaced,
+/// with probability `p`, by another fresh independent number is still a fresh
+/// independent number. Only the random stream differs (the same seed gives other
+/// numbers than eager drawing), not the law of anything the process observes.
+///
+/// While rows are not drawn yet, [`q`](Self::q) and [`wall_number`](Self::wall_number)
+/// return `None` for them and the setters refuse them.
 ///
 /// # Example
 ///
@@ -70,14 +93,49 @@ impl Side {
 /// Every draw checks the q law's values: one outside `[0, 1]` gives
 /// [`Error::Coefficient`] and leaves the lattice holding the numbers drawn so far.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        try_from = "serde_repr::LatticeRepr<D>",
+        bound(
+            serialize = "D: serde::Serialize",
+            deserialize = "D: serde::Deserialize<'de> + Distribution<f64>"
+        )
+    )
+)]
 pub struct Lattice<D = UniformQ> {
     half_width: usize,
     height: usize,
     law: D,
-    /// `q(i, n)` at `n * W + (i + L)`.
+    /// Row stride of `q`: `W` rounded up to a multiple of [`LANES`].
+    stride: usize,
+    /// `q(i, n)` at `n * stride + (i + L)`; the padding `W..stride` of each row holds
+    /// 0.5 and is never drawn.
     q: Vec<f64>,
     /// `a(side, n)` at `[n][side]`.
     walls: Vec<[f64; 2]>,
+    /// Rows `0..drawn` hold drawn numbers; rows `drawn..=H` are to be drawn when
+    /// propagation reaches them (lazy drawing).
+    drawn: usize,
+}
+
+/// The propagator's vector width in `f64` lanes: rows are padded to a multiple of it so
+/// that the kernel runs without edge cases.
+pub(crate) const LANES: usize = 8;
+
+/// `W` rounded up to a multiple of [`LANES`].
+pub(crate) fn padded(width: usize) -> usize {
+    width.div_ceil(LANES) * LANES
+}
+
+/// Copies rows of width `w` into rows of stride `stride`, padding with 0.5.
+fn pad_rows(q: &[f64], w: usize, stride: usize) -> Vec<f64> {
+    let mut out = vec![0.5; q.len() / w * stride];
+    for (dst, src) in out.chunks_exact_mut(stride).zip(q.chunks_exact(w)) {
+        dst[..w].copy_from_slice(src);
+    }
+    out
 }
 
 impl Lattice<UniformQ> {
@@ -100,12 +158,15 @@ impl<D: Distribution<f64>> Lattice<D> {
     ///
     /// [`Error::Coefficient`] if `law` produces a value outside `[0, 1]`.
     pub fn new<R: Rng + ?Sized>(params: &Params, law: D, rng: &mut R) -> Result<Self> {
+        let stride = padded(params.width());
         let mut lattice = Self {
             half_width: params.half_width(),
             height: params.height(),
             law,
-            q: vec![0.5; params.grains()],
+            stride,
+            q: vec![0.5; stride * params.rows()],
             walls: vec![[0.5; 2]; params.rows()],
+            drawn: 0,
         };
         lattice.redraw_all(rng)?;
         Ok(lattice)
@@ -143,11 +204,14 @@ impl<D: Distribution<f64>> Lattice<D> {
                 return Err(Error::Alpha { value: v });
             }
         }
+        let stride = padded(params.width());
         Ok(Self {
             half_width: params.half_width(),
             height: params.height(),
             law,
-            q,
+            stride,
+            q: pad_rows(&q, params.width(), stride),
+            drawn: walls.len(),
             walls,
         })
     }
@@ -158,11 +222,38 @@ impl<D: Distribution<f64>> Lattice<D> {
     ///
     /// [`Error::Coefficient`] if the q law produces a value outside `[0, 1]`.
     pub fn redraw_all<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<()> {
-        for q in &mut self.q {
-            *q = coefficients::draw(&self.law, rng)?;
-        }
-        for a in self.walls.iter_mut().flatten() {
-            *a = open01(rng.next_u64());
+        self.drawn = 0;
+        self.draw_rows(self.rows(), rng)
+    }
+
+    /// Redraws all `N` numbers *in distribution*, lazily: marks every row as not drawn
+    /// yet, in `O(1)` and without using the generator. Each row is drawn when
+    /// propagation reaches it (see the type's `# Lazy drawing`).
+    pub fn redraw_all_lazy(&mut self) {
+        self.drawn = 0;
+    }
+
+    /// Draws the rows not drawn yet below row `rows` (rows `drawn_rows()..rows`), each
+    /// row's numbers in the stream order of the type's docs. Rows already drawn are
+    /// left alone; `rows` is capped at `H + 1`.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Coefficient`] if the q law produces a value outside `[0, 1]`; the rows
+    /// finished before it stay drawn.
+    pub fn draw_rows<R: Rng + ?Sized>(&mut self, rows: usize, rng: &mut R) -> Result<()> {
+        let rows = rows.min(self.walls.len());
+        let w = self.width();
+        while self.drawn < rows {
+            let n = self.drawn;
+            let start = n * self.stride;
+            for q in &mut self.q[start..start + w] {
+                *q = coefficients::draw(&self.law, rng)?;
+            }
+            let left = open01(rng.next_u64());
+            let right = open01(rng.next_u64());
+            self.walls[n] = [left, right];
+            self.drawn = n + 1;
         }
         Ok(())
     }
@@ -177,6 +268,10 @@ impl<D: Distribution<f64>> Lattice<D> {
     /// with `E = -ln U` exponential and `lambda = -ln(1 - p)`, which has exactly that
     /// law. For each redrawn index one gap and one new value are drawn, in index order.
     /// `p = 0` draws nothing; `p = 1` is [`redraw_all`](Self::redraw_all).
+    ///
+    /// Only the rows already drawn are visited (indices `0..drawn_rows() * (W + 2)`):
+    /// the rows not drawn yet are fresh in distribution and stay so (see the type's
+    /// `# Lazy drawing`). On a fully drawn lattice this is the plain rule above.
     ///
     /// # Errors
     ///
@@ -193,8 +288,9 @@ impl<D: Distribution<f64>> Lattice<D> {
             return self.redraw_all(rng);
         }
         let inv_lambda = -1.0 / (-p).ln_1p();
-        let grains = self.q.len();
-        let total = grains + 2 * self.walls.len();
+        let w = self.width();
+        let per_row = w + 2;
+        let total = self.drawn * per_row;
         let mut index = 0usize;
         loop {
             let gap = -open01(rng.next_u64()).ln() * inv_lambda;
@@ -204,33 +300,41 @@ impl<D: Distribution<f64>> Lattice<D> {
                 Some(i) if i < total => i,
                 _ => return Ok(()),
             };
-            if index < grains {
-                self.q[index] = coefficients::draw(&self.law, rng)?;
+            let (n, k) = (index / per_row, index % per_row);
+            if k < w {
+                self.q[n * self.stride + k] = coefficients::draw(&self.law, rng)?;
             } else {
-                let w = index - grains;
-                self.walls[w / 2][w % 2] = open01(rng.next_u64());
+                self.walls[n][k - w] = open01(rng.next_u64());
             }
             index += 1;
         }
     }
 
     /// The mirror image: `i -> -i`, `q -> 1 - q`, the two walls swapped (MODEL.md 7).
+    /// Rows not drawn yet stay not drawn (and will be drawn from the law `D`).
     #[must_use]
     pub fn mirrored(&self) -> Self
     where
         D: Clone,
     {
         let w = self.width();
-        let mut q = Vec::with_capacity(self.q.len());
-        for row in self.q.chunks_exact(w) {
-            q.extend(row.iter().rev().map(|&v| 1.0 - v));
+        let mut q = vec![0.5; self.q.len()];
+        for (dst, src) in q
+            .chunks_exact_mut(self.stride)
+            .zip(self.q.chunks_exact(self.stride))
+        {
+            for (d, &s) in dst[..w].iter_mut().zip(src[..w].iter().rev()) {
+                *d = 1.0 - s;
+            }
         }
         Self {
             half_width: self.half_width,
             height: self.height,
             law: self.law.clone(),
+            stride: self.stride,
             q,
             walls: self.walls.iter().map(|&[l, r]| [r, l]).collect(),
+            drawn: self.drawn,
         }
     }
 }
@@ -263,13 +367,27 @@ impl<D> Lattice<D> {
     /// The number of grains `(2L + 1)(H + 1)`.
     #[must_use]
     pub fn grains(&self) -> usize {
-        self.q.len()
+        self.width() * self.rows()
     }
 
     /// The number of random numbers `N = (2L + 1)(H + 1) + 2(H + 1)`.
     #[must_use]
     pub fn random_numbers(&self) -> usize {
-        self.q.len() + 2 * self.walls.len()
+        (self.width() + 2) * self.rows()
+    }
+
+    /// The number of rows drawn: rows `0..drawn_rows()` hold drawn numbers, the rows
+    /// above are drawn when propagation reaches them (see the type's `# Lazy drawing`).
+    /// `H + 1` unless [`redraw_all_lazy`](Self::redraw_all_lazy) was called.
+    #[must_use]
+    pub fn drawn_rows(&self) -> usize {
+        self.drawn
+    }
+
+    /// Whether every row is drawn.
+    #[must_use]
+    pub fn is_drawn(&self) -> bool {
+        self.drawn == self.walls.len()
     }
 
     /// The q law.
@@ -278,47 +396,51 @@ impl<D> Lattice<D> {
         &self.law
     }
 
-    /// `q(i, n)`, or `None` outside the lattice.
+    /// `q(i, n)`, or `None` outside the lattice or in a row not drawn yet.
     #[must_use]
     pub fn q(&self, i: isize, n: usize) -> Option<f64> {
         let j = self.column(i)?;
-        (n <= self.height).then(|| self.q[n * self.width() + j])
+        (n < self.drawn).then(|| self.q[n * self.stride + j])
     }
 
     /// The coefficients of row `n`, from `i = -L` to `+L`.
     ///
     /// # Panics
     ///
-    /// If `n > H`.
+    /// If `n > H` or row `n` is not drawn yet (`n >= drawn_rows()`).
     #[must_use]
     pub fn q_row(&self, n: usize) -> &[f64] {
-        let w = self.width();
-        &self.q[n * w..(n + 1) * w]
+        assert!(
+            n < self.drawn,
+            "row {n} is not drawn (drawn rows: {})",
+            self.drawn
+        );
+        let start = n * self.stride;
+        &self.q[start..start + self.width()]
     }
 
-    /// The wall number `a(side, n)`, or `None` if `n > H`.
+    /// The wall number `a(side, n)`, or `None` if `n > H` or row `n` is not drawn yet.
     #[must_use]
     pub fn wall_number(&self, side: Side, n: usize) -> Option<f64> {
-        self.walls.get(n).map(|pair| pair[side.index()])
+        (n < self.drawn).then(|| self.walls[n][side.index()])
     }
 
     /// Sets `q(i, n)`.
     ///
     /// # Errors
     ///
-    /// [`Error::Setting`] outside the lattice, [`Error::Coefficient`] for a value outside
-    /// `[0, 1]`.
+    /// [`Error::Setting`] outside the lattice or in a row not drawn yet,
+    /// [`Error::Coefficient`] for a value outside `[0, 1]`.
     pub fn set_q(&mut self, i: isize, n: usize, q: f64) -> Result<()> {
         let j = self
             .column(i)
-            .filter(|_| n <= self.height)
+            .filter(|_| n < self.drawn)
             .ok_or(Error::Setting {
                 name: "grain (i, n)",
                 value: n as u64,
-                allowed: "-L <= i <= L and 0 <= n <= H",
+                allowed: "-L <= i <= L and 0 <= n <= H, in a drawn row",
             })?;
-        let w = self.width();
-        self.q[n * w + j] = coefficients::check(q)?;
+        self.q[n * self.stride + j] = coefficients::check(q)?;
         Ok(())
     }
 
@@ -326,17 +448,25 @@ impl<D> Lattice<D> {
     ///
     /// # Errors
     ///
-    /// [`Error::Height`] if `n > H`, [`Error::Alpha`] for a value outside `[0, 1]`.
+    /// [`Error::Height`] if `n > H`, [`Error::Setting`] in a row not drawn yet,
+    /// [`Error::Alpha`] for a value outside `[0, 1]`.
     pub fn set_wall_number(&mut self, side: Side, n: usize, a: f64) -> Result<()> {
         if !(0.0..=1.0).contains(&a) {
             return Err(Error::Alpha { value: a });
         }
         let max = self.height;
-        let pair = self
-            .walls
-            .get_mut(n)
-            .ok_or(Error::Height { value: n, max })?;
-        pair[side.index()] = a;
+        if n >= self.drawn {
+            return Err(if n > max {
+                Error::Height { value: n, max }
+            } else {
+                Error::Setting {
+                    name: "row of the wall number",
+                    value: n as u64,
+                    allowed: "a drawn row (n < drawn_rows())",
+                }
+            });
+        }
+        self.walls[n][side.index()] = a;
         Ok(())
     }
 
@@ -346,14 +476,78 @@ impl<D> Lattice<D> {
         usize::try_from(j).ok().filter(|&j| j < self.width())
     }
 
-    /// All coefficients, row by row.
-    pub(crate) fn q_all(&self) -> &[f64] {
-        &self.q
+    /// Row `n` of `q` with its padding (`stride` values), and the row's wall numbers,
+    /// or `None` if the row is not drawn.
+    #[inline]
+    pub(crate) fn padded_row(&self, n: usize) -> Option<(&[f64], [f64; 2])> {
+        (n < self.drawn).then(|| {
+            let start = n * self.stride;
+            (&self.q[start..start + self.stride], self.walls[n])
+        })
+    }
+}
+
+/// Validated deserialization: a saved lattice is checked like
+/// [`Lattice::from_parts`] (geometry within the size cap, padding consistent, every `q`
+/// and wall number in `[0, 1]`, at most `H + 1` rows drawn). The lazy-drawing state is
+/// kept, so a resumed process draws the same rows from the same generator state.
+#[cfg(feature = "serde")]
+mod serde_repr {
+    use super::{Distribution, Error, Lattice, Params, Result, padded};
+
+    #[derive(serde::Deserialize)]
+    pub(super) struct LatticeRepr<D> {
+        half_width: usize,
+        height: usize,
+        law: D,
+        stride: usize,
+        q: Vec<f64>,
+        walls: Vec<[f64; 2]>,
+        drawn: usize,
     }
 
-    /// The wall numbers `[left, right]` of row `n`.
-    pub(crate) fn wall_pair(&self, n: usize) -> [f64; 2] {
-        self.walls[n]
+    impl<D: Distribution<f64>> TryFrom<LatticeRepr<D>> for Lattice<D> {
+        type Error = Error;
+        fn try_from(r: LatticeRepr<D>) -> Result<Self> {
+            let params = Params::builder()
+                .with_half_width(r.half_width)
+                .with_height(r.height)
+                .build()?;
+            let layout = |name, value: usize| Error::Setting {
+                name,
+                value: value as u64,
+                allowed: "the layout of the lattice's geometry",
+            };
+            if r.stride != padded(params.width()) {
+                return Err(layout("row stride", r.stride));
+            }
+            if r.q.len() != r.stride * params.rows() {
+                return Err(layout("number of q coefficients", r.q.len()));
+            }
+            if r.walls.len() != params.rows() {
+                return Err(layout("number of wall-number pairs", r.walls.len()));
+            }
+            if r.drawn > params.rows() {
+                return Err(layout("number of drawn rows", r.drawn));
+            }
+            for &v in &r.q {
+                crate::coefficients::check(v)?;
+            }
+            for &v in r.walls.iter().flatten() {
+                if !(0.0..=1.0).contains(&v) {
+                    return Err(Error::Alpha { value: v });
+                }
+            }
+            Ok(Lattice {
+                half_width: r.half_width,
+                height: r.height,
+                law: r.law,
+                stride: r.stride,
+                q: r.q,
+                walls: r.walls,
+                drawn: r.drawn,
+            })
+        }
     }
 }
 
@@ -379,7 +573,9 @@ mod tests {
         l.redraw_fraction(0.0, &mut rng).unwrap();
         assert_eq!(l, before);
         l.redraw_fraction(1.0, &mut rng).unwrap();
-        assert!(l.q.iter().zip(&before.q).all(|(a, b)| a != b));
+        for n in 0..l.rows() {
+            assert!(l.q_row(n).iter().zip(before.q_row(n)).all(|(a, b)| a != b));
+        }
         assert!(l.redraw_fraction(1.5, &mut rng).is_err());
         assert!(l.redraw_fraction(f64::NAN, &mut rng).is_err());
     }

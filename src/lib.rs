@@ -52,7 +52,9 @@
 //! Randomness always comes in explicitly: a `u64` seed for the default generator
 //! [`DefaultRng`] (Xoshiro256++, a stable stream), or any [`rand::Rng`].
 
-#![forbid(unsafe_code)]
+// `deny`, not `forbid`: the one audited exception is the run-time CPU dispatch of the
+// propagation kernel (`propagator::kernel`, one `unsafe` call after feature detection).
+#![deny(unsafe_code)]
 #![deny(missing_docs)]
 #![deny(missing_debug_implementations)]
 

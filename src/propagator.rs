@@ -1,15 +1,22 @@
 //! The propagator: pushes the piston's force up one configuration.
 
+use rand::Rng;
+use rand_distr::Distribution;
+
 use crate::error::{Error, Result};
-use crate::lattice::{Lattice, Side};
+use crate::lattice::{Lattice, Side, padded};
 use crate::params::Params;
 use crate::wall::{AnchoringWall, Boundary, WallGrain, WallRule, checked_fraction};
 
 /// A row whose total (in internal units) falls below `2^-RESCALE_BITS` is multiplied by
-/// `2^RESCALE_BITS`, exactly, and the row's exponent is lowered to match.
-const RESCALE_BITS: i32 = 600;
-const RESCALE_BELOW: f64 = 2.4840225670340949e-181; // 2^-600
-const RESCALE_BY: f64 = 4.149515568880993e180; // 2^600
+/// `2^RESCALE_BITS`, exactly, and the row's exponent is lowered to match. Row totals
+/// thus stay within `[2^-256, W]`, and a grain's load underflows only if it is below
+/// `2^-818` times its row's total.
+const RESCALE_BITS: i32 = 256;
+/// `2^-RESCALE_BITS`, built from its bit pattern so that it is exact.
+const RESCALE_BELOW: f64 = f64::from_bits(((1023 - RESCALE_BITS) as u64) << 52);
+/// `2^RESCALE_BITS`, exact.
+const RESCALE_BY: f64 = f64::from_bits(((1023 + RESCALE_BITS) as u64) << 52);
 
 /// `x * 2^e`, without intermediate overflow or premature underflow.
 fn scale_by_pow2(mut x: f64, mut e: i64) -> f64 {
@@ -144,6 +151,20 @@ impl LoadField {
         Some(scale_by_pow2(self.unit * self.mantissa[k], self.row_exp[n]))
     }
 
+    /// `log2 w(i, n)`, exact in range where [`load`](Self::load) would underflow
+    /// (`-inf` for an unloaded grain; `None` outside the lattice). For log-scale
+    /// pictures of the field and for checks on deep lattices.
+    #[must_use]
+    pub fn log2_load(&self, i: isize, n: usize) -> Option<f64> {
+        let k = self.index(i, n)?;
+        let m = self.unit * self.mantissa[k];
+        Some(if m > 0.0 {
+            m.log2() + self.row_exp[n] as f64
+        } else {
+            f64::NEG_INFINITY
+        })
+    }
+
     /// Whether grain `(i, n)` carries a positive load (exact; `false` outside).
     #[must_use]
     pub fn is_loaded(&self, i: isize, n: usize) -> bool {
@@ -196,15 +217,27 @@ impl LoadField {
 ///
 /// # Implementation
 ///
-/// One pass per row over two padded row buffers, the arching rule as branch-free
-/// selects; the inequalities are evaluated as `w_minus - w_plus >= R_c w`, which is the
-/// rule multiplied through by `w > 0`. The propagation is done at unit injection and
-/// scaled by `F / W` at the end, so `F_fs` is exactly linear in `F` up to one rounding.
-/// A row whose total drops below `2^-600` is rescaled by `2^600` (exact) and its
-/// exponent kept, so deep lattices neither underflow nor lose the support of the load.
-/// Propagation stops at the first row that carries no load. Scratch buffers live in
-/// the propagator and are reused: no allocation per call once the lattice shape is
-/// known.
+/// One pass per row over two row buffers padded to a multiple of 8 grains (the padding
+/// carries no load, so the kernel has no edge cases); the arching rule is branch-free
+/// selects, evaluated as `w_minus - w_plus >= R_c w`, which is the rule multiplied
+/// through by `w > 0`. The kernel runs over every grain of the row, wall grains
+/// included, and the wall rule then overwrites what the two wall grains send.
+///
+/// The kernel is plain, safe Rust that LLVM vectorises for the baseline target; on
+/// x86-64 a copy compiled for AVX2 is chosen at run time when the CPU has it. Both
+/// copies do the same IEEE operations in the same order (no fast-math, no FMA
+/// contraction: Rust never fuses `a * b + c` on its own; the row sums use eight
+/// fixed accumulators, combined in a fixed order), so results are bit-identical
+/// whichever copy runs; a test checks this.
+///
+/// The propagation is done at unit injection and scaled by `F / W` at the end, so
+/// `F_fs` is exactly linear in `F` up to one rounding. A row whose total drops below
+/// `2^-600` is rescaled by `2^600` (exact) and its exponent kept, so deep lattices
+/// neither underflow nor lose the support of the load. Propagation stops at the first
+/// row that carries no load, and that row's numbers are not read, which is what makes
+/// lazy drawing ([`transmits_drawing`](Self::transmits_drawing)) possible. Scratch
+/// buffers live in the propagator and are reused: no allocation per call once the
+/// lattice shape is known.
 ///
 /// # Example
 ///
@@ -219,13 +252,21 @@ impl LoadField {
 /// let balance = propagator.propagate(&lattice, 61.0)?;
 /// assert!(balance.conservation_error() < 1e-12);
 /// assert_eq!(balance.transmits(), propagator.transmits(&lattice)?);
+///
+/// // Lazy drawing: redraw everything in distribution, draw rows only as reached.
+/// let mut lattice = lattice;
+/// lattice.redraw_all_lazy();
+/// let slips = propagator.transmits_drawing(&mut lattice, &mut rng)?;
+/// assert!(slips || lattice.drawn_rows() <= lattice.rows());
 /// # Ok::<(), arching::Error>(())
 /// ```
 ///
 /// # Errors
 ///
 /// [`Error::Force`] for a negative, infinite or NaN force; [`Error::WallFraction`] if
-/// the wall rule returns a fraction outside `[0, 1]`.
+/// the wall rule returns a fraction outside `[0, 1]`; [`Error::Setting`] if the load
+/// reaches a row of the lattice that is not drawn yet (only after
+/// [`Lattice::redraw_all_lazy`]; the `_drawing` methods draw such rows instead).
 #[derive(Debug, Clone)]
 pub struct Propagator<W = AnchoringWall> {
     wall: W,
@@ -235,29 +276,43 @@ pub struct Propagator<W = AnchoringWall> {
     scratch: Scratch,
 }
 
-/// Double-buffered row outputs. For row `n`, `lo[j]` is what grain `j` sends
-/// upper-left and `ro[j + 1]` what it sends upper-right, so row `n + 1` reads its
-/// inputs as `w_plus = lo[1..=W]` and `w_minus = ro[0..W]`. The slots `lo[0]` and
-/// `ro[W]` receive what the left and right wall grains give to their walls; `lo[W]`
-/// and `ro[0]` stay 0 (or hold the wrapped loads with periodic sides).
+/// Double-buffered row inputs, `stride` slots each: `plus[j]` is what grain `j`
+/// receives from its lower-right neighbour, `minus[j]` from its lower-left one; the
+/// kernel writes the next row's `next_plus`, `next_minus` directly. The padding
+/// `W..stride` carries no load; what the wall grains give their walls is counted
+/// apart.
 #[derive(Debug, Clone, Default)]
 struct Scratch {
-    lo: Vec<f64>,
-    ro: Vec<f64>,
-    lo_next: Vec<f64>,
-    ro_next: Vec<f64>,
+    width: usize,
+    periodic: bool,
+    plus: Vec<f64>,
+    minus: Vec<f64>,
+    next_plus: Vec<f64>,
+    next_minus: Vec<f64>,
+    /// 1 at bulk grains, 0 at wall grains and in the padding: the kernel's row sum
+    /// counts bulk grains only, which decides exactly whether the next row has load.
+    bulk: Vec<f64>,
 }
 
 impl Scratch {
-    fn reset(&mut self, width: usize) {
+    fn reset(&mut self, width: usize, periodic: bool) {
+        let stride = padded(width);
+        if self.width != width || self.periodic != periodic || self.bulk.len() != stride {
+            self.width = width;
+            self.periodic = periodic;
+            self.bulk.clear();
+            self.bulk.resize(stride, 0.0);
+            let bulk = if periodic { 0..width } else { 1..width - 1 };
+            self.bulk[bulk].fill(1.0);
+        }
         for b in [
-            &mut self.lo,
-            &mut self.ro,
-            &mut self.lo_next,
-            &mut self.ro_next,
+            &mut self.plus,
+            &mut self.minus,
+            &mut self.next_plus,
+            &mut self.next_minus,
         ] {
             b.clear();
-            b.resize(width + 1, 0.0);
+            b.resize(stride, 0.0);
         }
     }
 }
@@ -274,6 +329,49 @@ struct Recorder<'a> {
     mantissa: &'a mut [f64],
     wall: &'a mut [[f64; 2]],
     row_exp: &'a mut [i64],
+}
+
+/// Where a pass gets each row's numbers: a drawn lattice, or a lattice whose rows are
+/// drawn as the pass reaches them.
+trait RowSource {
+    /// Row `n` of `q` with its padding, and the row's wall numbers.
+    fn row(&mut self, n: usize) -> Result<(&[f64], [f64; 2])>;
+}
+
+/// Rows of a lattice as they are; a row not drawn yet is an error.
+struct AsDrawn<'a, D>(&'a Lattice<D>);
+
+impl<D> RowSource for AsDrawn<'_, D> {
+    #[inline]
+    fn row(&mut self, n: usize) -> Result<(&[f64], [f64; 2])> {
+        let drawn = self.0.drawn_rows();
+        self.0.padded_row(n).ok_or(Error::Setting {
+            name: "drawn rows of the lattice",
+            value: drawn as u64,
+            allowed: "every row the load reaches drawn (use a `_drawing` method or \
+                      `Lattice::draw_rows` after `redraw_all_lazy`)",
+        })
+    }
+}
+
+/// Rows of a lattice, drawn from `rng` when first reached (lazy drawing).
+struct Drawing<'a, D, R: ?Sized> {
+    lattice: &'a mut Lattice<D>,
+    rng: &'a mut R,
+}
+
+impl<D: Distribution<f64>, R: Rng + ?Sized> RowSource for Drawing<'_, D, R> {
+    #[inline]
+    fn row(&mut self, n: usize) -> Result<(&[f64], [f64; 2])> {
+        if n >= self.lattice.drawn_rows() {
+            self.lattice.draw_rows(n + 1, self.rng)?;
+        }
+        // Drawn just above; `padded_row` only fails for n > H, which a pass never asks.
+        self.lattice.padded_row(n).ok_or(Error::Height {
+            value: n,
+            max: self.lattice.height(),
+        })
+    }
 }
 
 impl Propagator<AnchoringWall> {
@@ -321,11 +419,37 @@ impl<W: WallRule> Propagator<W> {
     /// # Errors
     ///
     /// [`Error::Force`] if `force` is negative, infinite or NaN; [`Error::WallFraction`]
-    /// for a misbehaving wall rule.
+    /// for a misbehaving wall rule; [`Error::Setting`] if the load reaches a row not
+    /// drawn yet.
     pub fn propagate<D>(&mut self, lattice: &Lattice<D>, force: f64) -> Result<ForceBalance> {
         check_force(force)?;
-        let pass = self.pass(lattice, None)?;
-        Ok(self.balance(lattice, force, &pass))
+        let width = lattice.width();
+        let pass = self.pass(width, lattice.rows(), AsDrawn(lattice), None)?;
+        Ok(balance(width, force, &pass))
+    }
+
+    /// As [`propagate`](Self::propagate), drawing from `rng` each row not drawn yet
+    /// that the load reaches (lazy drawing; see [`Lattice`]'s `# Lazy drawing`).
+    ///
+    /// # Errors
+    ///
+    /// As [`propagate`](Self::propagate), and [`Error::Coefficient`] if the q law
+    /// produces a value outside `[0, 1]`.
+    pub fn propagate_drawing<D, R>(
+        &mut self,
+        lattice: &mut Lattice<D>,
+        force: f64,
+        rng: &mut R,
+    ) -> Result<ForceBalance>
+    where
+        D: Distribution<f64>,
+        R: Rng + ?Sized,
+    {
+        check_force(force)?;
+        let width = lattice.width();
+        let n_rows = lattice.rows();
+        let pass = self.pass(width, n_rows, Drawing { lattice, rng }, None)?;
+        Ok(balance(width, force, &pass))
     }
 
     /// Whether `lattice` transmits any load to the free surface under a positive force
@@ -334,9 +458,35 @@ impl<W: WallRule> Propagator<W> {
     ///
     /// # Errors
     ///
-    /// [`Error::WallFraction`] for a misbehaving wall rule.
+    /// [`Error::WallFraction`] for a misbehaving wall rule; [`Error::Setting`] if the
+    /// load reaches a row not drawn yet.
     pub fn transmits<D>(&mut self, lattice: &Lattice<D>) -> Result<bool> {
-        Ok(self.pass(lattice, None)?.free_mantissa > 0.0)
+        let width = lattice.width();
+        Ok(self
+            .pass(width, lattice.rows(), AsDrawn(lattice), None)?
+            .free_mantissa
+            > 0.0)
+    }
+
+    /// As [`transmits`](Self::transmits), drawing from `rng` each row not drawn yet
+    /// that the load reaches, and no other: the rows above the first row without load
+    /// stay not drawn (lazy drawing; see [`Lattice`]'s `# Lazy drawing`).
+    ///
+    /// # Errors
+    ///
+    /// As [`transmits`](Self::transmits), and [`Error::Coefficient`] if the q law
+    /// produces a value outside `[0, 1]`.
+    pub fn transmits_drawing<D, R>(&mut self, lattice: &mut Lattice<D>, rng: &mut R) -> Result<bool>
+    where
+        D: Distribution<f64>,
+        R: Rng + ?Sized,
+    {
+        let width = lattice.width();
+        let n_rows = lattice.rows();
+        Ok(self
+            .pass(width, n_rows, Drawing { lattice, rng }, None)?
+            .free_mantissa
+            > 0.0)
     }
 
     /// The full load field of `lattice` under `force`: every `w(i, n)` and the wall load
@@ -347,22 +497,25 @@ impl<W: WallRule> Propagator<W> {
     /// As [`propagate`](Self::propagate).
     pub fn field<D>(&mut self, lattice: &Lattice<D>, force: f64) -> Result<LoadField> {
         check_force(force)?;
+        let width = lattice.width();
         let mut mantissa = vec![0.0; lattice.grains()];
         let mut wall = vec![[0.0; 2]; lattice.rows()];
         let mut row_exp = vec![0; lattice.rows()];
         let pass = self.pass(
-            lattice,
+            width,
+            lattice.rows(),
+            AsDrawn(lattice),
             Some(Recorder {
                 mantissa: &mut mantissa,
                 wall: &mut wall,
                 row_exp: &mut row_exp,
             }),
         )?;
-        let balance = self.balance(lattice, force, &pass);
+        let balance = balance(width, force, &pass);
         Ok(LoadField {
             half_width: lattice.half_width(),
             height: lattice.height(),
-            unit: force / lattice.width() as f64,
+            unit: force / width as f64,
             mantissa,
             wall,
             row_exp,
@@ -370,20 +523,14 @@ impl<W: WallRule> Propagator<W> {
         })
     }
 
-    fn balance<D>(&self, lattice: &Lattice<D>, force: f64, pass: &Pass) -> ForceBalance {
-        let unit = force / lattice.width() as f64;
-        ForceBalance {
-            applied: force,
-            unit,
-            walls: unit * pass.walls,
-            free_mantissa: pass.free_mantissa,
-            free_exp: pass.free_exp,
-        }
-    }
-
-    /// One pass at unit injection per bottom grain.
-    fn pass<D>(&mut self, lattice: &Lattice<D>, mut rec: Option<Recorder<'_>>) -> Result<Pass> {
-        let width = lattice.width();
+    /// One pass at unit injection per bottom grain, over the `n_rows` rows of `rows`.
+    fn pass<S: RowSource>(
+        &mut self,
+        width: usize,
+        n_rows: usize,
+        mut rows: S,
+        mut rec: Option<Recorder<'_>>,
+    ) -> Result<Pass> {
         let periodic = self.wall.boundary() == Boundary::Periodic;
         let rc = self.threshold;
         let walls = WallSplitter {
@@ -391,57 +538,84 @@ impl<W: WallRule> Propagator<W> {
             alpha: self.alpha,
         };
         let s = &mut self.scratch;
-        s.reset(width);
-        let q_all = lattice.q_all();
+        s.reset(width, periodic);
+        let stride = s.bulk.len();
+        let kernel = kernel::select();
 
         // Row 0: every grain carries 1 and splits with its q (nothing below it).
-        let q0 = &q_all[..width];
-        for (j, &q) in q0.iter().enumerate() {
-            s.lo_next[j] = q;
-            s.ro_next[j + 1] = 1.0 - q;
+        let (q0, a0) = rows.row(0)?;
+        for (j, &q) in q0[..width].iter().enumerate() {
+            if j > 0 {
+                s.next_plus[j - 1] = q;
+            }
+            s.next_minus[j + 1] = 1.0 - q;
         }
-        let mut walls_total = 0.0;
-        let mut exp: i64 = 0; // true load = stored * 2^exp
+        if periodic {
+            s.next_plus[width - 1] = q0[0];
+            s.next_minus[0] = s.next_minus[width];
+            s.next_minus[width] = 0.0;
+        }
         if let Some(r) = rec.as_mut() {
             r.mantissa[..width].fill(1.0);
         }
-        let take = if periodic {
-            [0.0, 0.0]
-        } else {
-            walls.split(lattice, 0, 1.0, 1.0, &mut s.lo_next, &mut s.ro_next)?
-        };
-        if let Some(r) = rec.as_mut() {
-            r.wall[0] = take;
-        }
-        walls_total += take[0] + take[1];
-
-        for n in 1..lattice.rows() {
-            core::mem::swap(&mut s.lo, &mut s.lo_next);
-            core::mem::swap(&mut s.ro, &mut s.ro_next);
-            if periodic {
-                s.lo[width] = s.lo[0];
-                s.ro[0] = s.ro[width];
-            } else {
-                s.lo[width] = 0.0;
-                s.ro[0] = 0.0;
+        let bulk_grains = if periodic { width } else { width - 2 };
+        // The load entering the next row (exactly 0 when there is none).
+        let mut next_total = bulk_grains as f64;
+        let mut walls_total = 0.0;
+        if !periodic {
+            let (take, inward) = walls.split(
+                width,
+                0,
+                q0,
+                a0,
+                [1.0, 1.0],
+                &mut s.next_plus,
+                &mut s.next_minus,
+            )?;
+            if let Some(r) = rec.as_mut() {
+                r.wall[0] = take;
             }
-            // Inputs of row n: w_plus = lo[1..=W], w_minus = ro[0..W].
-            let q = &q_all[n * width..(n + 1) * width];
-            let plus = &s.lo[1..=width];
-            let minus = &s.ro[..width];
-            let (lo_out, ro_out) = (&mut s.lo_next[..width], &mut s.ro_next[1..=width]);
-            let bulk = if periodic { 0..width } else { 1..width - 1 };
-            let total = arching_row(
-                &plus[bulk.clone()],
-                &minus[bulk.clone()],
-                &q[bulk.clone()],
-                &mut lo_out[bulk.clone()],
-                &mut ro_out[bulk],
+            walls_total += take[0] + take[1];
+            next_total += inward[0] + inward[1];
+        }
+        let mut exp: i64 = 0; // true load = stored * 2^exp
+
+        for n in 1..n_rows {
+            if next_total == 0.0 {
+                // No load beyond this row: the rest is never read (nor drawn).
+                return Ok(Pass {
+                    walls: walls_total,
+                    free_mantissa: 0.0,
+                    free_exp: 0,
+                });
+            }
+            if next_total < RESCALE_BELOW {
+                for v in s.next_plus.iter_mut().chain(s.next_minus.iter_mut()) {
+                    *v *= RESCALE_BY;
+                }
+                exp -= i64::from(RESCALE_BITS);
+            }
+            core::mem::swap(&mut s.plus, &mut s.next_plus);
+            core::mem::swap(&mut s.minus, &mut s.next_minus);
+            let (q, a) = rows.row(n)?;
+            let (bulk_total, left0) = kernel(
+                &s.plus,
+                &s.minus,
+                &q[..stride],
+                &s.bulk,
+                &mut s.next_plus,
+                &mut s.next_minus,
                 rc,
             );
-            let (wl, wr) = (plus[0] + minus[0], plus[width - 1] + minus[width - 1]);
-            let total = if periodic { total } else { total + wl + wr };
+            if periodic {
+                // Column -L and column +L are neighbours.
+                s.next_plus[width - 1] = left0;
+                s.next_minus[0] = s.next_minus[width];
+                s.next_minus[width] = 0.0;
+            }
             if let Some(r) = rec.as_mut() {
+                let plus = &s.plus[..width];
+                let minus = &s.minus[..width];
                 for (m, (&p, &mi)) in r.mantissa[n * width..(n + 1) * width]
                     .iter_mut()
                     .zip(plus.iter().zip(minus))
@@ -450,41 +624,44 @@ impl<W: WallRule> Propagator<W> {
                 }
                 r.row_exp[n] = exp;
             }
-            let take = if periodic {
-                [0.0, 0.0]
-            } else {
-                walls.split(lattice, n, wl, wr, &mut s.lo_next, &mut s.ro_next)?
-            };
-            if let Some(r) = rec.as_mut() {
-                r.wall[n] = take;
-            }
-            walls_total += scale_by_pow2(take[0] + take[1], exp);
-            if total == 0.0 {
-                // No load beyond this row.
-                return Ok(Pass {
-                    walls: walls_total,
-                    free_mantissa: 0.0,
-                    free_exp: 0,
-                });
-            }
-            if total < RESCALE_BELOW {
-                for v in s.lo_next.iter_mut().chain(s.ro_next.iter_mut()) {
-                    *v *= RESCALE_BY;
+            next_total = bulk_total;
+            if !periodic {
+                let wl = s.plus[0] + s.minus[0];
+                let wr = s.plus[width - 1] + s.minus[width - 1];
+                let (take, inward) = walls.split(
+                    width,
+                    n,
+                    q,
+                    a,
+                    [wl, wr],
+                    &mut s.next_plus,
+                    &mut s.next_minus,
+                )?;
+                if let Some(r) = rec.as_mut() {
+                    r.wall[n] = take;
                 }
-                exp -= i64::from(RESCALE_BITS);
+                let t = take[0] + take[1];
+                walls_total += if exp == 0 { t } else { scale_by_pow2(t, exp) };
+                next_total += inward[0] + inward[1];
             }
         }
         // What the top row sends upward, apart from what its wall grains give the walls.
-        let free: f64 = if periodic {
-            s.lo_next[..width].iter().sum::<f64>() + s.ro_next[1..=width].iter().sum::<f64>()
-        } else {
-            s.lo_next[1..width].iter().sum::<f64>() + s.ro_next[1..width].iter().sum::<f64>()
-        };
         Ok(Pass {
             walls: walls_total,
-            free_mantissa: free,
-            free_exp: exp,
+            free_mantissa: next_total,
+            free_exp: if next_total == 0.0 { 0 } else { exp },
         })
+    }
+}
+
+fn balance(width: usize, force: f64, pass: &Pass) -> ForceBalance {
+    let unit = force / width as f64;
+    ForceBalance {
+        applied: force,
+        unit,
+        walls: unit * pass.walls,
+        free_mantissa: pass.free_mantissa,
+        free_exp: pass.free_exp,
     }
 }
 
@@ -495,27 +672,29 @@ struct WallSplitter<'a, W> {
 }
 
 impl<W: WallRule> WallSplitter<'_, W> {
-    /// Splits the loads `wl` and `wr` of the two wall grains of row `n`: the walls'
-    /// parts go to `lo[0]` and `ro[W]`, the rest to the interior neighbours. Returns the
-    /// two walls' parts.
-    fn split<D>(
+    /// Splits the loads `[wl, wr]` of the two wall grains of row `n` (coefficients `q`,
+    /// wall numbers `a`): the rest goes to the interior neighbours of the next row
+    /// (`next_minus[1]`, `next_plus[W - 2]`), and `next_minus[W]`, where the kernel put
+    /// what the right wall grain aims outside, is cleared. Returns the two walls' parts
+    /// and the two inward parts.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn split(
         &self,
-        lattice: &Lattice<D>,
+        width: usize,
         n: usize,
-        wl: f64,
-        wr: f64,
-        lo: &mut [f64],
-        ro: &mut [f64],
-    ) -> Result<[f64; 2]> {
-        let width = lattice.width();
-        let [al, ar] = lattice.wall_pair(n);
-        let q = lattice.q_row(n);
+        q: &[f64],
+        a: [f64; 2],
+        [wl, wr]: [f64; 2],
+        next_plus: &mut [f64],
+        next_minus: &mut [f64],
+    ) -> Result<([f64; 2], [f64; 2])> {
         let fl = checked_fraction(
             self.rule,
             &WallGrain {
                 side: Side::Left,
                 row: n,
-                a: al,
+                a: a[0],
                 q: q[0],
                 alpha: self.alpha,
             },
@@ -525,57 +704,305 @@ impl<W: WallRule> WallSplitter<'_, W> {
             &WallGrain {
                 side: Side::Right,
                 row: n,
-                a: ar,
+                a: a[1],
                 q: q[width - 1],
                 alpha: self.alpha,
             },
         )?;
         let tl = wl * fl;
-        lo[0] = tl;
-        ro[1] = wl - tl;
+        let il = wl - tl;
+        next_minus[1] = il;
         let tr = wr * fr;
-        ro[width] = tr;
-        lo[width - 1] = wr - tr;
-        Ok([tl, tr])
+        let ir = wr - tr;
+        next_plus[width - 2] = ir;
+        next_minus[width] = 0.0;
+        Ok(([tl, tr], [il, ir]))
     }
 }
 
+/// The largest applied force: `1e300` leaves room for rounding in the totals, which
+/// could otherwise overflow to infinity just below `f64::MAX`.
+pub const MAX_FORCE: f64 = 1e300;
+
 fn check_force(force: f64) -> Result<()> {
-    if force.is_finite() && force >= 0.0 {
+    if (0.0..=MAX_FORCE).contains(&force) {
         Ok(())
     } else {
         Err(Error::Force { value: force })
     }
 }
 
-/// The arching rule over a run of bulk grains: returns the total load of the run.
-#[inline]
-fn arching_row(
-    plus: &[f64],
-    minus: &[f64],
-    q: &[f64],
-    lo: &mut [f64],
-    ro: &mut [f64],
-    rc: f64,
-) -> f64 {
-    let mut total = 0.0;
-    for ((((&p, &m), &q), l), r) in plus.iter().zip(minus).zip(q).zip(lo).zip(ro) {
+/// The row kernel and its run-time dispatch: the crate's only `unsafe`, audited here.
+///
+/// The kernel's body is one `#[inline(always)]` function of plain, safe Rust, compiled
+/// twice: for the baseline target, and (on x86-64) with AVX2 enabled. The one `unsafe`
+/// block calls the AVX2 copy, and only after `is_x86_feature_detected!("avx2")` has
+/// confirmed at run time that the CPU has AVX2, which is the whole safety condition of
+/// calling a `#[target_feature(enable = "avx2")]` function. FMA is not enabled, and LLVM
+/// does not fuse multiplies and adds without fast-math flags, which Rust never sets; the
+/// two copies therefore do the same IEEE operations in the same order and give
+/// bit-identical results (tested below).
+#[allow(unsafe_code)]
+pub(crate) mod kernel {
+    use crate::lattice::LANES;
+
+    /// The arching rule over a padded row of `stride` grains. Inputs: `plus[j]`,
+    /// `minus[j]` (what grain `j` receives from its lower-right and lower-left
+    /// neighbours), `q`, and the bulk mask `bulk` (1 at bulk grains, 0 elsewhere).
+    /// Outputs, already in the next row's input layout: `next_plus[j]` = what grain
+    /// `j + 1` sends upper-left, `next_minus[j]` = what grain `j - 1` sends upper-right
+    /// (0 for `j = 0`). Returns the load of the bulk grains and what grain 0 sends
+    /// upper-left (which has no slot). All slices are `stride` long, a multiple of
+    /// [`LANES`].
+    pub(crate) type Kernel =
+        fn(&[f64], &[f64], &[f64], &[f64], &mut [f64], &mut [f64], f64) -> (f64, f64);
+
+    /// The kernel for this CPU.
+    #[inline]
+    pub(crate) fn select() -> Kernel {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return |plus, minus, q, bulk, next_plus, next_minus, rc| {
+                    // SAFETY: the CPU has AVX2 (checked just above), the only
+                    // precondition of calling a function compiled with it enabled.
+                    unsafe { avx2(plus, minus, q, bulk, next_plus, next_minus, rc) }
+                };
+            }
+        }
+        baseline
+    }
+
+    /// The kernel for AVX2: [`body`]'s operations, four grains per instruction, with
+    /// the one-grain shift of the outputs done by a blend and a permute in registers.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn avx2(
+        plus: &[f64],
+        minus: &[f64],
+        q: &[f64],
+        bulk: &[f64],
+        next_plus: &mut [f64],
+        next_minus: &mut [f64],
+        rc: f64,
+    ) -> (f64, f64) {
+        use core::arch::x86_64::{
+            __m256d, _CMP_GE_OQ, _mm256_add_pd, _mm256_and_pd, _mm256_andnot_pd, _mm256_blend_pd,
+            _mm256_cmp_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_or_pd, _mm256_permute4x64_pd,
+            _mm256_set1_pd, _mm256_setzero_pd, _mm256_storeu_pd, _mm256_sub_pd, _mm256_xor_pd,
+        };
+        const V: usize = 4;
+        let stride = plus.len();
+        assert!(
+            stride % LANES == 0
+                && minus.len() == stride
+                && q.len() == stride
+                && bulk.len() == stride
+                && next_plus.len() == stride
+                && next_minus.len() == stride,
+            "kernel slices of one padded stride"
+        );
+        // The only memory accesses: 4 f64 from or to a slice checked to hold exactly 4
+        // (the checks are on lengths the compiler knows, and vanish).
+        let load = |c: &[f64]| {
+            assert_eq!(c.len(), V);
+            // SAFETY: `c` holds 4 f64, so the 32 bytes read are in bounds; the
+            // unaligned load needs no alignment.
+            unsafe { _mm256_loadu_pd(c.as_ptr()) }
+        };
+        let store = |c: &mut [f64], v: __m256d| {
+            assert_eq!(c.len(), V);
+            // SAFETY: `c` holds 4 f64, so the 32 bytes written are in bounds; the
+            // unaligned store needs no alignment.
+            unsafe { _mm256_storeu_pd(c.as_mut_ptr(), v) }
+        };
+        let rcv = _mm256_set1_pd(rc);
+        let one = _mm256_set1_pd(1.0);
+        let sign = _mm256_set1_pd(-0.0);
+        // One grain's rule on four grains: (upper-left, upper-right, w * bulk).
+        let rule = |p: __m256d, m: __m256d, qv: __m256d, bv: __m256d| {
+            let w = _mm256_add_pd(p, m);
+            let d = _mm256_sub_pd(m, p);
+            let t = _mm256_mul_pd(rcv, w);
+            let right_all = _mm256_cmp_pd::<_CMP_GE_OQ>(d, t);
+            let left_all = _mm256_cmp_pd::<_CMP_GE_OQ>(_mm256_xor_pd(d, sign), t);
+            let one_only = _mm256_xor_pd(right_all, left_all);
+            let qe = _mm256_or_pd(
+                _mm256_andnot_pd(one_only, qv),
+                _mm256_and_pd(_mm256_andnot_pd(right_all, left_all), one),
+            );
+            let left = _mm256_mul_pd(w, qe);
+            (left, _mm256_sub_pd(w, left), _mm256_mul_pd(w, bv))
+        };
+        // [a1, a2, a3, b0] and [a3, b0, b1, b2].
+        let shift_down = |a: __m256d, b: __m256d| {
+            _mm256_permute4x64_pd::<0b00_11_10_01>(_mm256_blend_pd::<0b0001>(a, b))
+        };
+        let shift_up = |a: __m256d, b: __m256d| {
+            _mm256_permute4x64_pd::<0b10_01_00_11>(_mm256_blend_pd::<0b1000>(b, a))
+        };
+        let (mut acc0, mut acc1) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+        let mut prev_left: __m256d = _mm256_setzero_pd();
+        let mut prev_right: __m256d = _mm256_setzero_pd();
+        let mut left0 = 0.0;
+        let mut np_prev: Option<&mut [f64]> = None;
+        for (((((p, m), qc), b), np), nm) in plus
+            .chunks_exact(LANES)
+            .zip(minus.chunks_exact(LANES))
+            .zip(q.chunks_exact(LANES))
+            .zip(bulk.chunks_exact(LANES))
+            .zip(next_plus.chunks_exact_mut(LANES))
+            .zip(next_minus.chunks_exact_mut(LANES))
+        {
+            let (l_lo, r_lo, x_lo) =
+                rule(load(&p[..V]), load(&m[..V]), load(&qc[..V]), load(&b[..V]));
+            let (l_hi, r_hi, x_hi) =
+                rule(load(&p[V..]), load(&m[V..]), load(&qc[V..]), load(&b[V..]));
+            acc0 = _mm256_add_pd(acc0, x_lo);
+            acc1 = _mm256_add_pd(acc1, x_hi);
+            match np_prev.take() {
+                None => {
+                    let mut first = [0.0f64; V];
+                    store(&mut first, l_lo);
+                    left0 = first[0];
+                }
+                // The upper half of the previous chunk.
+                Some(prev) => store(prev, shift_down(prev_left, l_lo)),
+            }
+            let (np_lo, np_hi) = np.split_at_mut(V);
+            let (nm_lo, nm_hi) = nm.split_at_mut(V);
+            store(np_lo, shift_down(l_lo, l_hi));
+            store(nm_lo, shift_up(prev_right, r_lo));
+            store(nm_hi, shift_up(r_lo, r_hi));
+            np_prev = Some(np_hi);
+            prev_left = l_hi;
+            prev_right = r_hi;
+        }
+        if let Some(prev) = np_prev {
+            // Grain `stride` does not exist: its slot gets 0.
+            store(prev, shift_down(prev_left, _mm256_setzero_pd()));
+        }
+        let mut a = [0.0f64; V];
+        store(&mut a, _mm256_add_pd(acc0, acc1));
+        ((a[0] + a[2]) + (a[1] + a[3]), left0)
+    }
+
+    /// The kernel, compiled for the baseline target.
+    pub(crate) fn baseline(
+        plus: &[f64],
+        minus: &[f64],
+        q: &[f64],
+        bulk: &[f64],
+        next_plus: &mut [f64],
+        next_minus: &mut [f64],
+        rc: f64,
+    ) -> (f64, f64) {
+        let stride = plus.len();
+        let mut acc = [0.0f64; LANES];
+        let mut left0 = 0.0;
+        for (c, (((p, m), qc), b)) in plus
+            .chunks_exact(LANES)
+            .zip(minus.chunks_exact(LANES))
+            .zip(q.chunks_exact(LANES))
+            .zip(bulk.chunks_exact(LANES))
+            .enumerate()
+        {
+            for k in 0..LANES {
+                let j = c * LANES + k;
+                let (left, right, w) = grain(p[k], m[k], qc[k], rc);
+                acc[k] += w * b[k];
+                if j == 0 {
+                    left0 = left;
+                } else {
+                    next_plus[j - 1] = left;
+                }
+                if j + 1 < stride {
+                    next_minus[j + 1] = right;
+                }
+            }
+        }
+        next_minus[0] = 0.0;
+        next_plus[stride - 1] = 0.0;
+        let a = [
+            acc[0] + acc[4],
+            acc[1] + acc[5],
+            acc[2] + acc[6],
+            acc[3] + acc[7],
+        ];
+        ((a[0] + a[2]) + (a[1] + a[3]), left0)
+    }
+
+    /// The bit pattern of `1.0`.
+    const ONE_BITS: u64 = 0x3ff0_0000_0000_0000;
+
+    /// One grain: `(upper-left, upper-right, load)` from its inputs `p = w_plus`,
+    /// `m = w_minus`, its `q` and the threshold.
+    #[inline(always)]
+    fn grain(p: f64, m: f64, q: f64, rc: f64) -> (f64, f64, f64) {
         let w = p + m;
         let d = m - p;
         let t = rc * w;
-        let right_all = d >= t;
-        let left_all = -d >= t;
-        let qe = if right_all == left_all {
-            q
-        } else if right_all {
-            0.0
-        } else {
-            1.0
-        };
-        let left = w * qe;
-        *l = left;
-        *r = w - left;
-        total += w;
+        // All-ones masks of the two conditions.
+        let right_all = 0u64.wrapping_sub(u64::from(d >= t));
+        let left_all = 0u64.wrapping_sub(u64::from(-d >= t));
+        // Split with q unless exactly one condition holds (MODEL.md 3); then q = 1
+        // (left only) or q = 0 (right only, the all-zero bit pattern).
+        let split = !(right_all ^ left_all);
+        let qe = f64::from_bits((q.to_bits() & split) | (ONE_BITS & left_all & !right_all));
+        let l = w * qe;
+        (l, w - l, w)
     }
-    total
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+        use rand::{RngExt, SeedableRng};
+
+        /// Rows with zeros, equal inputs, one-sided inputs and random loads, for every
+        /// threshold regime.
+        #[test]
+        fn every_copy_gives_the_same_bits() {
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+            let stride = 64;
+            for trial in 0..2000 {
+                let mut plus = vec![0.0; stride];
+                let mut minus = vec![0.0; stride];
+                let mut q = vec![0.5; stride];
+                let mut bulk = vec![0.0; stride];
+                for j in 0..stride {
+                    let kind: u32 = rng.random_range(0..5);
+                    let x: f64 = rng.random::<f64>() * 2f64.powi(-rng.random_range(0..1100));
+                    let y: f64 = rng.random();
+                    (plus[j], minus[j]) = match kind {
+                        0 => (0.0, 0.0),
+                        1 => (x, 0.0),
+                        2 => (0.0, x),
+                        3 => (x, x),
+                        _ => (x, y),
+                    };
+                    q[j] = rng.random();
+                    bulk[j] = f64::from(u8::from(rng.random::<bool>()));
+                }
+                let rc = [0.0, 0.25, 0.5, 1.0, 2.0][trial % 5];
+                let (mut p1, mut m1) = (vec![0.0; stride], vec![0.0; stride]);
+                let r1 = baseline(&plus, &minus, &q, &bulk, &mut p1, &mut m1, rc);
+                // The shifted layout: next_plus[j] is grain j + 1's left output.
+                for j in 0..stride - 1 {
+                    let w = plus[j + 1] + minus[j + 1];
+                    assert!(p1[j] <= w && p1[j] >= 0.0);
+                }
+                #[cfg(target_arch = "x86_64")]
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    let (mut p2, mut m2) = (vec![0.0; stride], vec![0.0; stride]);
+                    let r2 = select()(&plus, &minus, &q, &bulk, &mut p2, &mut m2, rc);
+                    assert_eq!(r1.0.to_bits(), r2.0.to_bits());
+                    assert_eq!(r1.1.to_bits(), r2.1.to_bits());
+                    for j in 0..stride {
+                        assert_eq!(p1[j].to_bits(), p2[j].to_bits());
+                        assert_eq!(m1[j].to_bits(), m2[j].to_bits());
+                    }
+                }
+            }
+        }
+    }
 }
