@@ -95,8 +95,8 @@ pub enum Error {
         /// The value the rule returned.
         value: f64,
     },
-    /// The applied force is negative, infinite or NaN.
-    #[error("applied force F = {value} is out of range: allowed finite F >= 0")]
+    /// The applied force is negative, NaN or above `1e300`.
+    #[error("applied force F = {value} is out of range: allowed 0 <= F <= 1e300")]
     Force {
         /// The value given.
         value: f64,
@@ -108,6 +108,32 @@ pub enum Error {
         counter: &'static str,
         /// Its current value.
         value: u64,
+    },
+    /// Reading or writing a sweep's results file failed.
+    #[error("I/O error on {path}: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// What the operating system said.
+        message: String,
+    },
+    /// A saved results file does not belong to this sweep or is corrupt.
+    #[error("results file {path}, line {line}: {message}")]
+    SavedResults {
+        /// The file.
+        path: String,
+        /// The 1-based line number.
+        line: usize,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A shard specification `i/n` is out of range.
+    #[error("shard {index}/{count} is out of range: allowed count >= 1 and 0 <= index < count")]
+    Shard {
+        /// The shard's index.
+        index: u64,
+        /// The number of shards.
+        count: u64,
     },
     /// A step count, time or capacity given to a run or an accumulator is out of range.
     #[error("{name} = {value} is out of range: allowed {allowed}")]
@@ -142,6 +168,17 @@ pub enum Error {
         /// How many usable ones it got.
         got: usize,
     },
+}
+
+impl Error {
+    /// An [`Error::Io`] for `path`.
+    #[must_use]
+    pub fn io(path: &std::path::Path, err: &std::io::Error) -> Self {
+        Error::Io {
+            path: path.display().to_string(),
+            message: err.to_string(),
+        }
+    }
 }
 
 /// `Result` with the crate's [`Error`].

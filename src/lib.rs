@@ -58,6 +58,11 @@
 #![deny(missing_docs)]
 #![deny(missing_debug_implementations)]
 
+/// The README's examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
+
 pub mod analysis;
 pub mod coefficients;
 pub mod error;
@@ -70,7 +75,7 @@ pub mod wall;
 
 pub use coefficients::{ConstantQ, UniformQ};
 pub use error::{Error, Result};
-pub use lattice::{Lattice, Side};
+pub use lattice::{Drawing, Lattice, Side};
 pub use observables::{
     Estimate, ForceTrace, Histogram, Moments, Observables, Observer, ReturnTimes, SlipStats, Slope,
     StickFraction, Transitions,

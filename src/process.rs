@@ -6,7 +6,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::coefficients::UniformQ;
 use crate::error::{Error, Result};
-use crate::lattice::Lattice;
+use crate::lattice::{Drawing, Lattice};
 use crate::observables::Observer;
 use crate::params::Params;
 use crate::propagator::Propagator;
@@ -22,6 +22,7 @@ pub type DefaultRng = Xoshiro256PlusPlus;
 
 /// Whether a step stuck or slipped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Phase {
     /// No load reached the free surface: the force grows.
     Stick,
@@ -31,6 +32,7 @@ pub enum Phase {
 
 /// What one step did, reported by [`StickSlipProcess::step`] and given to observers.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Step {
     /// Stick or slip.
     pub phase: Phase,
@@ -59,6 +61,7 @@ pub struct Step {
 
 /// A run of consecutive slip steps.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SlipEvent {
     /// Its height: the number of `dF` decrements.
     pub height: u64,
@@ -72,6 +75,7 @@ pub struct SlipEvent {
 
 /// A return of the force to zero.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Return {
     /// The time index of the return.
     pub t: u64,
@@ -128,6 +132,7 @@ pub struct StickSlipProcess<R = DefaultRng, D = UniformQ, W = AnchoringWall> {
     slip_k_before: u64,
     last_return: u64,
     last_tested: Option<Phase>,
+    drawing: Drawing,
 }
 
 impl StickSlipProcess<DefaultRng, UniformQ, AnchoringWall> {
@@ -179,7 +184,24 @@ impl<R: Rng, D: Distribution<f64>, W: WallRule> StickSlipProcess<R, D, W> {
             slip_k_before: 0,
             last_return: 0,
             last_tested: None,
+            drawing: Drawing::default(),
         })
+    }
+
+    /// Chooses how slips redraw the configuration; the default is [`Drawing::Lazy`]
+    /// (exact in distribution, and cheaper: see [`Lattice`]'s `# Lazy drawing`).
+    /// [`Drawing::Eager`] draws all `N` numbers at every slip. The two give the same
+    /// law for everything observed but different numbers for the same seed.
+    #[must_use]
+    pub fn with_drawing(mut self, drawing: Drawing) -> Self {
+        self.drawing = drawing;
+        self
+    }
+
+    /// How slips redraw the configuration.
+    #[must_use]
+    pub fn drawing(&self) -> Drawing {
+        self.drawing
     }
 
     /// One step of the dynamics.
@@ -189,7 +211,10 @@ impl<R: Rng, D: Distribution<f64>, W: WallRule> StickSlipProcess<R, D, W> {
     /// See the type's `# Errors`.
     pub fn step(&mut self) -> Result<Step> {
         let tested = self.k > 0;
-        let slips = tested && self.propagator.transmits(&self.lattice)?;
+        let slips = tested
+            && self
+                .propagator
+                .transmits_with(&mut self.lattice, self.drawing, &mut self.rng)?;
         let previous = if tested { self.last_tested } else { None };
         let phase = if slips { Phase::Slip } else { Phase::Stick };
         let mut ended_slip_event = None;
@@ -198,7 +223,7 @@ impl<R: Rng, D: Distribution<f64>, W: WallRule> StickSlipProcess<R, D, W> {
             if self.slip_height == 0 {
                 self.slip_k_before = self.k;
             }
-            self.lattice.redraw_all(&mut self.rng)?;
+            self.lattice.redraw_all_with(self.drawing, &mut self.rng)?;
             self.k -= 1;
             self.slip_height += 1;
             if self.k == 0 {
@@ -363,6 +388,113 @@ impl<R, D, W> StickSlipProcess<R, D, W> {
     }
 }
 
+/// Checkpoints: a process serializes as its parameters, configuration, wall rule,
+/// generator state and counters, and deserializes (validated) into a process that
+/// continues exactly where the saved one stopped.
+#[cfg(feature = "serde")]
+mod checkpoint {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    use super::{
+        Distribution, Error, Lattice, Params, Phase, Propagator, StickSlipProcess, WallRule,
+    };
+
+    #[derive(Serialize)]
+    struct ProcessRef<'a, R, D, W> {
+        params: &'a Params,
+        lattice: &'a Lattice<D>,
+        wall: &'a W,
+        rng: &'a R,
+        k: u64,
+        t: u64,
+        slip_height: u64,
+        slip_k_before: u64,
+        last_return: u64,
+        last_tested: Option<Phase>,
+        drawing: Drawing,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(bound(
+        deserialize = "R: Deserialize<'de>, D: Deserialize<'de> + Distribution<f64>, W: Deserialize<'de>"
+    ))]
+    struct ProcessRepr<R, D, W> {
+        params: Params,
+        lattice: Lattice<D>,
+        wall: W,
+        rng: R,
+        k: u64,
+        t: u64,
+        slip_height: u64,
+        slip_k_before: u64,
+        last_return: u64,
+        last_tested: Option<Phase>,
+        #[serde(default)]
+        drawing: Drawing,
+    }
+
+    impl<R: Serialize, D: Serialize, W: WallRule + Serialize> Serialize for StickSlipProcess<R, D, W> {
+        fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+            ProcessRef {
+                params: &self.params,
+                lattice: &self.lattice,
+                wall: self.propagator.wall(),
+                rng: &self.rng,
+                k: self.k,
+                t: self.t,
+                slip_height: self.slip_height,
+                slip_k_before: self.slip_k_before,
+                last_return: self.last_return,
+                last_tested: self.last_tested,
+                drawing: self.drawing,
+            }
+            .serialize(serializer)
+        }
+    }
+
+    impl<'de, R, D, W> Deserialize<'de> for StickSlipProcess<R, D, W>
+    where
+        R: Deserialize<'de>,
+        D: Deserialize<'de> + Distribution<f64>,
+        W: Deserialize<'de> + WallRule,
+    {
+        fn deserialize<De: Deserializer<'de>>(deserializer: De) -> Result<Self, De::Error> {
+            let r = ProcessRepr::<R, D, W>::deserialize(deserializer)?;
+            let bad = |e: Error| serde::de::Error::custom(e);
+            if r.lattice.half_width() != r.params.half_width()
+                || r.lattice.height() != r.params.height()
+            {
+                return Err(bad(Error::Setting {
+                    name: "checkpoint lattice height",
+                    value: r.lattice.height() as u64,
+                    allowed: "the geometry of the checkpoint's parameters",
+                }));
+            }
+            if r.last_return > r.t || r.slip_height > r.slip_k_before {
+                return Err(bad(Error::Setting {
+                    name: "checkpoint counters",
+                    value: r.slip_height,
+                    allowed: "last return <= t and slip height <= force index before the slip",
+                }));
+            }
+            let propagator = Propagator::with_wall(&r.params, r.wall);
+            Ok(StickSlipProcess {
+                params: r.params,
+                lattice: r.lattice,
+                propagator,
+                rng: r.rng,
+                k: r.k,
+                t: r.t,
+                slip_height: r.slip_height,
+                slip_k_before: r.slip_k_before,
+                last_return: r.last_return,
+                last_tested: r.last_tested,
+                drawing: r.drawing,
+            })
+        }
+    }
+}
+
 /// The configuration chain: steps 1-3 of the dynamics without the floor at `k = 0`.
 ///
 /// # Model
@@ -393,6 +525,7 @@ pub struct ConfigurationChain<R = DefaultRng, D = UniformQ, W = AnchoringWall> {
     lattice: Lattice<D>,
     propagator: Propagator<W>,
     rng: R,
+    drawing: Drawing,
 }
 
 impl ConfigurationChain<DefaultRng, UniformQ, AnchoringWall> {
@@ -425,7 +558,16 @@ impl<R: Rng, D: Distribution<f64>, W: WallRule> ConfigurationChain<R, D, W> {
             lattice,
             propagator,
             rng,
+            drawing: Drawing::default(),
         })
+    }
+
+    /// Chooses how slips redraw the configuration (default [`Drawing::Lazy`]; see
+    /// [`StickSlipProcess::with_drawing`]).
+    #[must_use]
+    pub fn with_drawing(mut self, drawing: Drawing) -> Self {
+        self.drawing = drawing;
+        self
     }
 
     /// One step: tests the configuration, then redraws a fraction `p` (stick) or all
@@ -435,8 +577,11 @@ impl<R: Rng, D: Distribution<f64>, W: WallRule> ConfigurationChain<R, D, W> {
     ///
     /// [`Error::Coefficient`] or [`Error::WallFraction`] for a misbehaving law or rule.
     pub fn step(&mut self) -> Result<Phase> {
-        if self.propagator.transmits(&self.lattice)? {
-            self.lattice.redraw_all(&mut self.rng)?;
+        if self
+            .propagator
+            .transmits_with(&mut self.lattice, self.drawing, &mut self.rng)?
+        {
+            self.lattice.redraw_all_with(self.drawing, &mut self.rng)?;
             Ok(Phase::Slip)
         } else {
             self.lattice

@@ -37,5 +37,6 @@
 pub mod critical;
 pub mod fit;
 pub mod mean_field;
+pub mod shard;
 pub mod sweep;
 pub mod tails;
