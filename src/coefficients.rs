@@ -4,7 +4,7 @@
 //! to its upper-right one. Any [`rand_distr::Distribution<f64>`] with values in
 //! `[0, 1]` serves as the law of `q` (for example [`rand_distr::Beta`]); the default is
 //! [`UniformQ`]. Every value a law produces is checked: one outside `[0, 1]`, or NaN,
-//! stops the draw with [`Error::Coefficient`](crate::Error::Coefficient) instead of
+//! stops the draw with [`Error::Coefficient`] instead of
 //! being used.
 
 use rand::Rng;

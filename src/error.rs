@@ -1,7 +1,7 @@
 //! The crate's error type.
 //!
 //! Every constructor and entry point validates its input and answers with a typed
-//! [`Error`] whose message names the parameter, the offending value and the allowed
+//! [`Error`](enum@Error) whose message names the parameter, the offending value and the allowed
 //! range. No user input makes the library panic.
 
 use thiserror::Error;
@@ -181,5 +181,5 @@ impl Error {
     }
 }
 
-/// `Result` with the crate's [`Error`].
+/// `Result` with the crate's [`Error`](enum@Error).
 pub type Result<T> = core::result::Result<T, Error>;

@@ -105,7 +105,6 @@ impl TryFrom<ParamsRepr> for Params {
 
 impl Params {
     /// A builder with the paper's defaults (see [`ParamsBuilder`]).
-    #[must_use]
     pub fn builder() -> ParamsBuilder {
         ParamsBuilder::default()
     }
@@ -192,7 +191,6 @@ impl Params {
     }
 
     /// A builder starting from these parameters, to change a few of them.
-    #[must_use]
     pub fn to_builder(&self) -> ParamsBuilder {
         ParamsBuilder {
             half_width: self.half_width,

@@ -41,7 +41,7 @@
 //! ```
 //!
 //! A rule returning a fraction outside `[0, 1]` (or NaN) makes the propagation fail
-//! with [`Error::WallFraction`](crate::Error::WallFraction); it is never used.
+//! with [`Error::WallFraction`]; it is never used.
 
 use core::fmt::Debug;
 

@@ -101,10 +101,9 @@ fn exact_support_where_naive_products_underflow() {
         let naive = reference::propagate(&lattice, width, rc, RefWall::Anchoring { alpha });
         let (mut ours, mut exact, mut plain) = (0usize, 0usize, 0usize);
         let mut deepest = f64::INFINITY;
-        for n in 0..=h {
-            for j in 0..lattice.width() {
+        for (n, (oracle_row, naive_row)) in oracle.iter().zip(&naive.loads).enumerate() {
+            for (j, (&e, &plain_load)) in oracle_row.iter().zip(naive_row).enumerate() {
                 let i = j as isize - l as isize;
-                let e = oracle[n][j];
                 assert_eq!(
                     field.is_loaded(i, n),
                     !e.is_zero(),
@@ -112,7 +111,7 @@ fn exact_support_where_naive_products_underflow() {
                 );
                 ours += usize::from(field.is_loaded(i, n));
                 exact += usize::from(!e.is_zero());
-                plain += usize::from(naive.loads[n][j] > 0.0);
+                plain += usize::from(plain_load > 0.0);
                 if !e.is_zero() {
                     let ours_log2 = field.log2_load(i, n).unwrap();
                     assert!(

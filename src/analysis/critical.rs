@@ -14,7 +14,7 @@
 //! 3. **`<s>`** ([`slope_fit`]), the paper's estimator on the jammed side:
 //!    `<s> ~ alpha - alpha_c` for the slope `s = F(t)/t`.
 //!
-//! Points are measured in parallel through [`sweep`](super::sweep), so every estimate is
+//! Points are measured in parallel through [`sweep`], so every estimate is
 //! the same on any number of threads.
 
 use crate::analysis::fit::{LinearFit, Point, fit_line};
