@@ -35,6 +35,24 @@ impl Side {
     }
 }
 
+/// How a full redraw (a slip) is carried out.
+///
+/// Both give every number a fresh, independent value from its law, and the process
+/// observes the same law either way; they differ in cost and in the random stream a
+/// seed gives (see [`Lattice`]'s `# Lazy drawing` for why lazy drawing is exact in
+/// distribution).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Drawing {
+    /// Draw all `N` numbers at once ([`Lattice::redraw_all`]).
+    Eager,
+    /// The default: mark every row as not drawn ([`Lattice::redraw_all_lazy`]) and draw
+    /// a row when propagation first reaches it. A configuration that sticks low in the
+    /// lattice never pays for its upper rows.
+    #[default]
+    Lazy,
+}
+
 /// The lattice geometry and one configuration of its random numbers.
 ///
 /// # Model
@@ -224,6 +242,25 @@ impl<D: Distribution<f64>> Lattice<D> {
     pub fn redraw_all<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<()> {
         self.drawn = 0;
         self.draw_rows(self.rows(), rng)
+    }
+
+    /// Redraws all `N` numbers, eagerly or lazily as `drawing` says.
+    ///
+    /// # Errors
+    ///
+    /// As [`redraw_all`](Self::redraw_all) (never for [`Drawing::Lazy`]).
+    pub fn redraw_all_with<R: Rng + ?Sized>(
+        &mut self,
+        drawing: Drawing,
+        rng: &mut R,
+    ) -> Result<()> {
+        match drawing {
+            Drawing::Eager => self.redraw_all(rng),
+            Drawing::Lazy => {
+                self.redraw_all_lazy();
+                Ok(())
+            }
+        }
     }
 
     /// Redraws all `N` numbers *in distribution*, lazily: marks every row as not drawn

@@ -396,7 +396,8 @@ mod checkpoint {
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
     use super::{
-        Distribution, Error, Lattice, Params, Phase, Propagator, StickSlipProcess, WallRule,
+        Distribution, Drawing, Error, Lattice, Params, Phase, Propagator, StickSlipProcess,
+        WallRule,
     };
 
     #[derive(Serialize)]

@@ -4,7 +4,7 @@ use rand::Rng;
 use rand_distr::Distribution;
 
 use crate::error::{Error, Result};
-use crate::lattice::{Lattice, Side, padded};
+use crate::lattice::{Drawing, Lattice, Side, padded};
 use crate::params::Params;
 use crate::wall::{AnchoringWall, Boundary, WallGrain, WallRule, checked_fraction};
 
@@ -355,12 +355,12 @@ impl<D> RowSource for AsDrawn<'_, D> {
 }
 
 /// Rows of a lattice, drawn from `rng` when first reached (lazy drawing).
-struct Drawing<'a, D, R: ?Sized> {
+struct DrawingRows<'a, D, R: ?Sized> {
     lattice: &'a mut Lattice<D>,
     rng: &'a mut R,
 }
 
-impl<D: Distribution<f64>, R: Rng + ?Sized> RowSource for Drawing<'_, D, R> {
+impl<D: Distribution<f64>, R: Rng + ?Sized> RowSource for DrawingRows<'_, D, R> {
     #[inline]
     fn row(&mut self, n: usize) -> Result<(&[f64], [f64; 2])> {
         if n >= self.lattice.drawn_rows() {
@@ -448,7 +448,7 @@ impl<W: WallRule> Propagator<W> {
         check_force(force)?;
         let width = lattice.width();
         let n_rows = lattice.rows();
-        let pass = self.pass(width, n_rows, Drawing { lattice, rng }, None)?;
+        let pass = self.pass(width, n_rows, DrawingRows { lattice, rng }, None)?;
         Ok(balance(width, force, &pass))
     }
 
@@ -484,9 +484,35 @@ impl<W: WallRule> Propagator<W> {
         let width = lattice.width();
         let n_rows = lattice.rows();
         Ok(self
-            .pass(width, n_rows, Drawing { lattice, rng }, None)?
+            .pass(width, n_rows, DrawingRows { lattice, rng }, None)?
             .free_mantissa
             > 0.0)
+    }
+
+    /// Whether `lattice` transmits, drawing as `drawing` says: with [`Drawing::Lazy`]
+    /// as [`transmits_drawing`](Self::transmits_drawing); with [`Drawing::Eager`] every
+    /// row not drawn yet is drawn first, then as [`transmits`](Self::transmits).
+    ///
+    /// # Errors
+    ///
+    /// As [`transmits_drawing`](Self::transmits_drawing).
+    pub fn transmits_with<D, R>(
+        &mut self,
+        lattice: &mut Lattice<D>,
+        drawing: Drawing,
+        rng: &mut R,
+    ) -> Result<bool>
+    where
+        D: Distribution<f64>,
+        R: Rng + ?Sized,
+    {
+        match drawing {
+            Drawing::Lazy => self.transmits_drawing(lattice, rng),
+            Drawing::Eager => {
+                lattice.draw_rows(lattice.rows(), rng)?;
+                self.transmits(lattice)
+            }
+        }
     }
 
     /// The full load field of `lattice` under `force`: every `w(i, n)` and the wall load
