@@ -66,6 +66,10 @@ fn main() -> BoxResult<()> {
     let pd = figures::phase_diagram(&ctx)?;
     lap("phase diagrams", t);
 
+    let t = Instant::now();
+    let conv = figures::conventions(&ctx)?;
+    lap("boundary conventions", t);
+
     println!();
     println!("Critical point at L = 30, b = 1, R_c = 0.5, p = 0.01");
     println!("| estimator | this crate | paper | difference (sigma) |");
@@ -148,6 +152,17 @@ fn main() -> BoxResult<()> {
     }
     for (l, a) in &fs {
         println!("finite size: L = {l}: alpha_c = {a:.4}");
+    }
+    println!();
+    println!("How boundary conventions move alpha_c (drift zero, common random numbers):");
+    println!("| convention | alpha_c | shift | paper - this |");
+    println!("|---|---|---|---|");
+    for (name, a) in &conv {
+        println!(
+            "| {name} | {a:.4} | {:+.4} | {:+.4} |",
+            a.value - conv[0].1.value,
+            PAPER_ALPHA_C - a.value
+        );
     }
     println!();
     println!("total time {:.1} s", start.elapsed().as_secs_f64());

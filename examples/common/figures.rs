@@ -2,8 +2,8 @@
 //! what `reproduce.rs` puts in its table.
 
 use arching::analysis::critical::{
-    ChainRun, CriticalEstimate, DriftZeroSearch, ProcessPoint, ProcessRun, find_drift_zero,
-    measure_process_sweep, slope_fit, tau_fit,
+    ChainRun, CriticalEstimate, DriftZeroSearch, ProcessPoint, ProcessRun, drift_zero_fit,
+    find_drift_zero, measure_process_sweep, slope_fit, stick_fraction_with, tau_fit,
 };
 use arching::analysis::fit::{Point, fit_power_law};
 use arching::analysis::mean_field::{
@@ -12,7 +12,8 @@ use arching::analysis::mean_field::{
 use arching::analysis::sweep;
 use arching::analysis::tails::{TailRange, exponential_tail, power_law_tail, random_walk_survival};
 use arching::{
-    DefaultRng, Estimate, Lattice, Observables, Params, Propagator, SlipStats, StickSlipProcess,
+    AnchoringWall, DefaultRng, Estimate, Lattice, Observables, Params, Propagator, SlipStats,
+    StickSlipProcess, UniformQ, WallGrain, WallRule,
 };
 use rand::SeedableRng;
 
@@ -813,7 +814,7 @@ pub fn force_traces(ctx: &Ctx) -> BoxResult<Vec<String>> {
     let traces = sweep::run(&alphas, sweep::point_seed(ctx.seed, 70), |_, &a, s| {
         let mut proc =
             StickSlipProcess::new(paper_params().to_builder().with_alpha(a).build()?, s)?;
-        let mut obs = Observables::new().with_trace((t_end / 2000).max(1))?;
+        let mut obs = Observables::new().with_trace((t_end / 20_000).max(1))?;
         proc.run_until_time(t_end, &mut obs)?;
         Ok(obs)
     })?;
@@ -832,6 +833,20 @@ pub fn force_traces(ctx: &Ctx) -> BoxResult<Vec<String>> {
             )
         })
         .collect();
+    let rows: Vec<Vec<f64>> = traces[0]
+        .trace
+        .as_ref()
+        .expect("trace requested")
+        .samples()
+        .iter()
+        .zip(traces[1].trace.as_ref().expect("trace requested").samples())
+        .map(|(&(t, k83), &(_, k85))| vec![t as f64, k83 as f64, k85 as f64])
+        .collect();
+    write_csv(
+        &ctx.out.join("force_trace.csv"),
+        "t,F_alpha_0.83,F_alpha_0.85",
+        &rows,
+    )?;
     plot_svg(
         &ctx.out.join("force_trace.svg"),
         &Plot {
@@ -854,4 +869,72 @@ pub fn force_traces(ctx: &Ctx) -> BoxResult<Vec<String>> {
             )
         })
         .collect())
+}
+
+/// The paper's anchoring walls, except that the wall grains of some rows are never
+/// anchored (they split with their own `q` like any unanchored wall grain).
+#[derive(Debug, Clone)]
+struct AnchoringExceptRows(Vec<usize>);
+
+impl WallRule for AnchoringExceptRows {
+    fn wall_fraction(&self, grain: &WallGrain) -> f64 {
+        if self.0.contains(&grain.row) {
+            grain.outward()
+        } else {
+            AnchoringWall.wall_fraction(grain)
+        }
+    }
+}
+
+/// How much a convention at the bottom or top row moves `alpha_c` (drift zero at the
+/// paper's point): the wall grains of the bottom and/or top row not anchored, and one
+/// row fewer or more (`H = 59`, `61` instead of `round(2 b L) = 60`). Every variant is
+/// measured at the same `alpha` values with the same seeds (common random numbers), so
+/// the differences are sharper than the errors of each value suggest.
+pub fn conventions(ctx: &Ctx) -> BoxResult<Vec<(String, Estimate)>> {
+    let steps = ctx.mode.pick(60_000, 300_000, 3_000_000);
+    let run = ChainRun::for_noise(0.01, steps);
+    let alphas: Vec<f64> = (0..8).map(|j| 0.815 + 0.005 * f64::from(j)).collect();
+    let h = paper_params().height();
+    let variants: Vec<(&str, usize, Vec<usize>)> = vec![
+        ("MODEL.md conventions (H = 60, every wall grain may anchor)", h, vec![]),
+        ("bottom-row wall grains never anchored", h, vec![0]),
+        ("top-row wall grains never anchored", h, vec![h]),
+        ("bottom- and top-row wall grains never anchored", h, vec![0, h]),
+        ("one row fewer (H = 59)", h - 1, vec![]),
+        ("one row more (H = 61)", h + 1, vec![]),
+    ];
+    let points: Vec<(usize, f64)> = (0..variants.len())
+        .flat_map(|v| alphas.iter().map(move |&a| (v, a)))
+        .collect();
+    let pb = bar(points.len() as u64, "conventions");
+    let base = sweep::point_seed(ctx.seed, 90);
+    let measured = sweep::run(&points, base, |index, &(v, alpha), _| {
+        let (_, height, ref rows) = variants[v];
+        let params = paper_params()
+            .to_builder()
+            .with_height(height)
+            .with_alpha(alpha)
+            .build()?;
+        // Common random numbers: the same seed for the same alpha in every variant.
+        let seed = sweep::point_seed(base, index % alphas.len() as u64);
+        let r = stick_fraction_with(&params, UniformQ, AnchoringExceptRows(rows.clone()), &run, seed);
+        pb.inc(1);
+        r
+    })?;
+    pb.finish();
+    let mut out = Vec::new();
+    let mut rows = Vec::new();
+    for (v, (name, _, _)) in variants.iter().enumerate() {
+        let pts = &measured[v * alphas.len()..(v + 1) * alphas.len()];
+        let ac = drift_zero_fit(pts)?.alpha_c;
+        rows.push(vec![v as f64, ac.value, ac.std_error]);
+        out.push(((*name).to_string(), ac));
+    }
+    write_csv(
+        &ctx.out.join("conventions.csv"),
+        "variant,alpha_c,alpha_c_err",
+        &rows,
+    )?;
+    Ok(out)
 }

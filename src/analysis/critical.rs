@@ -22,7 +22,11 @@ use crate::analysis::sweep::{self, point_seed};
 use crate::error::{Error, Result};
 use crate::observables::{Estimate, Moments, ReturnTimes, Slope, StickFraction};
 use crate::params::Params;
-use crate::process::{ConfigurationChain, StickSlipProcess};
+use crate::process::{ConfigurationChain, DefaultRng, StickSlipProcess};
+use crate::coefficients::UniformQ;
+use crate::wall::{AnchoringWall, WallRule};
+use rand::SeedableRng;
+use rand_distr::Distribution;
 
 /// How long to run the configuration chain at one `alpha`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -105,8 +109,30 @@ impl DriftPoint {
 /// [`Error::Setting`] if `run` has fewer than two batches of steps; the chain's own
 /// errors.
 pub fn stick_fraction(params: &Params, run: &ChainRun, seed: u64) -> Result<DriftPoint> {
+    stick_fraction_with(params, UniformQ, AnchoringWall, run, seed)
+}
+
+/// [`stick_fraction`] with any q law and wall rule, for example to measure how a
+/// convention at the walls moves `alpha_c`. The generator is the default one seeded
+/// from `seed`.
+///
+/// # Errors
+///
+/// As [`stick_fraction`].
+pub fn stick_fraction_with<D, W>(
+    params: &Params,
+    law: D,
+    wall: W,
+    run: &ChainRun,
+    seed: u64,
+) -> Result<DriftPoint>
+where
+    D: Distribution<f64>,
+    W: WallRule,
+{
     run.validate()?;
-    let mut chain = ConfigurationChain::new(*params, seed)?;
+    let rng = DefaultRng::seed_from_u64(seed);
+    let mut chain = ConfigurationChain::with_rules(*params, law, wall, rng)?;
     for _ in 0..run.burn_in {
         chain.step()?;
     }
