@@ -14,15 +14,17 @@ use crate::error::{Error, Result};
 
 /// Converts 64 random bits to a double in the open interval `(0, 1)`.
 ///
-/// The top 53 bits `m` give `(m + 1/2) / 2^53`: 2^53 equally likely values, symmetric
-/// about 1/2 (so `u -> 1 - u` maps the set onto itself, which keeps mirror symmetry
-/// exact), never 0 and never 1. This conversion is the crate's own and part of its
-/// value-stability promise: it does not change with the version of `rand`.
+/// The top 52 bits `m` give `(m + 1/2) / 2^52`: 2^52 equally likely values from
+/// `2^-53` to `1 - 2^-53`, each exactly representable (`m + 1/2` needs 53 significant
+/// bits), symmetric about 1/2, so that `1 - u` is computed exactly and maps the set onto
+/// itself (mirror symmetry stays exact); never 0 and never 1. This conversion is the
+/// crate's own and part of its value-stability promise: it does not change with the
+/// version of `rand`.
 #[inline]
 #[must_use]
 pub fn open01(bits: u64) -> f64 {
-    const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
-    ((bits >> 11) as f64 + 0.5) * SCALE
+    const SCALE: f64 = 1.0 / (1u64 << 52) as f64;
+    ((bits >> 12) as f64 + 0.5) * SCALE
 }
 
 /// The paper's law: `q` uniform on the open interval `(0, 1)`.
@@ -136,7 +138,14 @@ mod tests {
         assert!(open01(0) > 0.0);
         assert!(open01(u64::MAX) < 1.0);
         assert_eq!(open01(0), 1.0 - open01(u64::MAX));
-        assert_eq!(open01(1 << 63), 0.5 + 0.5 / (1u64 << 53) as f64);
+        assert_eq!(open01(u64::MAX), 1.0 - 0.5 / (1u64 << 52) as f64);
+        assert_eq!(open01(1 << 63), 0.5 + 0.5 / (1u64 << 52) as f64);
+        // Every value is of the form (m + 1/2) 2^-52 and its mirror is exact.
+        for bits in [1u64 << 63, u64::MAX - 12345, 0x9E37_79B9_7F4A_7C15, 4096 * 7] {
+            let u = open01(bits);
+            assert_eq!(1.0 - (1.0 - u), u);
+            assert_eq!((u * (1u64 << 52) as f64).fract(), 0.5);
+        }
     }
 
     #[test]

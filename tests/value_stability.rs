@@ -39,20 +39,20 @@ const SEED: u64 = 12345;
 /// Steps of `StickSlipProcess::new(Params::default(), SEED)`.
 const STEPS: u64 = 5000;
 /// `k`, `t` and the number of returns to zero after `STEPS` steps.
-const PROCESS_K: u64 = 72;
-const PROCESS_T: u64 = 2536;
-const PROCESS_RETURNS: u64 = 76;
+const PROCESS_K: u64 = 634;
+const PROCESS_T: u64 = 2817;
+const PROCESS_RETURNS: u64 = 4;
 /// `q(i, n)` of the process's lattice after `STEPS` steps, as bits.
 const PROCESS_Q: [(isize, usize, u64); 4] = [
-    (-30, 0, 0x3fef_d4a1_8b7a_be4c), // 0.9947059368332218
-    (0, 0, 0x3fc5_78e4_7ce7_93a6),   // 0.16775184725625286
-    (30, 0, 0x3fb2_e125_085e_0cd4),  // 0.07374793485910242
-    (7, 1, 0x3fe2_e5dd_8bee_7604),   // 0.5905597432171708
+    (-30, 0, 0x3fe5_1c32_0562_c8a1), // 0.659691820639882
+    (0, 0, 0x3fe0_4f09_ac83_4d6b),   // 0.5096481675522403
+    (30, 0, 0x3feb_6313_6c66_1f99),  // 0.8558442227522277
+    (7, 1, 0x3fca_e9df_5088_ed34),   // 0.2102622168766658
 ];
 /// Wall numbers of the process's lattice after `STEPS` steps, as bits.
 const PROCESS_WALLS: [(Side, usize, u64); 2] = [
-    (Side::Left, 0, 0x3fdd_143f_088f_2a07),  // 0.4543607314668922
-    (Side::Right, 0, 0x3fc9_21dd_1c6d_3a46), // 0.19634593856831567
+    (Side::Left, 0, 0x3fb9_17ea_b40d_cb88),  // 0.09802119155737732
+    (Side::Right, 0, 0x3fea_63ae_4f13_4e45), // 0.8246680778924619
 ];
 
 /// The first outputs of `DefaultRng::seed_from_u64(SEED)`.
@@ -66,43 +66,43 @@ const RNG_FIRST: [u64; 4] = [
 /// `open01(bits)` as bits. Only bits whose top bit is clear: see
 /// `open01_is_inside_the_open_interval_and_symmetric` for the upper half.
 const OPEN01: [(u64, u64); 5] = [
-    (0, 0x3c90_0000_0000_0000),                     // 2^-54
-    (1 << 11, 0x3ca8_0000_0000_0000),               // 3 * 2^-54
-    (0x0123_4567_89ab_cdef, 0x3f72_3456_789a_bcc0), // 4.4444444444444176e-3
-    (0x3fff_ffff_ffff_ffff, 0x3fcf_ffff_ffff_fffe), // 0.25 - 2^-54
-    (0x7fff_ffff_ffff_ffff, 0x3fdf_ffff_ffff_ffff), // 0.5 - 2^-54
+    (0, 0x3ca0_0000_0000_0000),       // 1.1102230246251565e-16 (2^-53)
+    (1 << 12, 0x3cb8_0000_0000_0000), // 3.3306690738754696e-16 (3 * 2^-53)
+    (0x0123_4567_89ab_cdef, 0x3f72_3456_789a_bc80), // 0.004444444444444362
+    (0x3fff_ffff_ffff_ffff, 0x3fcf_ffff_ffff_fffc), // 0.2499999999999999
+    (0x7fff_ffff_ffff_ffff, 0x3fdf_ffff_ffff_fffe), // 0.4999999999999999
 ];
 
 /// A seeded lattice: `Lattice::uniform` with `L = 5, H = 8` from `DefaultRng` seed 7.
 const LATTICE_SEED: u64 = 7;
 const LATTICE_Q: [(isize, usize, u64); 4] = [
-    (-5, 0, 0x3fac_5834_0055_5d28), // 0.055360436478333164
-    (0, 0, 0x3fdd_ce16_d89f_08b1),  // 0.4657036891404785
-    (5, 0, 0x3fbd_3ee9_ebb9_5714),  // 0.11424123768787481
-    (-2, 8, 0x3fe5_59cc_8e0e_2938), // 0.6672117971914195
+    (-5, 0, 0x3fac_5834_0055_5d30), // 0.05536043647833322
+    (0, 0, 0x3fdd_ce16_d89f_08b2),  // 0.46570368914047855
+    (5, 0, 0x3fbd_3ee9_ebb9_5718),  // 0.11424123768787486
+    (-2, 8, 0x3fe3_a565_eb93_d8eb), // 0.6139402009128195
 ];
 const LATTICE_WALLS: [(Side, usize, u64); 3] = [
-    (Side::Left, 0, 0x3feb_9dc3_48cd_c034),  // 0.8630081579158344
-    (Side::Right, 0, 0x3fe0_7536_3bd3_1d40), // 0.5143080872011652
-    (Side::Right, 8, 0x3fe1_8e9a_e679_c97a), // 0.5486578465918648
+    (Side::Left, 0, 0x3fc6_030d_520c_b4d4),  // 0.17196814066247745
+    (Side::Right, 0, 0x3fe7_7b7b_e0c5_c219), // 0.7338237180793526
+    (Side::Right, 8, 0x3fe1_8e9a_e679_c979), // 0.5486578465918647
 ];
 /// Its field under `F = 11` (`R_c = 0.5`, `alpha = 0.5`, anchoring walls): loads,
 /// wall loads, totals, as bits, compared to 1e-13 relative.
 const FIELD_LOADS: [(isize, usize, u64); 6] = [
     (0, 1, 0x3fe8_53f2_b80d_94b4),  // 0.7602475733553065
-    (-4, 3, 0x3ff6_c5a2_3f47_015c), // 1.4232504340908099
-    (-3, 3, 0),                     // an empty grain: exactly 0
-    (1, 5, 0x3ff3_6d49_9020_63ff),  // 1.214181483263246
-    (3, 8, 0x3ff8_ddc1_7a16_1c57),  // 1.5541395920752359
-    (4, 8, 0x3ff5_485b_7140_6ea7),  // 1.3301653312582091
+    (-4, 3, 0x3fff_5b39_43d9_844a), // 1.9597714090707705
+    (-3, 3, 0x3fce_ed7c_c31d_2cb5), // 0.24162253882454868
+    (1, 5, 0x3ff7_39bb_eadf_9b51),  // 1.4515952276940036
+    (3, 8, 0),                      // an empty grain: exactly 0
+    (4, 8, 0x3ffe_7381_2706_5447),  // 1.9031993412402401
 ];
 const FIELD_WALL_LOADS: [(Side, usize, u64); 3] = [
-    (Side::Left, 0, 0x3fac_5834_0055_5d28), // 0.055360436478333164 (= q(-5, 0))
-    (Side::Right, 7, 0x3ff3_00fa_0286_4516), // 1.1877384279835659
-    (Side::Left, 8, 0x3ff9_1315_4ce1_a7c4), // 1.5671589854414245
+    (Side::Left, 0, 0x3ff0_0000_0000_0000),  // 1.0
+    (Side::Right, 7, 0x3fd4_cd48_d999_99f8), // 0.3250295758247428
+    (Side::Left, 8, 0x4007_b21f_00a8_05e4),  // 2.9619731951977304
 ];
-const FIELD_WALLS: u64 = 0x401e_67b7_d86c_635b; // 7.601287252059445
-const FIELD_FREE_SURFACE: u64 = 0x400b_3090_4f27_394a; // 3.3987127479405546
+const FIELD_WALLS: u64 = 0x401b_8b11_cc42_a566; // 6.885810081069712
+const FIELD_FREE_SURFACE: u64 = 0x4010_74ee_33bd_5a9a; // 4.114189918930288
 
 // End of the pinned values.
 // =======================================================================================
@@ -216,8 +216,8 @@ fn open01_on_pinned_bits() {
     for (bits, pinned) in OPEN01 {
         let got = open01(bits);
         pins.bits(&format!("open01(0x{bits:016x})"), got, pinned);
-        // (m + 1/2) / 2^53 with m the top 53 bits, exactly, in the lower half.
-        assert_eq!(got, ((bits >> 11) as f64 + 0.5) / 2f64.powi(53));
+        // (m + 1/2) / 2^52 with m the top 52 bits, exactly, in the lower half.
+        assert_eq!(got, ((bits >> 12) as f64 + 0.5) / 2f64.powi(52));
         assert!(got > 0.0 && got < 0.5);
     }
     pins.finish();
@@ -225,21 +225,20 @@ fn open01_on_pinned_bits() {
 
 /// `open01`'s documentation promises values in the open interval (0, 1), symmetric about
 /// 1/2 (`u -> 1 - u` maps the set of values onto itself, which the mirror symmetry of
-/// `Lattice::mirrored` relies on). For the upper half of the bits, `m + 1/2` with
-/// `m >= 2^52` is not representable and rounds to an even integer: `open01(u64::MAX)`
-/// is exactly 1, and the upper half takes only even multiples of 2^-53.
+/// `Lattice::mirrored` relies on). This test found that the first definition, with 53
+/// bits, rounded in the upper half (`open01(u64::MAX)` was exactly 1); the 52-bit
+/// definition is exact everywhere.
 #[test]
-#[ignore = "known bug in coefficients::open01: the upper half of the bits rounds (open01(u64::MAX) == 1.0)"]
 fn open01_is_inside_the_open_interval_and_symmetric() {
     assert!(
         open01(u64::MAX) < 1.0,
         "open01(u64::MAX) = {}",
         open01(u64::MAX)
     );
-    for bits in [0u64, 1 << 11, 0x0123_4567_89ab_cdef, 0x3fff_ffff_ffff_ffff] {
+    for bits in [0u64, 1 << 12, 0x0123_4567_89ab_cdef, 0x3fff_ffff_ffff_ffff] {
         assert_eq!(open01(!bits), 1.0 - open01(bits), "bits 0x{bits:016x}");
     }
-    assert_eq!(open01(1 << 63), 0.5 + 0.5 / 2f64.powi(53));
+    assert_eq!(open01(1 << 63), 0.5 + 0.5 / 2f64.powi(52));
 }
 
 #[test]
