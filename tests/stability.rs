@@ -152,7 +152,8 @@ fn forces_from_1e_minus_300_to_1e300_scale_linearly() {
         let unit = propagator.propagate(&lattice, 1.0).unwrap();
         transmitting += usize::from(unit.transmits());
         for exp in (-300..=300).step_by(25) {
-            let force = 10f64.powi(exp);
+            // The decimal literal itself (`10f64.powi(300)` rounds above 1e300).
+            let force: f64 = format!("1e{exp}").parse().unwrap();
             let b = propagator.propagate(&lattice, force).unwrap();
             assert_eq!(b.transmits(), unit.transmits());
             for (got, per_unit) in [
