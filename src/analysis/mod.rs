@@ -23,7 +23,7 @@
 //!
 //! let base = Params::builder().with_half_width(6).with_noise(0.1).build()?;
 //! let run = ChainRun { burn_in: 500, steps: 5000, batch: 500 };
-//! let points = [0.3, 1.0]
+//! let points = [0.5, 0.9]
 //!     .iter()
 //!     .map(|&a| stick_fraction(&base.to_builder().with_alpha(a).build()?, &run, 9))
 //!     .collect::<Result<Vec<_>, _>>()?;

@@ -144,9 +144,9 @@ pub fn power_law_tail(hist: &Histogram, range: TailRange) -> Result<Estimate> {
 /// use arching::analysis::tails::{TailRange, exponential_tail};
 ///
 /// let mut h = Histogram::new();
-/// for x in 0..200u64 {
-///     // 2^(8 - x) copies of each x: P(X >= x) = 2^-x, rate ln 2
-///     for _ in 0..(1u64 << 8u64.saturating_sub(x)) { h.add(x); }
+/// for x in 0..=12u64 {
+///     // 2^(12 - x) copies of each x: P(X >= x) ~ 2^-x, rate ln 2
+///     for _ in 0..(1u64 << (12 - x)) { h.add(x); }
 /// }
 /// let r = exponential_tail(&h, TailRange { min: 0, max: None })?;
 /// assert!((r.value - 2f64.ln()).abs() < 0.05);
