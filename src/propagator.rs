@@ -788,6 +788,15 @@ pub(crate) mod kernel {
     pub(crate) fn select() -> Kernel {
         #[cfg(target_arch = "x86_64")]
         {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512dq")
+            {
+                return |plus, minus, q, bulk, next_plus, next_minus, rc| {
+                    // SAFETY: the CPU has AVX-512F and AVX-512DQ (checked just above),
+                    // the only precondition of calling a function compiled with them.
+                    unsafe { avx512(plus, minus, q, bulk, next_plus, next_minus, rc) }
+                };
+            }
             if std::arch::is_x86_feature_detected!("avx2") {
                 return |plus, minus, q, bulk, next_plus, next_minus, rc| {
                     // SAFETY: the CPU has AVX2 (checked just above), the only
@@ -797,6 +806,117 @@ pub(crate) mod kernel {
             }
         }
         baseline
+    }
+
+    /// The kernel for AVX-512 (F and DQ): the baseline's operations, eight grains (one
+    /// chunk) per instruction, the one-grain shift of the outputs done by `valignq`.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq")]
+    pub(crate) fn avx512(
+        plus: &[f64],
+        minus: &[f64],
+        q: &[f64],
+        bulk: &[f64],
+        next_plus: &mut [f64],
+        next_minus: &mut [f64],
+        rc: f64,
+    ) -> (f64, f64) {
+        use core::arch::x86_64::{
+            __m512d, _CMP_GE_OQ, _mm512_add_pd, _mm512_alignr_epi64, _mm512_castpd_si512,
+            _mm512_castsi512_pd, _mm512_cmp_pd_mask, _mm512_loadu_pd, _mm512_mask_blend_pd,
+            _mm512_mask_cmp_pd_mask, _mm512_mul_pd, _mm512_set1_pd, _mm512_setzero_pd,
+            _mm512_storeu_pd, _mm512_sub_pd, _mm512_xor_pd,
+        };
+        let stride = plus.len();
+        assert!(
+            stride % LANES == 0
+                && minus.len() == stride
+                && q.len() == stride
+                && bulk.len() == stride
+                && next_plus.len() == stride
+                && next_minus.len() == stride,
+            "kernel slices of one padded stride"
+        );
+        // The only memory accesses: 8 f64 from or to a slice checked to hold exactly 8.
+        let load = |c: &[f64]| {
+            assert_eq!(c.len(), LANES);
+            // SAFETY: `c` holds 8 f64, so the 64 bytes read are in bounds; the
+            // unaligned load needs no alignment.
+            unsafe { _mm512_loadu_pd(c.as_ptr()) }
+        };
+        let store = |c: &mut [f64], v: __m512d| {
+            assert_eq!(c.len(), LANES);
+            // SAFETY: `c` holds 8 f64, so the 64 bytes written are in bounds; the
+            // unaligned store needs no alignment.
+            unsafe { _mm512_storeu_pd(c.as_mut_ptr(), v) }
+        };
+        let rcv = _mm512_set1_pd(rc);
+        let one = _mm512_set1_pd(1.0);
+        let zero = _mm512_setzero_pd();
+        let sign = _mm512_set1_pd(-0.0);
+        // [a1, ..., a7, b0] and [a7, b0, ..., b6].
+        let shift_down = |a: __m512d, b: __m512d| {
+            _mm512_castsi512_pd(_mm512_alignr_epi64::<1>(
+                _mm512_castpd_si512(b),
+                _mm512_castpd_si512(a),
+            ))
+        };
+        let shift_up = |a: __m512d, b: __m512d| {
+            _mm512_castsi512_pd(_mm512_alignr_epi64::<7>(
+                _mm512_castpd_si512(b),
+                _mm512_castpd_si512(a),
+            ))
+        };
+        let mut acc = _mm512_setzero_pd();
+        let mut prev_left = _mm512_setzero_pd();
+        let mut prev_right = _mm512_setzero_pd();
+        let mut left0 = 0.0;
+        let mut np_prev: Option<&mut [f64]> = None;
+        for (((((p, m), qc), b), np), nm) in plus
+            .chunks_exact(LANES)
+            .zip(minus.chunks_exact(LANES))
+            .zip(q.chunks_exact(LANES))
+            .zip(bulk.chunks_exact(LANES))
+            .zip(next_plus.chunks_exact_mut(LANES))
+            .zip(next_minus.chunks_exact_mut(LANES))
+        {
+            let (p, m) = (load(p), load(m));
+            let w = _mm512_add_pd(p, m);
+            let d = _mm512_sub_pd(m, p);
+            let t = _mm512_mul_pd(rcv, w);
+            let neg_d = _mm512_xor_pd(d, sign);
+            let right_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(d, t);
+            let left_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(neg_d, t);
+            // Both (only at R_c = 0 with equal inputs), computed in mask registers.
+            let both = _mm512_mask_cmp_pd_mask::<_CMP_GE_OQ>(right_all, neg_d, t);
+            let qv = load(qc);
+            let qe = _mm512_mask_blend_pd(left_all, qv, one);
+            let qe = _mm512_mask_blend_pd(right_all, qe, zero);
+            let qe = _mm512_mask_blend_pd(both, qe, qv);
+            let left = _mm512_mul_pd(w, qe);
+            let right = _mm512_sub_pd(w, left);
+            acc = _mm512_add_pd(acc, _mm512_mul_pd(w, load(b)));
+            match np_prev.take() {
+                None => {
+                    let mut first = [0.0f64; LANES];
+                    store(&mut first, left);
+                    left0 = first[0];
+                }
+                Some(prev) => store(prev, shift_down(prev_left, left)),
+            }
+            store(nm, shift_up(prev_right, right));
+            np_prev = Some(np);
+            prev_left = left;
+            prev_right = right;
+        }
+        if let Some(prev) = np_prev {
+            // Grain `stride` does not exist: its slot gets 0.
+            store(prev, shift_down(prev_left, zero));
+        }
+        let mut a = [0.0f64; LANES];
+        store(&mut a, acc);
+        let a = [a[0] + a[4], a[1] + a[5], a[2] + a[6], a[3] + a[7]];
+        ((a[0] + a[2]) + (a[1] + a[3]), left0)
     }
 
     /// The kernel for AVX2: [`body`]'s operations, four grains per instruction, with
@@ -979,6 +1099,41 @@ pub(crate) mod kernel {
         (l, w - l, w)
     }
 
+    /// The AVX2 kernel behind a check, for the tests.
+    #[cfg(all(test, target_arch = "x86_64"))]
+    fn avx2_checked(
+        plus: &[f64],
+        minus: &[f64],
+        q: &[f64],
+        bulk: &[f64],
+        next_plus: &mut [f64],
+        next_minus: &mut [f64],
+        rc: f64,
+    ) -> (f64, f64) {
+        assert!(std::arch::is_x86_feature_detected!("avx2"));
+        // SAFETY: the CPU has AVX2 (asserted just above).
+        unsafe { avx2(plus, minus, q, bulk, next_plus, next_minus, rc) }
+    }
+
+    /// The AVX-512 kernel behind a check, for the tests.
+    #[cfg(all(test, target_arch = "x86_64"))]
+    fn avx512_checked(
+        plus: &[f64],
+        minus: &[f64],
+        q: &[f64],
+        bulk: &[f64],
+        next_plus: &mut [f64],
+        next_minus: &mut [f64],
+        rc: f64,
+    ) -> (f64, f64) {
+        assert!(
+            std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512dq")
+        );
+        // SAFETY: the CPU has AVX-512F and DQ (asserted just above).
+        unsafe { avx512(plus, minus, q, bulk, next_plus, next_minus, rc) }
+    }
+
     #[cfg(test)]
     mod tests {
         use super::*;
@@ -1018,14 +1173,30 @@ pub(crate) mod kernel {
                     assert!(p1[j] <= w && p1[j] >= 0.0);
                 }
                 #[cfg(target_arch = "x86_64")]
-                if std::arch::is_x86_feature_detected!("avx2") {
+                for (name, kernel, present) in [
+                    ("selected", select(), true),
+                    (
+                        "avx2",
+                        avx2_checked as Kernel,
+                        std::arch::is_x86_feature_detected!("avx2"),
+                    ),
+                    (
+                        "avx512",
+                        avx512_checked as Kernel,
+                        std::arch::is_x86_feature_detected!("avx512f")
+                            && std::arch::is_x86_feature_detected!("avx512dq"),
+                    ),
+                ] {
+                    if !present {
+                        continue;
+                    }
                     let (mut p2, mut m2) = (vec![0.0; stride], vec![0.0; stride]);
-                    let r2 = select()(&plus, &minus, &q, &bulk, &mut p2, &mut m2, rc);
-                    assert_eq!(r1.0.to_bits(), r2.0.to_bits());
-                    assert_eq!(r1.1.to_bits(), r2.1.to_bits());
+                    let r2 = kernel(&plus, &minus, &q, &bulk, &mut p2, &mut m2, rc);
+                    assert_eq!(r1.0.to_bits(), r2.0.to_bits(), "{name} bulk sum");
+                    assert_eq!(r1.1.to_bits(), r2.1.to_bits(), "{name} left0");
                     for j in 0..stride {
-                        assert_eq!(p1[j].to_bits(), p2[j].to_bits());
-                        assert_eq!(m1[j].to_bits(), m2[j].to_bits());
+                        assert_eq!(p1[j].to_bits(), p2[j].to_bits(), "{name} plus {j}");
+                        assert_eq!(m1[j].to_bits(), m2[j].to_bits(), "{name} minus {j}");
                     }
                 }
             }
