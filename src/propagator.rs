@@ -290,8 +290,16 @@ struct Scratch {
     next_plus: Vec<f64>,
     next_minus: Vec<f64>,
     /// 1 at bulk grains, 0 at wall grains and in the padding: the kernel's row sum
-    /// counts bulk grains only, which decides exactly whether the next row has load.
+    /// counts bulk grains only, which decides exactly whether the next row has load,
+    /// and the kernel splits the non-bulk grains with the wall rule's fractions.
     bulk: Vec<f64>,
+    /// -1 at the left wall grain, +1 at the right one, 0 elsewhere (all 0 with
+    /// periodic sides): which wall fraction a non-bulk grain uses.
+    side: Vec<f64>,
+    /// All-ones bit patterns where the next row's `next_minus` may carry load, zero
+    /// elsewhere: the kernel clears, in registers, what the right wall grain aims
+    /// outside the lattice.
+    keep: Vec<f64>,
 }
 
 impl Scratch {
@@ -304,6 +312,19 @@ impl Scratch {
             self.bulk.resize(stride, 0.0);
             let bulk = if periodic { 0..width } else { 1..width - 1 };
             self.bulk[bulk].fill(1.0);
+            self.side.clear();
+            self.side.resize(stride, 0.0);
+            let ones = f64::from_bits(u64::MAX);
+            self.keep.clear();
+            if periodic {
+                // The wrapped load passes through slot W; the pass moves it to slot 0.
+                self.keep.resize(stride, ones);
+            } else {
+                self.side[0] = -1.0;
+                self.side[width - 1] = 1.0;
+                self.keep.resize(stride, 0.0);
+                self.keep[..width].fill(ones);
+            }
         }
         for b in [
             &mut self.plus,
@@ -624,15 +645,25 @@ impl<W: WallRule> Propagator<W> {
             core::mem::swap(&mut s.plus, &mut s.next_plus);
             core::mem::swap(&mut s.minus, &mut s.next_minus);
             let (q, a) = rows.row(n)?;
-            let (bulk_total, left0) = kernel(
-                &s.plus,
-                &s.minus,
-                &q[..stride],
-                &s.bulk,
-                &mut s.next_plus,
-                &mut s.next_minus,
+            // The wall rule's fractions (they do not depend on the loads): the kernel
+            // splits the left wall grain with `fl` (to the wall) and the right one with
+            // `1 - fr` (inwards).
+            let [fl, fr] = if periodic {
+                [0.5, 0.5]
+            } else {
+                walls.fractions(width, n, q, a)?
+            };
+            let row_in = kernel::RowIn {
+                plus: &s.plus,
+                minus: &s.minus,
+                q: &q[..stride],
+                bulk: &s.bulk,
+                side: &s.side,
+                keep: &s.keep,
                 rc,
-            );
+                wall_q: [fl, 1.0 - fr],
+            };
+            let (bulk_total, left0) = kernel(&row_in, &mut s.next_plus, &mut s.next_minus);
             if periodic {
                 // Column -L and column +L are neighbours.
                 s.next_plus[width - 1] = left0;
@@ -654,15 +685,11 @@ impl<W: WallRule> Propagator<W> {
             if !periodic {
                 let wl = s.plus[0] + s.minus[0];
                 let wr = s.plus[width - 1] + s.minus[width - 1];
-                let (take, inward) = walls.split(
-                    width,
-                    n,
-                    q,
-                    a,
-                    [wl, wr],
-                    &mut s.next_plus,
-                    &mut s.next_minus,
-                )?;
+                // The kernel's arithmetic for the two wall grains, repeated for the
+                // totals (bit-identical to what it stored).
+                let tl = wl * fl;
+                let ir = wr * (1.0 - fr);
+                let (take, inward) = ([tl, wr - ir], [wl - tl, ir]);
                 if let Some(r) = rec.as_mut() {
                     r.wall[n] = take;
                 }
@@ -698,23 +725,9 @@ struct WallSplitter<'a, W> {
 }
 
 impl<W: WallRule> WallSplitter<'_, W> {
-    /// Splits the loads `[wl, wr]` of the two wall grains of row `n` (coefficients `q`,
-    /// wall numbers `a`): the rest goes to the interior neighbours of the next row
-    /// (`next_minus[1]`, `next_plus[W - 2]`), and `next_minus[W]`, where the kernel put
-    /// what the right wall grain aims outside, is cleared. Returns the two walls' parts
-    /// and the two inward parts.
-    #[allow(clippy::too_many_arguments)]
+    /// The wall rule's fractions `[fl, fr]` for the two wall grains of row `n`.
     #[inline]
-    fn split(
-        &self,
-        width: usize,
-        n: usize,
-        q: &[f64],
-        a: [f64; 2],
-        [wl, wr]: [f64; 2],
-        next_plus: &mut [f64],
-        next_minus: &mut [f64],
-    ) -> Result<([f64; 2], [f64; 2])> {
+    fn fractions(&self, width: usize, n: usize, q: &[f64], a: [f64; 2]) -> Result<[f64; 2]> {
         let fl = checked_fraction(
             self.rule,
             &WallGrain {
@@ -735,11 +748,35 @@ impl<W: WallRule> WallSplitter<'_, W> {
                 alpha: self.alpha,
             },
         )?;
+        Ok([fl, fr])
+    }
+
+    /// Splits the loads `[wl, wr]` of the two wall grains of row `n` (coefficients `q`,
+    /// wall numbers `a`): the rest goes to the interior neighbours of the next row
+    /// (`next_minus[1]`, `next_plus[W - 2]`), and `next_minus[W]`, where the kernel put
+    /// what the right wall grain aims outside, is cleared. Returns the two walls' parts
+    /// and the two inward parts. Used for row 0; the kernel does the same for the rows
+    /// above.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn split(
+        &self,
+        width: usize,
+        n: usize,
+        q: &[f64],
+        a: [f64; 2],
+        [wl, wr]: [f64; 2],
+        next_plus: &mut [f64],
+        next_minus: &mut [f64],
+    ) -> Result<([f64; 2], [f64; 2])> {
+        let [fl, fr] = self.fractions(width, n, q, a)?;
+        // The kernel's arithmetic: the left wall grain's part aimed at the wall is
+        // `w fl`, the right wall grain's part aimed inwards is `w (1 - fr)`.
         let tl = wl * fl;
         let il = wl - tl;
         next_minus[1] = il;
-        let tr = wr * fr;
-        let ir = wr - tr;
+        let ir = wr * (1.0 - fr);
+        let tr = wr - ir;
         next_plus[width - 2] = ir;
         next_minus[width] = 0.0;
         Ok(([tl, tr], [il, ir]))
@@ -772,16 +809,32 @@ fn check_force(force: f64) -> Result<()> {
 pub(crate) mod kernel {
     use crate::lattice::LANES;
 
-    /// The arching rule over a padded row of `stride` grains. Inputs: `plus[j]`,
-    /// `minus[j]` (what grain `j` receives from its lower-right and lower-left
-    /// neighbours), `q`, and the bulk mask `bulk` (1 at bulk grains, 0 elsewhere).
-    /// Outputs, already in the next row's input layout: `next_plus[j]` = what grain
-    /// `j + 1` sends upper-left, `next_minus[j]` = what grain `j - 1` sends upper-right
-    /// (0 for `j = 0`). Returns the load of the bulk grains and what grain 0 sends
-    /// upper-left (which has no slot). All slices are `stride` long, a multiple of
-    /// [`LANES`].
-    pub(crate) type Kernel =
-        fn(&[f64], &[f64], &[f64], &[f64], &mut [f64], &mut [f64], f64) -> (f64, f64);
+    /// One row's inputs. All slices are `stride` long, a multiple of [`LANES`].
+    pub(crate) struct RowIn<'a> {
+        /// `plus[j]`: what grain `j` receives from its lower-right neighbour.
+        pub(crate) plus: &'a [f64],
+        /// `minus[j]`: what grain `j` receives from its lower-left neighbour.
+        pub(crate) minus: &'a [f64],
+        /// The row's coefficients.
+        pub(crate) q: &'a [f64],
+        /// 1 at bulk grains (the arching rule applies), 0 elsewhere.
+        pub(crate) bulk: &'a [f64],
+        /// Negative at the left wall grain: which of `wall_q` a non-bulk grain uses.
+        pub(crate) side: &'a [f64],
+        /// Bit masks (all ones or zero) applied to `next_minus`.
+        pub(crate) keep: &'a [f64],
+        /// The threshold `R_c` (capped at 2).
+        pub(crate) rc: f64,
+        /// The fraction sent upper-left by a non-bulk grain: `[left side, right side]`.
+        pub(crate) wall_q: [f64; 2],
+    }
+
+    /// The arching rule over a padded row of `stride` grains, the non-bulk grains split
+    /// with `wall_q`. Outputs, already in the next row's input layout: `next_plus[j]`
+    /// = what grain `j + 1` sends upper-left, `next_minus[j]` = what grain `j - 1` sends
+    /// upper-right (0 for `j = 0`), masked with `keep`. Returns the load of the bulk
+    /// grains and what grain 0 sends upper-left (which has no slot).
+    pub(crate) type Kernel = fn(&RowIn<'_>, &mut [f64], &mut [f64]) -> (f64, f64);
 
     /// The kernel for this CPU.
     #[inline]
@@ -791,21 +844,43 @@ pub(crate) mod kernel {
             if std::arch::is_x86_feature_detected!("avx512f")
                 && std::arch::is_x86_feature_detected!("avx512dq")
             {
-                return |plus, minus, q, bulk, next_plus, next_minus, rc| {
+                return |row, next_plus, next_minus| {
                     // SAFETY: the CPU has AVX-512F and AVX-512DQ (checked just above),
                     // the only precondition of calling a function compiled with them.
-                    unsafe { avx512(plus, minus, q, bulk, next_plus, next_minus, rc) }
+                    unsafe { avx512(row, next_plus, next_minus) }
                 };
             }
             if std::arch::is_x86_feature_detected!("avx2") {
-                return |plus, minus, q, bulk, next_plus, next_minus, rc| {
+                return |row, next_plus, next_minus| {
                     // SAFETY: the CPU has AVX2 (checked just above), the only
                     // precondition of calling a function compiled with it enabled.
-                    unsafe { avx2(plus, minus, q, bulk, next_plus, next_minus, rc) }
+                    unsafe { avx2(row, next_plus, next_minus) }
                 };
             }
         }
         baseline
+    }
+
+    /// Panics unless every slice has the row's padded stride.
+    #[inline(always)]
+    fn check_lengths(row: &RowIn<'_>, next_plus: &[f64], next_minus: &[f64]) -> usize {
+        let stride = row.plus.len();
+        assert!(
+            stride % LANES == 0
+                && [
+                    row.minus.len(),
+                    row.q.len(),
+                    row.bulk.len(),
+                    row.side.len(),
+                    row.keep.len(),
+                    next_plus.len(),
+                    next_minus.len(),
+                ]
+                .iter()
+                .all(|&n| n == stride),
+            "kernel slices of one padded stride"
+        );
+        stride
     }
 
     /// The kernel for AVX-512 (F and DQ): the baseline's operations, eight grains (one
@@ -813,30 +888,17 @@ pub(crate) mod kernel {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512dq")]
     pub(crate) fn avx512(
-        plus: &[f64],
-        minus: &[f64],
-        q: &[f64],
-        bulk: &[f64],
+        row: &RowIn<'_>,
         next_plus: &mut [f64],
         next_minus: &mut [f64],
-        rc: f64,
     ) -> (f64, f64) {
         use core::arch::x86_64::{
-            __m512d, _CMP_GE_OQ, _mm512_add_pd, _mm512_alignr_epi64, _mm512_castpd_si512,
-            _mm512_castsi512_pd, _mm512_cmp_pd_mask, _mm512_loadu_pd, _mm512_mask_blend_pd,
-            _mm512_mask_cmp_pd_mask, _mm512_mul_pd, _mm512_set1_pd, _mm512_setzero_pd,
-            _mm512_storeu_pd, _mm512_sub_pd, _mm512_xor_pd,
+            __m512d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_LT_OQ, _mm512_add_pd, _mm512_alignr_epi64,
+            _mm512_and_pd, _mm512_castpd_si512, _mm512_castsi512_pd, _mm512_cmp_pd_mask,
+            _mm512_loadu_pd, _mm512_mask_blend_pd, _mm512_mask_cmp_pd_mask, _mm512_mul_pd,
+            _mm512_set1_pd, _mm512_setzero_pd, _mm512_storeu_pd, _mm512_sub_pd, _mm512_xor_pd,
         };
-        let stride = plus.len();
-        assert!(
-            stride % LANES == 0
-                && minus.len() == stride
-                && q.len() == stride
-                && bulk.len() == stride
-                && next_plus.len() == stride
-                && next_minus.len() == stride,
-            "kernel slices of one padded stride"
-        );
+        check_lengths(row, next_plus, next_minus);
         // The only memory accesses: 8 f64 from or to a slice checked to hold exactly 8.
         let load = |c: &[f64]| {
             assert_eq!(c.len(), LANES);
@@ -850,10 +912,12 @@ pub(crate) mod kernel {
             // unaligned store needs no alignment.
             unsafe { _mm512_storeu_pd(c.as_mut_ptr(), v) }
         };
-        let rcv = _mm512_set1_pd(rc);
+        let rcv = _mm512_set1_pd(row.rc);
         let one = _mm512_set1_pd(1.0);
         let zero = _mm512_setzero_pd();
         let sign = _mm512_set1_pd(-0.0);
+        let (wall_left, wall_right) =
+            (_mm512_set1_pd(row.wall_q[0]), _mm512_set1_pd(row.wall_q[1]));
         // [a1, ..., a7, b0] and [a7, b0, ..., b6].
         let shift_down = |a: __m512d, b: __m512d| {
             _mm512_castsi512_pd(_mm512_alignr_epi64::<1>(
@@ -872,15 +936,18 @@ pub(crate) mod kernel {
         let mut prev_right = _mm512_setzero_pd();
         let mut left0 = 0.0;
         let mut np_prev: Option<&mut [f64]> = None;
-        for (((((p, m), qc), b), np), nm) in plus
+        for (((((((p, m), qc), b), sd), kp), np), nm) in row
+            .plus
             .chunks_exact(LANES)
-            .zip(minus.chunks_exact(LANES))
-            .zip(q.chunks_exact(LANES))
-            .zip(bulk.chunks_exact(LANES))
+            .zip(row.minus.chunks_exact(LANES))
+            .zip(row.q.chunks_exact(LANES))
+            .zip(row.bulk.chunks_exact(LANES))
+            .zip(row.side.chunks_exact(LANES))
+            .zip(row.keep.chunks_exact(LANES))
             .zip(next_plus.chunks_exact_mut(LANES))
             .zip(next_minus.chunks_exact_mut(LANES))
         {
-            let (p, m) = (load(p), load(m));
+            let (p, m, bv) = (load(p), load(m), load(b));
             let w = _mm512_add_pd(p, m);
             let d = _mm512_sub_pd(m, p);
             let t = _mm512_mul_pd(rcv, w);
@@ -893,9 +960,13 @@ pub(crate) mod kernel {
             let qe = _mm512_mask_blend_pd(left_all, qv, one);
             let qe = _mm512_mask_blend_pd(right_all, qe, zero);
             let qe = _mm512_mask_blend_pd(both, qe, qv);
+            let is_wall = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(bv, zero);
+            let is_left = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(load(sd), zero);
+            let qwall = _mm512_mask_blend_pd(is_left, wall_right, wall_left);
+            let qe = _mm512_mask_blend_pd(is_wall, qe, qwall);
             let left = _mm512_mul_pd(w, qe);
             let right = _mm512_sub_pd(w, left);
-            acc = _mm512_add_pd(acc, _mm512_mul_pd(w, load(b)));
+            acc = _mm512_add_pd(acc, _mm512_mul_pd(w, bv));
             match np_prev.take() {
                 None => {
                     let mut first = [0.0f64; LANES];
@@ -904,7 +975,7 @@ pub(crate) mod kernel {
                 }
                 Some(prev) => store(prev, shift_down(prev_left, left)),
             }
-            store(nm, shift_up(prev_right, right));
+            store(nm, _mm512_and_pd(shift_up(prev_right, right), load(kp)));
             np_prev = Some(np);
             prev_left = left;
             prev_right = right;
@@ -919,35 +990,24 @@ pub(crate) mod kernel {
         ((a[0] + a[2]) + (a[1] + a[3]), left0)
     }
 
-    /// The kernel for AVX2: [`body`]'s operations, four grains per instruction, with
-    /// the one-grain shift of the outputs done by a blend and a permute in registers.
+    /// The kernel for AVX2: the baseline's operations, four grains per instruction,
+    /// with the one-grain shift of the outputs done by a blend and a permute in
+    /// registers.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     pub(crate) fn avx2(
-        plus: &[f64],
-        minus: &[f64],
-        q: &[f64],
-        bulk: &[f64],
+        row: &RowIn<'_>,
         next_plus: &mut [f64],
         next_minus: &mut [f64],
-        rc: f64,
     ) -> (f64, f64) {
         use core::arch::x86_64::{
-            __m256d, _CMP_GE_OQ, _mm256_add_pd, _mm256_and_pd, _mm256_andnot_pd, _mm256_blend_pd,
-            _mm256_cmp_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_or_pd, _mm256_permute4x64_pd,
-            _mm256_set1_pd, _mm256_setzero_pd, _mm256_storeu_pd, _mm256_sub_pd, _mm256_xor_pd,
+            __m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_LT_OQ, _mm256_add_pd, _mm256_and_pd,
+            _mm256_andnot_pd, _mm256_blend_pd, _mm256_cmp_pd, _mm256_loadu_pd, _mm256_mul_pd,
+            _mm256_or_pd, _mm256_permute4x64_pd, _mm256_set1_pd, _mm256_setzero_pd,
+            _mm256_storeu_pd, _mm256_sub_pd, _mm256_xor_pd,
         };
         const V: usize = 4;
-        let stride = plus.len();
-        assert!(
-            stride % LANES == 0
-                && minus.len() == stride
-                && q.len() == stride
-                && bulk.len() == stride
-                && next_plus.len() == stride
-                && next_minus.len() == stride,
-            "kernel slices of one padded stride"
-        );
+        check_lengths(row, next_plus, next_minus);
         // The only memory accesses: 4 f64 from or to a slice checked to hold exactly 4
         // (the checks are on lengths the compiler knows, and vanish).
         let load = |c: &[f64]| {
@@ -962,11 +1022,18 @@ pub(crate) mod kernel {
             // unaligned store needs no alignment.
             unsafe { _mm256_storeu_pd(c.as_mut_ptr(), v) }
         };
-        let rcv = _mm256_set1_pd(rc);
+        let rcv = _mm256_set1_pd(row.rc);
         let one = _mm256_set1_pd(1.0);
+        let zero = _mm256_setzero_pd();
         let sign = _mm256_set1_pd(-0.0);
+        let (wall_left, wall_right) =
+            (_mm256_set1_pd(row.wall_q[0]), _mm256_set1_pd(row.wall_q[1]));
+        // `mask ? a : b` for all-ones/zero masks.
+        let select = |mask: __m256d, a: __m256d, b: __m256d| {
+            _mm256_or_pd(_mm256_and_pd(mask, a), _mm256_andnot_pd(mask, b))
+        };
         // One grain's rule on four grains: (upper-left, upper-right, w * bulk).
-        let rule = |p: __m256d, m: __m256d, qv: __m256d, bv: __m256d| {
+        let rule = |p: __m256d, m: __m256d, qv: __m256d, bv: __m256d, sv: __m256d| {
             let w = _mm256_add_pd(p, m);
             let d = _mm256_sub_pd(m, p);
             let t = _mm256_mul_pd(rcv, w);
@@ -977,6 +1044,9 @@ pub(crate) mod kernel {
                 _mm256_andnot_pd(one_only, qv),
                 _mm256_and_pd(_mm256_andnot_pd(right_all, left_all), one),
             );
+            let is_wall = _mm256_cmp_pd::<_CMP_EQ_OQ>(bv, zero);
+            let is_left = _mm256_cmp_pd::<_CMP_LT_OQ>(sv, zero);
+            let qe = select(is_wall, select(is_left, wall_left, wall_right), qe);
             let left = _mm256_mul_pd(w, qe);
             (left, _mm256_sub_pd(w, left), _mm256_mul_pd(w, bv))
         };
@@ -992,18 +1062,31 @@ pub(crate) mod kernel {
         let mut prev_right: __m256d = _mm256_setzero_pd();
         let mut left0 = 0.0;
         let mut np_prev: Option<&mut [f64]> = None;
-        for (((((p, m), qc), b), np), nm) in plus
+        for (((((((p, m), qc), b), sd), kp), np), nm) in row
+            .plus
             .chunks_exact(LANES)
-            .zip(minus.chunks_exact(LANES))
-            .zip(q.chunks_exact(LANES))
-            .zip(bulk.chunks_exact(LANES))
+            .zip(row.minus.chunks_exact(LANES))
+            .zip(row.q.chunks_exact(LANES))
+            .zip(row.bulk.chunks_exact(LANES))
+            .zip(row.side.chunks_exact(LANES))
+            .zip(row.keep.chunks_exact(LANES))
             .zip(next_plus.chunks_exact_mut(LANES))
             .zip(next_minus.chunks_exact_mut(LANES))
         {
-            let (l_lo, r_lo, x_lo) =
-                rule(load(&p[..V]), load(&m[..V]), load(&qc[..V]), load(&b[..V]));
-            let (l_hi, r_hi, x_hi) =
-                rule(load(&p[V..]), load(&m[V..]), load(&qc[V..]), load(&b[V..]));
+            let (l_lo, r_lo, x_lo) = rule(
+                load(&p[..V]),
+                load(&m[..V]),
+                load(&qc[..V]),
+                load(&b[..V]),
+                load(&sd[..V]),
+            );
+            let (l_hi, r_hi, x_hi) = rule(
+                load(&p[V..]),
+                load(&m[V..]),
+                load(&qc[V..]),
+                load(&b[V..]),
+                load(&sd[V..]),
+            );
             acc0 = _mm256_add_pd(acc0, x_lo);
             acc1 = _mm256_add_pd(acc1, x_hi);
             match np_prev.take() {
@@ -1018,8 +1101,11 @@ pub(crate) mod kernel {
             let (np_lo, np_hi) = np.split_at_mut(V);
             let (nm_lo, nm_hi) = nm.split_at_mut(V);
             store(np_lo, shift_down(l_lo, l_hi));
-            store(nm_lo, shift_up(prev_right, r_lo));
-            store(nm_hi, shift_up(r_lo, r_hi));
+            store(
+                nm_lo,
+                _mm256_and_pd(shift_up(prev_right, r_lo), load(&kp[..V])),
+            );
+            store(nm_hi, _mm256_and_pd(shift_up(r_lo, r_hi), load(&kp[V..])));
             np_prev = Some(np_hi);
             prev_left = l_hi;
             prev_right = r_hi;
@@ -1033,38 +1119,32 @@ pub(crate) mod kernel {
         ((a[0] + a[2]) + (a[1] + a[3]), left0)
     }
 
-    /// The kernel, compiled for the baseline target.
+    /// The kernel, compiled for the baseline target: the reference for the other
+    /// copies.
     pub(crate) fn baseline(
-        plus: &[f64],
-        minus: &[f64],
-        q: &[f64],
-        bulk: &[f64],
+        row: &RowIn<'_>,
         next_plus: &mut [f64],
         next_minus: &mut [f64],
-        rc: f64,
     ) -> (f64, f64) {
-        let stride = plus.len();
+        let stride = check_lengths(row, next_plus, next_minus);
         let mut acc = [0.0f64; LANES];
         let mut left0 = 0.0;
-        for (c, (((p, m), qc), b)) in plus
-            .chunks_exact(LANES)
-            .zip(minus.chunks_exact(LANES))
-            .zip(q.chunks_exact(LANES))
-            .zip(bulk.chunks_exact(LANES))
-            .enumerate()
-        {
-            for k in 0..LANES {
-                let j = c * LANES + k;
-                let (left, right, w) = grain(p[k], m[k], qc[k], rc);
-                acc[k] += w * b[k];
-                if j == 0 {
-                    left0 = left;
-                } else {
-                    next_plus[j - 1] = left;
-                }
-                if j + 1 < stride {
-                    next_minus[j + 1] = right;
-                }
+        for j in 0..stride {
+            let (p, m, b) = (row.plus[j], row.minus[j], row.bulk[j]);
+            let qwall = if row.side[j] < 0.0 {
+                row.wall_q[0]
+            } else {
+                row.wall_q[1]
+            };
+            let (left, right, w) = grain(p, m, row.q[j], row.rc, b == 0.0, qwall);
+            acc[j % LANES] += w * b;
+            if j == 0 {
+                left0 = left;
+            } else {
+                next_plus[j - 1] = left;
+            }
+            if j + 1 < stride {
+                next_minus[j + 1] = f64::from_bits(right.to_bits() & row.keep[j + 1].to_bits());
             }
         }
         next_minus[0] = 0.0;
@@ -1082,9 +1162,9 @@ pub(crate) mod kernel {
     const ONE_BITS: u64 = 0x3ff0_0000_0000_0000;
 
     /// One grain: `(upper-left, upper-right, load)` from its inputs `p = w_plus`,
-    /// `m = w_minus`, its `q` and the threshold.
+    /// `m = w_minus`, its `q` and the threshold; a wall grain splits with `qwall`.
     #[inline(always)]
-    fn grain(p: f64, m: f64, q: f64, rc: f64) -> (f64, f64, f64) {
+    fn grain(p: f64, m: f64, q: f64, rc: f64, wall: bool, qwall: f64) -> (f64, f64, f64) {
         let w = p + m;
         let d = m - p;
         let t = rc * w;
@@ -1095,43 +1175,32 @@ pub(crate) mod kernel {
         // (left only) or q = 0 (right only, the all-zero bit pattern).
         let split = !(right_all ^ left_all);
         let qe = f64::from_bits((q.to_bits() & split) | (ONE_BITS & left_all & !right_all));
+        let qe = if wall { qwall } else { qe };
         let l = w * qe;
         (l, w - l, w)
     }
 
     /// The AVX2 kernel behind a check, for the tests.
     #[cfg(all(test, target_arch = "x86_64"))]
-    fn avx2_checked(
-        plus: &[f64],
-        minus: &[f64],
-        q: &[f64],
-        bulk: &[f64],
-        next_plus: &mut [f64],
-        next_minus: &mut [f64],
-        rc: f64,
-    ) -> (f64, f64) {
+    fn avx2_checked(row: &RowIn<'_>, next_plus: &mut [f64], next_minus: &mut [f64]) -> (f64, f64) {
         assert!(std::arch::is_x86_feature_detected!("avx2"));
         // SAFETY: the CPU has AVX2 (asserted just above).
-        unsafe { avx2(plus, minus, q, bulk, next_plus, next_minus, rc) }
+        unsafe { avx2(row, next_plus, next_minus) }
     }
 
     /// The AVX-512 kernel behind a check, for the tests.
     #[cfg(all(test, target_arch = "x86_64"))]
     fn avx512_checked(
-        plus: &[f64],
-        minus: &[f64],
-        q: &[f64],
-        bulk: &[f64],
+        row: &RowIn<'_>,
         next_plus: &mut [f64],
         next_minus: &mut [f64],
-        rc: f64,
     ) -> (f64, f64) {
         assert!(
             std::arch::is_x86_feature_detected!("avx512f")
                 && std::arch::is_x86_feature_detected!("avx512dq")
         );
         // SAFETY: the CPU has AVX-512F and DQ (asserted just above).
-        unsafe { avx512(plus, minus, q, bulk, next_plus, next_minus, rc) }
+        unsafe { avx512(row, next_plus, next_minus) }
     }
 
     #[cfg(test)]
@@ -1150,7 +1219,13 @@ pub(crate) mod kernel {
                 let mut minus = vec![0.0; stride];
                 let mut q = vec![0.5; stride];
                 let mut bulk = vec![0.0; stride];
+                let mut side = vec![0.0; stride];
+                let mut keep = vec![0.0; stride];
                 for j in 0..stride {
+                    side[j] = [-1.0, 0.0, 1.0][rng.random_range(0..3usize)];
+                    if rng.random::<bool>() {
+                        keep[j] = f64::from_bits(u64::MAX);
+                    }
                     let kind: u32 = rng.random_range(0..5);
                     let x: f64 = rng.random::<f64>() * 2f64.powi(-rng.random_range(0..1100));
                     let y: f64 = rng.random();
@@ -1166,7 +1241,17 @@ pub(crate) mod kernel {
                 }
                 let rc = [0.0, 0.25, 0.5, 1.0, 2.0][trial % 5];
                 let (mut p1, mut m1) = (vec![0.0; stride], vec![0.0; stride]);
-                let r1 = baseline(&plus, &minus, &q, &bulk, &mut p1, &mut m1, rc);
+                let row = RowIn {
+                    plus: &plus,
+                    minus: &minus,
+                    q: &q,
+                    bulk: &bulk,
+                    side: &side,
+                    keep: &keep,
+                    rc,
+                    wall_q: [rng.random(), rng.random()],
+                };
+                let r1 = baseline(&row, &mut p1, &mut m1);
                 // The shifted layout: next_plus[j] is grain j + 1's left output.
                 for j in 0..stride - 1 {
                     let w = plus[j + 1] + minus[j + 1];
@@ -1191,7 +1276,7 @@ pub(crate) mod kernel {
                         continue;
                     }
                     let (mut p2, mut m2) = (vec![0.0; stride], vec![0.0; stride]);
-                    let r2 = kernel(&plus, &minus, &q, &bulk, &mut p2, &mut m2, rc);
+                    let r2 = kernel(&row, &mut p2, &mut m2);
                     assert_eq!(r1.0.to_bits(), r2.0.to_bits(), "{name} bulk sum");
                     assert_eq!(r1.1.to_bits(), r2.1.to_bits(), "{name} left0");
                     for j in 0..stride {
