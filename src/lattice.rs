@@ -41,15 +41,24 @@ impl Side {
 /// observes the same law either way; they differ in cost and in the random stream a
 /// seed gives (see [`Lattice`]'s `# Lazy drawing` for why lazy drawing is exact in
 /// distribution).
+///
+/// # Notes
+///
+/// Eager is the default because it measured faster where the crate is used most: at
+/// the paper's critical point (L = 30, b = 1, R_c = 0.5, p = 0.01, alpha = 0.838) about
+/// 84% of fresh configurations transmit, so their load reaches the top row and lazy
+/// drawing saves almost no numbers, while drawing row by row between propagation steps
+/// costs more than drawing all rows in one loop (about 5.1 against 5.9 us per step in
+/// BENCHMARKS.md). Lazy drawing pays where loads die out low in the lattice.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Drawing {
-    /// Draw all `N` numbers at once ([`Lattice::redraw_all`]).
-    Eager,
-    /// The default: mark every row as not drawn ([`Lattice::redraw_all_lazy`]) and draw
-    /// a row when propagation first reaches it. A configuration that sticks low in the
-    /// lattice never pays for its upper rows.
+    /// The default: draw all `N` numbers at once ([`Lattice::redraw_all`]).
     #[default]
+    Eager,
+    /// Mark every row as not drawn ([`Lattice::redraw_all_lazy`]) and draw a row when
+    /// propagation first reaches it. A configuration whose load dies out low in the
+    /// lattice never pays for its upper rows.
     Lazy,
 }
 

@@ -402,7 +402,7 @@ impl ForceTrace {
 
 impl Observer for ForceTrace {
     fn on_stick(&mut self, step: &Step) {
-        if step.t % self.every == 0 {
+        if step.t.is_multiple_of(self.every) {
             if self.samples.len() < self.limit {
                 self.samples.push((step.t, step.k));
             } else {

@@ -188,10 +188,11 @@ impl<R: Rng, D: Distribution<f64>, W: WallRule> StickSlipProcess<R, D, W> {
         })
     }
 
-    /// Chooses how slips redraw the configuration; the default is [`Drawing::Lazy`]
-    /// (exact in distribution, and cheaper: see [`Lattice`]'s `# Lazy drawing`).
-    /// [`Drawing::Eager`] draws all `N` numbers at every slip. The two give the same
-    /// law for everything observed but different numbers for the same seed.
+    /// Chooses how slips redraw the configuration; the default is [`Drawing::Eager`]
+    /// (all `N` numbers at every slip). [`Drawing::Lazy`] draws a row only when
+    /// propagation reaches it (exact in distribution: see [`Lattice`]'s
+    /// `# Lazy drawing`). The two give the same law for everything observed but
+    /// different numbers for the same seed; see [`Drawing`] for which is faster.
     #[must_use]
     pub fn with_drawing(mut self, drawing: Drawing) -> Self {
         self.drawing = drawing;
@@ -563,7 +564,7 @@ impl<R: Rng, D: Distribution<f64>, W: WallRule> ConfigurationChain<R, D, W> {
         })
     }
 
-    /// Chooses how slips redraw the configuration (default [`Drawing::Lazy`]; see
+    /// Chooses how slips redraw the configuration (default [`Drawing::Eager`]; see
     /// [`StickSlipProcess::with_drawing`]).
     #[must_use]
     pub fn with_drawing(mut self, drawing: Drawing) -> Self {

@@ -866,7 +866,7 @@ pub(crate) mod kernel {
     fn check_lengths(row: &RowIn<'_>, next_plus: &[f64], next_minus: &[f64]) -> usize {
         let stride = row.plus.len();
         assert!(
-            stride % LANES == 0
+            stride.is_multiple_of(LANES)
                 && [
                     row.minus.len(),
                     row.q.len(),

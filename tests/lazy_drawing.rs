@@ -54,7 +54,10 @@ fn agree(what: &str, lazy: Estimate, eager: Estimate) {
         "{what}: lazy {:.5} +- {:.5}, eager {:.5} +- {:.5}, z = {z:.2}",
         lazy.value, lazy.std_error, eager.value, eager.std_error
     );
-    assert!(z.abs() <= 4.0, "{what}: lazy and eager differ by {z:.2} sigma");
+    assert!(
+        z.abs() <= 4.0,
+        "{what}: lazy and eager differ by {z:.2} sigma"
+    );
 }
 
 #[test]
@@ -67,14 +70,19 @@ fn lazy_and_eager_drawing_agree_within_error_bars() {
 }
 
 #[test]
-fn lazy_drawing_skips_rows_and_is_the_default() {
+fn lazy_drawing_skips_rows_and_eager_is_the_default() {
     let params = Params::builder()
         .with_half_width(10)
         .with_alpha(0.95)
         .build()
         .unwrap();
-    let mut process = StickSlipProcess::new(params, 3).unwrap();
-    assert_eq!(process.drawing(), Drawing::Lazy);
+    assert_eq!(
+        StickSlipProcess::new(params, 3).unwrap().drawing(),
+        Drawing::Eager
+    );
+    let mut process = StickSlipProcess::new(params, 3)
+        .unwrap()
+        .with_drawing(Drawing::Lazy);
     let mut partly_drawn = 0;
     for _ in 0..2000 {
         process.step().unwrap();

@@ -83,7 +83,7 @@ fn ks_p_value(d: f64, n: usize) -> f64 {
 /// `P(chi^2_k > x)` for an even number of degrees of freedom `k = 2m`:
 /// `exp(-x/2) sum_{j<m} (x/2)^j / j!`.
 fn chi2_sf_even(x: f64, k: u32) -> f64 {
-    assert!(k % 2 == 0);
+    assert!(k.is_multiple_of(2));
     let h = x / 2.0;
     let mut term = 1.0;
     let mut sum = 1.0;

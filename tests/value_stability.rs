@@ -39,20 +39,20 @@ const SEED: u64 = 12345;
 /// Steps of `StickSlipProcess::new(Params::default(), SEED)`.
 const STEPS: u64 = 5000;
 /// `k`, `t` and the number of returns to zero after `STEPS` steps.
-const PROCESS_K: u64 = 634;
-const PROCESS_T: u64 = 2817;
-const PROCESS_RETURNS: u64 = 4;
+const PROCESS_K: u64 = 392;
+const PROCESS_T: u64 = 2696;
+const PROCESS_RETURNS: u64 = 24;
 /// `q(i, n)` of the process's lattice after `STEPS` steps, as bits.
 const PROCESS_Q: [(isize, usize, u64); 4] = [
-    (-30, 0, 0x3fe5_1c32_0562_c8a1), // 0.659691820639882
-    (0, 0, 0x3fe0_4f09_ac83_4d6b),   // 0.5096481675522403
-    (30, 0, 0x3feb_6313_6c66_1f99),  // 0.8558442227522277
-    (7, 1, 0x3fca_e9df_5088_ed34),   // 0.2102622168766658
+    (-30, 0, 0x3fe9_ccb4_4c16_2c47), // 0.8062383161608374
+    (0, 0, 0x3fbe_51f1_7e23_d648),   // 0.11843785600270806
+    (30, 0, 0x3fe0_1c5c_a3cc_6333),  // 0.5034621428668288
+    (7, 1, 0x3fe2_c0d9_aa00_255d),   // 0.5860412903140674
 ];
 /// Wall numbers of the process's lattice after `STEPS` steps, as bits.
 const PROCESS_WALLS: [(Side, usize, u64); 2] = [
-    (Side::Left, 0, 0x3fb9_17ea_b40d_cb88),  // 0.09802119155737732
-    (Side::Right, 0, 0x3fea_63ae_4f13_4e45), // 0.8246680778924619
+    (Side::Left, 0, 0x3fe3_721b_9e7b_952b),  // 0.6076791854253875
+    (Side::Right, 0, 0x3fdc_3460_9ae3_cf3e), // 0.4406968605610365
 ];
 
 /// The first outputs of `DefaultRng::seed_from_u64(SEED)`.
