@@ -141,7 +141,12 @@ mod tests {
         assert_eq!(open01(u64::MAX), 1.0 - 0.5 / (1u64 << 52) as f64);
         assert_eq!(open01(1 << 63), 0.5 + 0.5 / (1u64 << 52) as f64);
         // Every value is of the form (m + 1/2) 2^-52 and its mirror is exact.
-        for bits in [1u64 << 63, u64::MAX - 12345, 0x9E37_79B9_7F4A_7C15, 4096 * 7] {
+        for bits in [
+            1u64 << 63,
+            u64::MAX - 12345,
+            0x9E37_79B9_7F4A_7C15,
+            4096 * 7,
+        ] {
             let u = open01(bits);
             assert_eq!(1.0 - (1.0 - u), u);
             assert_eq!((u * (1u64 << 52) as f64).fract(), 0.5);

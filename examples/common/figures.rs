@@ -897,10 +897,18 @@ pub fn conventions(ctx: &Ctx) -> BoxResult<Vec<(String, Estimate)>> {
     let alphas: Vec<f64> = (0..8).map(|j| 0.815 + 0.005 * f64::from(j)).collect();
     let h = paper_params().height();
     let variants: Vec<(&str, usize, Vec<usize>)> = vec![
-        ("MODEL.md conventions (H = 60, every wall grain may anchor)", h, vec![]),
+        (
+            "MODEL.md conventions (H = 60, every wall grain may anchor)",
+            h,
+            vec![],
+        ),
         ("bottom-row wall grains never anchored", h, vec![0]),
         ("top-row wall grains never anchored", h, vec![h]),
-        ("bottom- and top-row wall grains never anchored", h, vec![0, h]),
+        (
+            "bottom- and top-row wall grains never anchored",
+            h,
+            vec![0, h],
+        ),
         ("one row fewer (H = 59)", h - 1, vec![]),
         ("one row more (H = 61)", h + 1, vec![]),
     ];
@@ -918,7 +926,13 @@ pub fn conventions(ctx: &Ctx) -> BoxResult<Vec<(String, Estimate)>> {
             .build()?;
         // Common random numbers: the same seed for the same alpha in every variant.
         let seed = sweep::point_seed(base, index % alphas.len() as u64);
-        let r = stick_fraction_with(&params, UniformQ, AnchoringExceptRows(rows.clone()), &run, seed);
+        let r = stick_fraction_with(
+            &params,
+            UniformQ,
+            AnchoringExceptRows(rows.clone()),
+            &run,
+            seed,
+        );
         pb.inc(1);
         r
     })?;

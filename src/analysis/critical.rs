@@ -19,11 +19,11 @@
 
 use crate::analysis::fit::{LinearFit, Point, fit_line};
 use crate::analysis::sweep::{self, point_seed};
+use crate::coefficients::UniformQ;
 use crate::error::{Error, Result};
 use crate::observables::{Estimate, Moments, ReturnTimes, Slope, StickFraction};
 use crate::params::Params;
 use crate::process::{ConfigurationChain, DefaultRng, StickSlipProcess};
-use crate::coefficients::UniformQ;
 use crate::wall::{AnchoringWall, WallRule};
 use rand::SeedableRng;
 use rand_distr::Distribution;
