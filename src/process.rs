@@ -122,17 +122,14 @@ pub struct Return {
 /// misbehaves, and with [`Error::WallFraction`] if the wall rule does.
 #[derive(Debug, Clone)]
 pub struct StickSlipProcess<R = DefaultRng, D = UniformQ, W = AnchoringWall> {
-    params: Params,
-    lattice: Lattice<D>,
-    propagator: Propagator<W>,
-    rng: R,
+    /// The configurations: tested and redrawn by the rules of the unreflected chain.
+    chain: ConfigurationChain<R, D, W>,
     k: u64,
     t: u64,
     slip_height: u64,
     slip_k_before: u64,
     last_return: u64,
     last_tested: Option<Phase>,
-    drawing: Drawing,
 }
 
 impl StickSlipProcess<DefaultRng, UniformQ, AnchoringWall> {
@@ -170,21 +167,15 @@ impl<R: Rng, D: Distribution<f64>, W: WallRule> StickSlipProcess<R, D, W> {
     /// # Errors
     ///
     /// [`Error::Coefficient`] if `law` produces a value outside `[0, 1]`.
-    pub fn with_rules(params: Params, law: D, wall: W, mut rng: R) -> Result<Self> {
-        let lattice = Lattice::new(&params, law, &mut rng)?;
-        let propagator = Propagator::with_wall(&params, wall);
+    pub fn with_rules(params: Params, law: D, wall: W, rng: R) -> Result<Self> {
         Ok(Self {
-            params,
-            lattice,
-            propagator,
-            rng,
+            chain: ConfigurationChain::with_rules(params, law, wall, rng)?,
             k: 0,
             t: 0,
             slip_height: 0,
             slip_k_before: 0,
             last_return: 0,
             last_tested: None,
-            drawing: Drawing::default(),
         })
     }
 
@@ -195,14 +186,14 @@ impl<R: Rng, D: Distribution<f64>, W: WallRule> StickSlipProcess<R, D, W> {
     /// different numbers for the same seed; see [`Drawing`] for which is faster.
     #[must_use]
     pub fn with_drawing(mut self, drawing: Drawing) -> Self {
-        self.drawing = drawing;
+        self.chain.drawing = drawing;
         self
     }
 
     /// How slips redraw the configuration.
     #[must_use]
     pub fn drawing(&self) -> Drawing {
-        self.drawing
+        self.chain.drawing
     }
 
     /// One step of the dynamics.
@@ -212,10 +203,7 @@ impl<R: Rng, D: Distribution<f64>, W: WallRule> StickSlipProcess<R, D, W> {
     /// See the type's `# Errors`.
     pub fn step(&mut self) -> Result<Step> {
         let tested = self.k > 0;
-        let slips = tested
-            && self
-                .propagator
-                .transmits_with(&mut self.lattice, self.drawing, &mut self.rng)?;
+        let slips = tested && self.chain.transmits()?;
         let previous = if tested { self.last_tested } else { None };
         let phase = if slips { Phase::Slip } else { Phase::Stick };
         let mut ended_slip_event = None;
@@ -224,7 +212,7 @@ impl<R: Rng, D: Distribution<f64>, W: WallRule> StickSlipProcess<R, D, W> {
             if self.slip_height == 0 {
                 self.slip_k_before = self.k;
             }
-            self.lattice.redraw_all_with(self.drawing, &mut self.rng)?;
+            self.chain.redraw(Phase::Slip)?;
             self.k -= 1;
             self.slip_height += 1;
             if self.k == 0 {
@@ -241,8 +229,7 @@ impl<R: Rng, D: Distribution<f64>, W: WallRule> StickSlipProcess<R, D, W> {
                 counter: "time index t",
                 value: self.t,
             })?;
-            self.lattice
-                .redraw_fraction(self.params.noise(), &mut self.rng)?;
+            self.chain.redraw(Phase::Stick)?;
             if self.slip_height > 0 {
                 ended_slip_event = Some(self.end_slip_event(false));
             }
@@ -343,25 +330,25 @@ impl<R, D, W> StickSlipProcess<R, D, W> {
     /// The parameters.
     #[must_use]
     pub fn params(&self) -> &Params {
-        &self.params
+        &self.chain.params
     }
 
     /// The current configuration.
     #[must_use]
     pub fn lattice(&self) -> &Lattice<D> {
-        &self.lattice
+        &self.chain.lattice
     }
 
     /// The propagator (with its wall rule).
     #[must_use]
     pub fn propagator(&self) -> &Propagator<W> {
-        &self.propagator
+        &self.chain.propagator
     }
 
     /// The generator.
     #[must_use]
     pub fn rng(&self) -> &R {
-        &self.rng
+        &self.chain.rng
     }
 
     /// The force index `k` (`F = k dF`).
@@ -379,13 +366,13 @@ impl<R, D, W> StickSlipProcess<R, D, W> {
     /// The force `F = k dF`.
     #[must_use]
     pub fn force(&self) -> f64 {
-        self.k as f64 * self.params.force_step()
+        self.k as f64 * self.chain.params.force_step()
     }
 
     /// The time `t dt`.
     #[must_use]
     pub fn time(&self) -> f64 {
-        self.t as f64 * self.params.time_step()
+        self.t as f64 * self.chain.params.time_step()
     }
 }
 
@@ -397,8 +384,8 @@ mod checkpoint {
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
     use super::{
-        Distribution, Drawing, Error, Lattice, Params, Phase, Propagator, StickSlipProcess,
-        WallRule,
+        ConfigurationChain, Distribution, Drawing, Error, Lattice, Params, Phase, Propagator,
+        StickSlipProcess, WallRule,
     };
 
     #[derive(Serialize)]
@@ -437,18 +424,19 @@ mod checkpoint {
 
     impl<R: Serialize, D: Serialize, W: WallRule + Serialize> Serialize for StickSlipProcess<R, D, W> {
         fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+            let chain = &self.chain;
             ProcessRef {
-                params: &self.params,
-                lattice: &self.lattice,
-                wall: self.propagator.wall(),
-                rng: &self.rng,
+                params: &chain.params,
+                lattice: &chain.lattice,
+                wall: chain.propagator.wall(),
+                rng: &chain.rng,
                 k: self.k,
                 t: self.t,
                 slip_height: self.slip_height,
                 slip_k_before: self.slip_k_before,
                 last_return: self.last_return,
                 last_tested: self.last_tested,
-                drawing: self.drawing,
+                drawing: chain.drawing,
             }
             .serialize(serializer)
         }
@@ -481,17 +469,19 @@ mod checkpoint {
             }
             let propagator = Propagator::with_wall(&r.params, r.wall);
             Ok(StickSlipProcess {
-                params: r.params,
-                lattice: r.lattice,
-                propagator,
-                rng: r.rng,
+                chain: ConfigurationChain {
+                    params: r.params,
+                    lattice: r.lattice,
+                    propagator,
+                    rng: r.rng,
+                    drawing: r.drawing,
+                },
                 k: r.k,
                 t: r.t,
                 slip_height: r.slip_height,
                 slip_k_before: r.slip_k_before,
                 last_return: r.last_return,
                 last_tested: r.last_tested,
-                drawing: r.drawing,
             })
         }
     }
@@ -579,19 +569,34 @@ impl<R: Rng, D: Distribution<f64>, W: WallRule> ConfigurationChain<R, D, W> {
     ///
     /// [`Error::Coefficient`] or [`Error::WallFraction`] for a misbehaving law or rule.
     pub fn step(&mut self) -> Result<Phase> {
-        if self
-            .propagator
-            .transmits_with(&mut self.lattice, self.drawing, &mut self.rng)?
-        {
-            self.lattice.redraw_all_with(self.drawing, &mut self.rng)?;
-            Ok(Phase::Slip)
+        let phase = if self.transmits()? {
+            Phase::Slip
         } else {
-            self.lattice
-                .redraw_fraction(self.params.noise(), &mut self.rng)?;
-            Ok(Phase::Stick)
-        }
+            Phase::Stick
+        };
+        self.redraw(phase)?;
+        Ok(phase)
     }
 
+    /// Whether the current configuration transmits (MODEL.md 4, rule 1 at `F > 0`).
+    fn transmits(&mut self) -> Result<bool> {
+        self.propagator
+            .transmits_with(&mut self.lattice, self.drawing, &mut self.rng)
+    }
+
+    /// The redraw that follows a stick (each number with probability `p`) or a slip
+    /// (every number; rules 2 and 3).
+    fn redraw(&mut self, after: Phase) -> Result<()> {
+        match after {
+            Phase::Slip => self.lattice.redraw_all_with(self.drawing, &mut self.rng),
+            Phase::Stick => self
+                .lattice
+                .redraw_fraction(self.params.noise(), &mut self.rng),
+        }
+    }
+}
+
+impl<R, D, W> ConfigurationChain<R, D, W> {
     /// The parameters.
     #[must_use]
     pub fn params(&self) -> &Params {
