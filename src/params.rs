@@ -191,6 +191,21 @@ impl Params {
     }
 
     /// A builder starting from these parameters, to change a few of them.
+    ///
+    /// The height is carried over as an explicit `H`: changing the half-width keeps
+    /// `H`, not the aspect ratio. Call
+    /// [`with_aspect_ratio`](ParamsBuilder::with_aspect_ratio) to set `H = round(2 b L)`
+    /// for the new `L`.
+    ///
+    /// ```
+    /// use arching::Params;
+    ///
+    /// let p = Params::default(); // L = 30, H = 60
+    /// assert_eq!(p.to_builder().with_half_width(60).build()?.height(), 60);
+    /// let b1 = p.to_builder().with_half_width(60).with_aspect_ratio(1.0).build()?;
+    /// assert_eq!(b1.height(), 120);
+    /// # Ok::<(), arching::Error>(())
+    /// ```
     pub fn to_builder(&self) -> ParamsBuilder {
         ParamsBuilder {
             half_width: self.half_width,

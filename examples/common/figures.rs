@@ -699,7 +699,12 @@ pub fn finite_size(ctx: &Ctx) -> BoxResult<Vec<(usize, Estimate)>> {
     let base = ctx.mode.pick(15_000, 60_000, 1_000_000);
     let pb = bar(ls.len() as u64, "finite size");
     let res = sweep::run(&ls, sweep::point_seed(ctx.seed, 50), |_, &l, s| {
-        let params = paper_params().to_builder().with_half_width(l).build()?;
+        // b = 1 at every size: H = 2L (`to_builder` alone would keep H = 60).
+        let params = paper_params()
+            .to_builder()
+            .with_half_width(l)
+            .with_aspect_ratio(1.0)
+            .build()?;
         // Fewer steps on larger lattices (cost ~ L^2), at least 20 batches.
         let steps = (base as f64 * (30.0 / l as f64).min(2.0)).max(8_000.0) as u64;
         // A size where no crossing is found is reported as NaN.
