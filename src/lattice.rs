@@ -449,20 +449,12 @@ impl<D> Lattice<D> {
         (n < self.drawn).then(|| self.q[n * self.stride + j])
     }
 
-    /// The coefficients of row `n`, from `i = -L` to `+L`.
-    ///
-    /// # Panics
-    ///
-    /// If `n > H` or row `n` is not drawn yet (`n >= drawn_rows()`).
+    /// The coefficients of row `n`, from `i = -L` to `+L`, or `None` if `n > H` or row
+    /// `n` is not drawn yet (`n >= drawn_rows()`).
     #[must_use]
-    pub fn q_row(&self, n: usize) -> &[f64] {
-        assert!(
-            n < self.drawn,
-            "row {n} is not drawn (drawn rows: {})",
-            self.drawn
-        );
+    pub fn q_row(&self, n: usize) -> Option<&[f64]> {
         let start = n * self.stride;
-        &self.q[start..start + self.width()]
+        (n < self.drawn).then(|| &self.q[start..start + self.width()])
     }
 
     /// The wall number `a(side, n)`, or `None` if `n > H` or row `n` is not drawn yet.
@@ -620,7 +612,13 @@ mod tests {
         assert_eq!(l, before);
         l.redraw_fraction(1.0, &mut rng).unwrap();
         for n in 0..l.rows() {
-            assert!(l.q_row(n).iter().zip(before.q_row(n)).all(|(a, b)| a != b));
+            assert!(
+                l.q_row(n)
+                    .unwrap()
+                    .iter()
+                    .zip(before.q_row(n).unwrap())
+                    .all(|(a, b)| a != b)
+            );
         }
         assert!(l.redraw_fraction(1.5, &mut rng).is_err());
         assert!(l.redraw_fraction(f64::NAN, &mut rng).is_err());

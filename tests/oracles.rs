@@ -557,7 +557,7 @@ fn q_and_wall_numbers_are_uniform() {
     for _ in 0..300 {
         let lattice = Lattice::uniform(&params, &mut rng).unwrap();
         for n in 0..lattice.rows() {
-            qs.extend_from_slice(lattice.q_row(n));
+            qs.extend_from_slice(lattice.q_row(n).unwrap());
         }
     }
     assert_uniform("q of a new lattice", &mut qs);
