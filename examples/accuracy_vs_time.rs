@@ -18,18 +18,17 @@
 //! cargo run --release --example accuracy_vs_time -- [--quick] [--out DIR]
 //! ```
 
-use std::error::Error;
+mod common;
+
 use std::fs;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use arching::{
     ConfigurationChain, DefaultRng, Drawing, Estimate, Lattice, Params, Propagator, StickFraction,
 };
-use plotters::prelude::*;
+use common::{BoxResult, Plot, Scale, Series, Style, plot_svg};
 use rand::SeedableRng;
-
-type BoxResult<T> = Result<T, Box<dyn Error>>;
 
 /// One measured point of one curve.
 struct Point {
@@ -176,67 +175,47 @@ fn main() -> BoxResult<()> {
     Ok(())
 }
 
-/// Log-log plot: lines are standard errors, dots |deviation from the reference|.
-fn plot(path: &PathBuf, points: &[Point], ref_pi: f64, ref_ps: f64) -> BoxResult<()> {
-    let log = |v: f64| v.max(1e-7).log10();
-    let xs = points.iter().map(|p| log(p.seconds));
-    let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-        (a.min(x), b.max(x))
-    });
-    let root = SVGBackend::new(path, (820, 560)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "error against run time at the critical point (L = 30)",
-            ("sans-serif", 20),
-        )
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d((x0 - 0.1)..(x1 + 0.1), -5.0f64..-0.5)?;
-    chart
-        .configure_mesh()
-        .x_desc("log10 wall time [s]")
-        .y_desc("log10 error")
-        .draw()?;
-    let curves = [
-        ("eager", "pi_J", RED),
-        ("lazy", "pi_J", BLUE),
-        ("eager", "p_s", MAGENTA),
-        ("lazy", "p_s", CYAN),
-    ];
-    for (variant, observable, color) in curves {
+/// Log-log plot (the shared figure code): lines are standard errors, dots
+/// |deviation from the reference|.
+fn plot(path: &Path, points: &[Point], ref_pi: f64, ref_ps: f64) -> BoxResult<()> {
+    let mut series = Vec::new();
+    for (variant, observable) in [
+        ("eager", "pi_J"),
+        ("lazy", "pi_J"),
+        ("eager", "p_s"),
+        ("lazy", "p_s"),
+    ] {
         let reference = if observable == "pi_J" { ref_pi } else { ref_ps };
         let curve: Vec<&Point> = points
             .iter()
             .filter(|p| p.variant == variant && p.observable == observable)
             .collect();
-        chart
-            .draw_series(LineSeries::new(
-                curve
-                    .iter()
-                    .map(|p| (log(p.seconds), log(p.estimate.std_error))),
-                color.stroke_width(2),
-            ))?
-            .label(format!(
-                "{variant} {observable}: std error (line), |deviation| (dots)"
-            ))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
-        chart.draw_series(curve.iter().map(|p| {
-            Circle::new(
-                (log(p.seconds), log((p.estimate.value - reference).abs())),
-                3,
-                color.filled(),
-            )
-        }))?;
+        series.push(Series::new(
+            format!("{variant} {observable}: std error"),
+            curve
+                .iter()
+                .map(|p| (p.seconds, p.estimate.std_error, 0.0))
+                .collect(),
+            Style::Line,
+        ));
+        series.push(Series::new(
+            format!("{variant} {observable}: |deviation|"),
+            curve
+                .iter()
+                .map(|p| (p.seconds, (p.estimate.value - reference).abs(), 0.0))
+                .collect(),
+            Style::Points,
+        ));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
-    root.present()?;
-    Ok(())
+    plot_svg(
+        path,
+        &Plot {
+            title: "error against run time at the critical point (L = 30)",
+            x: "wall time [s]",
+            y: "error",
+            x_scale: Scale::Log,
+            y_scale: Scale::Log,
+        },
+        &series,
+    )
 }
