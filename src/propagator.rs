@@ -228,7 +228,9 @@ impl LoadField {
 /// copies do the same IEEE operations in the same order (no fast-math, no FMA
 /// contraction: Rust never fuses `a * b + c` on its own; the row sums use eight
 /// fixed accumulators, combined in a fixed order), so results are bit-identical
-/// whichever copy runs; a test checks this.
+/// whichever copy runs; a test checks this. With AVX-512 and rows of up to 64 padded
+/// grains, a register copy keeps the whole row in registers from row to row and does
+/// the pass's per-row bookkeeping in between (bit-identical too; tested).
 ///
 /// The propagation is done at unit injection and scaled by `F / W` at the end, so
 /// `F_fs` is exactly linear in `F` up to one rounding. A row whose total drops below
@@ -627,6 +629,49 @@ impl<W: WallRule> Propagator<W> {
         }
         let mut exp: i64 = 0; // true load = stored * 2^exp
 
+        if rec.is_none()
+            && let Some(rows_kernel) = kernel::select_rows(stride)
+        {
+            // The whole row in registers from row 1 up; same arithmetic, same order.
+            let mut feed = Feed {
+                rows,
+                walls: &walls,
+                width,
+                periodic,
+                stride,
+                exp,
+                next_total,
+                walls_total,
+                fractions: [0.5, 0.5],
+                stopped: false,
+            };
+            let start = kernel::RowsIn {
+                plus: &s.next_plus,
+                minus: &s.next_minus,
+                bulk: &s.bulk,
+                side: &s.side,
+                keep: &s.keep,
+                rc,
+                width,
+                periodic,
+                n_rows,
+            };
+            rows_kernel(&start, &mut feed)?;
+            return Ok(if feed.stopped {
+                Pass {
+                    walls: feed.walls_total,
+                    free_mantissa: 0.0,
+                    free_exp: 0,
+                }
+            } else {
+                Pass {
+                    walls: feed.walls_total,
+                    free_mantissa: feed.next_total,
+                    free_exp: if feed.next_total == 0.0 { 0 } else { feed.exp },
+                }
+            });
+        }
+
         for n in 1..n_rows {
             if next_total == 0.0 {
                 // No load beyond this row: the rest is never read (nor drawn).
@@ -704,6 +749,69 @@ impl<W: WallRule> Propagator<W> {
             free_mantissa: next_total,
             free_exp: if next_total == 0.0 { 0 } else { exp },
         })
+    }
+}
+
+/// The per-row bookkeeping of [`Propagator::pass`] for the register kernel: the same
+/// steps, in the same order and with the same arithmetic, as the pass's row loop.
+struct Feed<'a, S, W> {
+    rows: S,
+    walls: &'a WallSplitter<'a, W>,
+    width: usize,
+    periodic: bool,
+    stride: usize,
+    exp: i64,
+    /// The load entering the next row (exactly 0 when there is none).
+    next_total: f64,
+    walls_total: f64,
+    /// The wall rule's fractions `[fl, fr]` of the current row.
+    fractions: [f64; 2],
+    /// Whether the pass stopped at a row without load.
+    stopped: bool,
+}
+
+impl<S: RowSource, W: WallRule> kernel::RowFeed for Feed<'_, S, W> {
+    #[inline(always)]
+    fn start(&mut self, n: usize) -> Result<Option<kernel::RowStart<'_>>> {
+        if self.next_total == 0.0 {
+            // No load beyond this row: the rest is never read (nor drawn).
+            self.stopped = true;
+            return Ok(None);
+        }
+        let rescale = self.next_total < RESCALE_BELOW;
+        if rescale {
+            self.exp -= i64::from(RESCALE_BITS);
+        }
+        let (q, a) = self.rows.row(n)?;
+        let [fl, fr] = if self.periodic {
+            [0.5, 0.5]
+        } else {
+            self.walls.fractions(self.width, n, q, a)?
+        };
+        self.fractions = [fl, fr];
+        Ok(Some(kernel::RowStart {
+            q: &q[..self.stride],
+            wall_q: [fl, 1.0 - fr],
+            rescale,
+        }))
+    }
+
+    #[inline(always)]
+    fn end(&mut self, bulk_total: f64, wl: f64, wr: f64) {
+        self.next_total = bulk_total;
+        if !self.periodic {
+            let [fl, fr] = self.fractions;
+            let tl = wl * fl;
+            let ir = wr * (1.0 - fr);
+            let (take, inward) = ([tl, wr - ir], [wl - tl, ir]);
+            let t = take[0] + take[1];
+            self.walls_total += if self.exp == 0 {
+                t
+            } else {
+                scale_by_pow2(t, self.exp)
+            };
+            self.next_total += inward[0] + inward[1];
+        }
     }
 }
 
@@ -807,6 +915,7 @@ fn check_force(force: f64) -> Result<()> {
 /// bit-identical results (tested below).
 #[allow(unsafe_code)]
 pub(crate) mod kernel {
+    use crate::error::Result;
     use crate::lattice::LANES;
 
     /// One row's inputs. All slices are `stride` long, a multiple of [`LANES`].
@@ -839,6 +948,10 @@ pub(crate) mod kernel {
     /// The kernel for this CPU.
     #[inline]
     pub(crate) fn select() -> Kernel {
+        #[cfg(test)]
+        if tests::BASELINE_ONLY.get() {
+            return baseline;
+        }
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f")
@@ -859,6 +972,252 @@ pub(crate) mod kernel {
             }
         }
         baseline
+    }
+
+    /// What [`RowFeed::start`] gives the register kernel for one row.
+    pub(crate) struct RowStart<'a> {
+        /// The row's coefficients, `stride` long.
+        pub(crate) q: &'a [f64],
+        /// The fraction sent upper-left by a non-bulk grain: `[left side, right side]`.
+        pub(crate) wall_q: [f64; 2],
+        /// Whether the row's inputs are to be multiplied by `2^RESCALE_BITS` first.
+        pub(crate) rescale: bool,
+    }
+
+    /// The pass's bookkeeping between rows, called by the register kernel.
+    pub(crate) trait RowFeed {
+        /// Before row `n`: its numbers, or `None` to stop (no load enters row `n`).
+        fn start(&mut self, n: usize) -> Result<Option<RowStart<'_>>>;
+        /// After the row: the load of its bulk grains (the kernel's row sum) and the
+        /// loads of its two wall grains (grains 0 and `W - 1`).
+        fn end(&mut self, bulk_total: f64, wl: f64, wr: f64);
+    }
+
+    /// The register kernel's inputs: row 1's inputs and the row masks, all `stride`
+    /// long (a multiple of [`LANES`]).
+    pub(crate) struct RowsIn<'a> {
+        /// Row 1's `plus`.
+        pub(crate) plus: &'a [f64],
+        /// Row 1's `minus`.
+        pub(crate) minus: &'a [f64],
+        /// 1 at bulk grains, 0 elsewhere.
+        pub(crate) bulk: &'a [f64],
+        /// Negative at the left wall grain.
+        pub(crate) side: &'a [f64],
+        /// Bit masks (all ones or zero) applied to `next_minus`.
+        pub(crate) keep: &'a [f64],
+        /// The threshold `R_c` (capped at 2).
+        pub(crate) rc: f64,
+        /// The lattice width `W` (odd and below `stride` with periodic sides).
+        pub(crate) width: usize,
+        /// Periodic sides: the pass's wrap of the outputs, done in registers.
+        pub(crate) periodic: bool,
+        /// Rows `1..n_rows` are propagated.
+        pub(crate) n_rows: usize,
+    }
+
+    /// Rows `1..n_rows` with the whole row kept in registers, the per-row bookkeeping
+    /// done by `feed`: the same results, bit for bit, as the row kernel called once per
+    /// row by the pass.
+    pub(crate) type RowsKernel<F> = fn(&RowsIn<'_>, &mut F) -> Result<()>;
+
+    /// The register kernel for this CPU and a padded stride, if there is one (AVX-512
+    /// F and DQ, up to 64 grains a row).
+    #[inline]
+    pub(crate) fn select_rows<F: RowFeed>(stride: usize) -> Option<RowsKernel<F>> {
+        #[cfg(test)]
+        if tests::BASELINE_ONLY.get() {
+            return None;
+        }
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512dq")
+            {
+                macro_rules! chunks {
+                    ($($c:literal)*) => {
+                        match stride / LANES {
+                            $($c if stride % LANES == 0 => Some(|start, feed| {
+                                // SAFETY: the CPU has AVX-512F and AVX-512DQ (checked
+                                // just above), the only precondition of calling a
+                                // function compiled with them.
+                                unsafe { rows512::<$c, F>(start, feed) }
+                            }),)*
+                            _ => None,
+                        }
+                    };
+                }
+                return chunks!(1 2 3 4 5 6 7 8);
+            }
+        }
+        let _ = stride;
+        None
+    }
+
+    /// The register kernel for AVX-512 (F and DQ), `C` chunks of eight grains a row:
+    /// the operations of [`avx512`] on the same values, but the row's inputs stay in
+    /// registers from one row to the next, and the bulk, side and keep slices are read
+    /// once, as mask registers.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn rows512<const C: usize, F: RowFeed>(start: &RowsIn<'_>, feed: &mut F) -> Result<()> {
+        use core::arch::x86_64::{
+            __m512d, __mmask8, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_LT_OQ, _mm512_add_pd,
+            _mm512_alignr_epi64, _mm512_castpd_si512, _mm512_castsi512_pd, _mm512_cmp_pd_mask,
+            _mm512_cmpeq_epi64_mask, _mm512_cvtsd_f64, _mm512_loadu_pd, _mm512_mask_add_pd,
+            _mm512_mask_blend_pd, _mm512_mask_cmp_pd_mask, _mm512_maskz_mov_pd, _mm512_mul_pd,
+            _mm512_permutexvar_pd, _mm512_set1_epi64, _mm512_set1_pd, _mm512_setzero_pd,
+            _mm512_setzero_si512, _mm512_storeu_pd, _mm512_sub_pd, _mm512_xor_pd,
+        };
+        let stride = C * LANES;
+        let width = start.width;
+        assert!(
+            [
+                start.plus.len(),
+                start.minus.len(),
+                start.bulk.len(),
+                start.side.len(),
+                start.keep.len(),
+            ]
+            .iter()
+            .all(|&n| n == stride)
+                && width >= 1
+                && width <= stride
+                && (!start.periodic || (width < stride && width % 2 == 1)),
+            "register kernel slices of one padded stride"
+        );
+        // The only memory accesses: 8 f64 from or to a slice checked to hold exactly 8.
+        let load = |c: &[f64]| {
+            assert_eq!(c.len(), LANES);
+            // SAFETY: `c` holds 8 f64, so the 64 bytes read are in bounds; the
+            // unaligned load needs no alignment.
+            unsafe { _mm512_loadu_pd(c.as_ptr()) }
+        };
+        let store = |c: &mut [f64; LANES], v: __m512d| {
+            // SAFETY: `c` holds 8 f64, so the 64 bytes written are in bounds; the
+            // unaligned store needs no alignment.
+            unsafe { _mm512_storeu_pd(c.as_mut_ptr(), v) }
+        };
+        let chunk = |s: &[f64], k: usize| load(&s[k * LANES..(k + 1) * LANES]);
+        let zero = _mm512_setzero_pd();
+        let one = _mm512_set1_pd(1.0);
+        let sign = _mm512_set1_pd(-0.0);
+        let rcv = _mm512_set1_pd(start.rc);
+        let by = _mm512_set1_pd(super::RESCALE_BY);
+        // [a1, ..., a7, b0] and [a7, b0, ..., b6].
+        let shift_down = |a: __m512d, b: __m512d| {
+            _mm512_castsi512_pd(_mm512_alignr_epi64::<1>(
+                _mm512_castpd_si512(b),
+                _mm512_castpd_si512(a),
+            ))
+        };
+        let shift_up = |a: __m512d, b: __m512d| {
+            _mm512_castsi512_pd(_mm512_alignr_epi64::<7>(
+                _mm512_castpd_si512(b),
+                _mm512_castpd_si512(a),
+            ))
+        };
+        let mut p = [zero; C];
+        let mut m = [zero; C];
+        let mut is_wall: [__mmask8; C] = [0; C];
+        let mut is_bulk: [__mmask8; C] = [0; C];
+        let mut is_left: [__mmask8; C] = [0; C];
+        let mut keep: [__mmask8; C] = [0; C];
+        for k in 0..C {
+            p[k] = chunk(start.plus, k);
+            m[k] = chunk(start.minus, k);
+            let b = chunk(start.bulk, k);
+            is_wall[k] = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(b, zero);
+            is_bulk[k] = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(b, one);
+            // `w * bulk` is a masked add only where bulk is exactly 0 or 1.
+            assert_eq!(is_wall[k] | is_bulk[k], 0xff, "bulk entries 0 or 1");
+            is_left[k] = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(chunk(start.side, k), zero);
+            let kp = _mm512_castpd_si512(chunk(start.keep, k));
+            keep[k] = _mm512_cmpeq_epi64_mask(kp, _mm512_set1_epi64(-1));
+            // The `and` with the keep bits is a zeroing move only for these two patterns.
+            assert_eq!(
+                keep[k] | _mm512_cmpeq_epi64_mask(kp, _mm512_setzero_si512()),
+                0xff,
+                "keep entries all ones or zero"
+            );
+        }
+        // Grain `W - 1` is in the last chunk; with periodic sides slot `W` is too.
+        let last = (width - 1) % LANES;
+        let last_idx = _mm512_set1_epi64(last as i64);
+        let wrap = width % LANES;
+        let wrap_idx = _mm512_set1_epi64(wrap as i64);
+        for n in 1..start.n_rows {
+            let Some(row) = feed.start(n)? else {
+                return Ok(());
+            };
+            if row.rescale {
+                for k in 0..C {
+                    p[k] = _mm512_mul_pd(p[k], by);
+                    m[k] = _mm512_mul_pd(m[k], by);
+                }
+            }
+            assert_eq!(row.q.len(), stride);
+            let wall_left = _mm512_set1_pd(row.wall_q[0]);
+            let wall_right = _mm512_set1_pd(row.wall_q[1]);
+            let mut left = [zero; C];
+            let mut right = [zero; C];
+            let mut acc = zero;
+            let (mut w_first, mut w_last) = (zero, zero);
+            for k in 0..C {
+                let w = _mm512_add_pd(p[k], m[k]);
+                let d = _mm512_sub_pd(m[k], p[k]);
+                let t = _mm512_mul_pd(rcv, w);
+                let neg_d = _mm512_xor_pd(d, sign);
+                let right_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(d, t);
+                let left_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(neg_d, t);
+                let both = _mm512_mask_cmp_pd_mask::<_CMP_GE_OQ>(right_all, neg_d, t);
+                let qv = chunk(row.q, k);
+                let qe = _mm512_mask_blend_pd(left_all, qv, one);
+                let qe = _mm512_mask_blend_pd(right_all, qe, zero);
+                let qe = _mm512_mask_blend_pd(both, qe, qv);
+                // Only the first and last chunks hold wall grains or padding.
+                let qe = if is_wall[k] == 0 {
+                    qe
+                } else {
+                    let qwall = _mm512_mask_blend_pd(is_left[k], wall_right, wall_left);
+                    _mm512_mask_blend_pd(is_wall[k], qe, qwall)
+                };
+                left[k] = _mm512_mul_pd(w, qe);
+                right[k] = _mm512_sub_pd(w, left[k]);
+                // `acc + w * bulk`: w >= 0, so `w * 0` is +0 and adding it changes
+                // nothing.
+                acc = _mm512_mask_add_pd(acc, is_bulk[k], acc, w);
+                if k == 0 {
+                    w_first = w;
+                }
+                if k == C - 1 {
+                    w_last = w;
+                }
+            }
+            for k in 0..C {
+                let next = if k + 1 < C { left[k + 1] } else { zero };
+                p[k] = shift_down(left[k], next);
+                let prev = if k > 0 { right[k - 1] } else { zero };
+                m[k] = _mm512_maskz_mov_pd(keep[k], shift_up(prev, right[k]));
+            }
+            if start.periodic {
+                // Column -L and column +L are neighbours: slot `W - 1` of `plus` gets
+                // what grain 0 sends upper-left, slot 0 of `minus` what slot `W` got.
+                let left0 = _mm512_permutexvar_pd(_mm512_setzero_si512(), left[0]);
+                p[C - 1] = _mm512_mask_blend_pd(1 << last, p[C - 1], left0);
+                let moved = _mm512_permutexvar_pd(wrap_idx, m[C - 1]);
+                m[0] = _mm512_mask_blend_pd(1, m[0], moved);
+                m[C - 1] = _mm512_maskz_mov_pd(!(1u8 << wrap), m[C - 1]);
+            }
+            let mut a = [0.0f64; LANES];
+            store(&mut a, acc);
+            let a = [a[0] + a[4], a[1] + a[5], a[2] + a[6], a[3] + a[7]];
+            let bulk_total = (a[0] + a[2]) + (a[1] + a[3]);
+            let wl = _mm512_cvtsd_f64(w_first);
+            let wr = _mm512_cvtsd_f64(_mm512_permutexvar_pd(last_idx, w_last));
+            feed.end(bulk_total, wl, wr);
+        }
+        Ok(())
     }
 
     /// Panics unless every slice has the row's padded stride.
@@ -1204,9 +1563,16 @@ pub(crate) mod kernel {
     }
 
     #[cfg(test)]
-    mod tests {
+    pub(crate) mod tests {
         use super::*;
         use rand::{RngExt, SeedableRng};
+
+        std::thread_local! {
+            /// Makes [`select`] return the baseline kernel and [`select_rows`] nothing,
+            /// on this thread: the pass then runs the reference path.
+            pub(crate) static BASELINE_ONLY: core::cell::Cell<bool> =
+                const { core::cell::Cell::new(false) };
+        }
 
         /// Rows with zeros, equal inputs, one-sided inputs and random loads, for every
         /// threshold regime.
@@ -1285,6 +1651,102 @@ pub(crate) mod kernel {
                     }
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::wall::{FrictionWall, PeriodicSides, ReflectingWall};
+    use rand::{RngExt, SeedableRng};
+
+    /// Every bit a pass reports.
+    fn bits(b: &ForceBalance) -> [u64; 5] {
+        [
+            b.applied.to_bits(),
+            b.unit.to_bits(),
+            b.walls.to_bits(),
+            b.free_mantissa.to_bits(),
+            b.free_exp as u64,
+        ]
+    }
+
+    fn check<W: WallRule + Clone>(params: &Params, wall: W, lattice: &Lattice, force: f64) {
+        let mut fast = Propagator::with_wall(params, wall.clone());
+        let got = fast.propagate(lattice, force).map(|b| bits(&b));
+        let slips = fast.transmits(lattice).ok();
+        kernel::tests::BASELINE_ONLY.set(true);
+        let mut slow = Propagator::with_wall(params, wall);
+        let want = slow.propagate(lattice, force).map(|b| bits(&b));
+        let want_slips = slow.transmits(lattice).ok();
+        kernel::tests::BASELINE_ONLY.set(false);
+        assert_eq!(
+            got,
+            want,
+            "L = {}, H = {}",
+            lattice.half_width(),
+            lattice.height()
+        );
+        assert_eq!(slips, want_slips);
+    }
+
+    /// The dispatched pass (the register kernel where the CPU and width allow it) gives
+    /// the baseline path's bits, on random lattices of many widths, with ties, one-sided
+    /// inputs, early exits, rescaled deep lattices and every side rule.
+    #[test]
+    fn dispatched_pass_gives_the_baseline_bits() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        for trial in 0..800 {
+            let deep = trial % 8 == 2;
+            // Deep, narrow lattices: the row totals fall below the rescaling threshold.
+            let half_width = if deep { 1 + trial % 3 } else { 1 + trial % 40 };
+            let height = match trial % 4 {
+                0 => 2 * half_width,
+                1 => 1 + rng.random_range(0..6usize),
+                2 if deep => 1500 + rng.random_range(0..3000usize),
+                2 => 300 + rng.random_range(0..600usize),
+                _ => rng.random_range(1..100usize),
+            };
+            let rc = [0.0, 0.25, 0.5, 1.0, 2.0, 0.7][trial % 6];
+            let alpha = [0.0, 0.3, 0.85, 1.0][(trial / 6) % 4];
+            let params = Params::builder()
+                .with_half_width(half_width)
+                .with_height(height)
+                .with_threshold(rc)
+                .with_alpha(alpha)
+                .build()
+                .expect("valid parameters");
+            let width = 2 * half_width + 1;
+            let grains = width * (height + 1);
+            let kind = rng.random_range(0..4u32);
+            let q: Vec<f64> = (0..grains)
+                .map(|_| match kind {
+                    0 => rng.random(),
+                    1 => [0.0, 0.5, 1.0][rng.random_range(0..3usize)],
+                    2 => {
+                        if rng.random::<f64>() < 0.2 {
+                            [0.0, 1.0][rng.random_range(0..2usize)]
+                        } else {
+                            rng.random()
+                        }
+                    }
+                    _ => 0.5,
+                })
+                .collect();
+            let walls: Vec<[f64; 2]> = (0..=height).map(|_| [rng.random(), rng.random()]).collect();
+            let lattice = Lattice::from_parts(&params, crate::coefficients::UniformQ, q, walls)
+                .expect("valid lattice");
+            let force = [1.0, 61.0, 1e-300, 1e300][trial % 4];
+            check(&params, AnchoringWall, &lattice, force);
+            check(&params, PeriodicSides, &lattice, force);
+            check(&params, ReflectingWall, &lattice, force);
+            check(
+                &params,
+                FrictionWall::new(0.3).expect("valid mu"),
+                &lattice,
+                force,
+            );
         }
     }
 }
