@@ -33,7 +33,7 @@
 use core::fmt;
 use core::str::FromStr;
 
-use super::sweep::point_seed;
+use super::sweep::{map_in_order, point_seed};
 use crate::error::{Error, Result};
 
 /// Shard `index` of `count`: the points whose index is `index` modulo `count`.
@@ -155,20 +155,10 @@ where
     T: Send,
     F: Fn(u64, &P, u64) -> Result<T> + Sync + Send,
 {
-    let one = |&index: &u64| -> Result<(u64, T)> {
+    map_in_order(indices, |&index| {
         let point = &points[index as usize];
         measure(index, point, point_seed(base_seed, index)).map(|r| (index, r))
-    };
-    #[cfg(feature = "parallel")]
-    {
-        use rayon::prelude::*;
-        let all: Vec<Result<(u64, T)>> = indices.par_iter().map(one).collect();
-        all.into_iter().collect()
-    }
-    #[cfg(not(feature = "parallel"))]
-    {
-        indices.iter().map(one).collect()
-    }
+    })
 }
 
 #[cfg(feature = "serde")]

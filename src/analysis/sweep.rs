@@ -104,21 +104,30 @@ where
     T: Send,
     F: Fn(u64, &P, u64) -> Result<T> + Sync + Send,
 {
-    let one = |(j, point): (usize, &P)| {
-        let index = first_index + j as u64;
+    let indexed: Vec<(u64, &P)> = (first_index..).zip(points).collect();
+    map_in_order(&indexed, |&(index, point)| {
         measure(index, point, point_seed(base_seed, index))
-    };
+    })
+}
+
+/// `f` over `items`, in parallel when the `parallel` feature is on, results in the
+/// order of `items`; the error returned is the first in that order whatever the
+/// scheduling (every result is collected first). The one parallel loop of the sweeps.
+pub(crate) fn map_in_order<I, T, F>(items: &[I], f: F) -> Result<Vec<T>>
+where
+    I: Sync,
+    T: Send,
+    F: Fn(&I) -> Result<T> + Sync + Send,
+{
     #[cfg(feature = "parallel")]
     {
         use rayon::prelude::*;
-        // Collect every result in point order first, so that the error returned is the
-        // first in point order whatever the scheduling.
-        let all: Vec<Result<T>> = points.par_iter().enumerate().map(one).collect();
+        let all: Vec<Result<T>> = items.par_iter().map(f).collect();
         all.into_iter().collect()
     }
     #[cfg(not(feature = "parallel"))]
     {
-        points.iter().enumerate().map(one).collect()
+        items.iter().map(f).collect()
     }
 }
 
