@@ -156,6 +156,18 @@ pub(crate) fn padded(width: usize) -> usize {
     width.div_ceil(LANES) * LANES
 }
 
+/// Checks a given configuration: every `q` in `[0, 1]` ([`Error::Coefficient`]) and every
+/// wall number in `[0, 1]` ([`Error::Alpha`]: it is compared with `alpha`).
+fn check_numbers(q: &[f64], walls: &[[f64; 2]]) -> Result<()> {
+    for &v in q {
+        coefficients::check(v)?;
+    }
+    match walls.iter().flatten().find(|v| !(0.0..=1.0).contains(*v)) {
+        Some(&v) => Err(Error::Alpha { value: v }),
+        None => Ok(()),
+    }
+}
+
 /// Copies rows of width `w` into rows of stride `stride`, padding with 0.5.
 fn pad_rows(q: &[f64], w: usize, stride: usize) -> Vec<f64> {
     let mut out = vec![0.5; q.len() / w * stride];
@@ -223,14 +235,7 @@ impl<D: Distribution<f64>> Lattice<D> {
                 allowed: "exactly H + 1",
             });
         }
-        for &v in &q {
-            coefficients::check(v)?;
-        }
-        for &v in walls.iter().flatten() {
-            if !(0.0..=1.0).contains(&v) {
-                return Err(Error::Alpha { value: v });
-            }
-        }
+        check_numbers(&q, &walls)?;
         let stride = padded(params.width());
         Ok(Self {
             half_width: params.half_width(),
@@ -568,14 +573,7 @@ mod serde_repr {
             if r.drawn > params.rows() {
                 return Err(layout("number of drawn rows", r.drawn));
             }
-            for &v in &r.q {
-                crate::coefficients::check(v)?;
-            }
-            for &v in r.walls.iter().flatten() {
-                if !(0.0..=1.0).contains(&v) {
-                    return Err(Error::Alpha { value: v });
-                }
-            }
+            super::check_numbers(&r.q, &r.walls)?;
             Ok(Lattice {
                 half_width: r.half_width,
                 height: r.height,
