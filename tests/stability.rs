@@ -211,16 +211,22 @@ mod counters {
         assert_eq!(process.k(), k0 + sticks - (1000 - sticks));
     }
 
+    /// Steps until the first error; every step before it must be a slip (a stick at
+    /// the maximum would be the overflow itself).
+    fn first_error(process: &mut StickSlipProcess) -> Error {
+        loop {
+            match process.step() {
+                Ok(s) => assert_eq!(s.phase, Phase::Slip),
+                Err(e) => return e,
+            }
+        }
+    }
+
     #[test]
     fn overflow_is_an_error_not_a_wrap() {
         // alpha = 1 at R_c = 0.5 sticks (practically always): k and t grow.
         let mut process = at(1.0, u64::MAX, 10);
-        let err = loop {
-            match process.step() {
-                Ok(s) => assert_eq!(s.phase, Phase::Slip),
-                Err(e) => break e,
-            }
-        };
+        let err = first_error(&mut process);
         assert!(matches!(
             err,
             Error::Overflow {
@@ -230,12 +236,7 @@ mod counters {
         ));
         assert_eq!(process.k(), u64::MAX, "state unchanged by the failed step");
         let mut process = at(1.0, 5, u64::MAX);
-        let err = loop {
-            match process.step() {
-                Ok(s) => assert_eq!(s.phase, Phase::Slip),
-                Err(e) => break e,
-            }
-        };
+        let err = first_error(&mut process);
         assert!(matches!(
             err,
             Error::Overflow {
