@@ -1041,7 +1041,13 @@ pub(crate) mod kernel {
                                 // SAFETY: the CPU has AVX-512F and AVX-512DQ (checked
                                 // just above), the only precondition of calling a
                                 // function compiled with them.
-                                unsafe { rows512::<$c, F>(start, feed) }
+                                unsafe {
+                                    if start.rc > 0.0 {
+                                        rows512::<$c, true, F>(start, feed)
+                                    } else {
+                                        rows512::<$c, false, F>(start, feed)
+                                    }
+                                }
                             }),)*
                             _ => None,
                         }
@@ -1060,14 +1066,18 @@ pub(crate) mod kernel {
     /// once, as mask registers.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512dq")]
-    fn rows512<const C: usize, F: RowFeed>(start: &RowsIn<'_>, feed: &mut F) -> Result<()> {
+    fn rows512<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
+        start: &RowsIn<'_>,
+        feed: &mut F,
+    ) -> Result<()> {
         use core::arch::x86_64::{
             __m512d, __mmask8, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_LT_OQ, _mm512_add_pd,
             _mm512_alignr_epi64, _mm512_castpd_si512, _mm512_castsi512_pd, _mm512_cmp_pd_mask,
             _mm512_cmpeq_epi64_mask, _mm512_cvtsd_f64, _mm512_loadu_pd, _mm512_mask_add_pd,
-            _mm512_mask_blend_pd, _mm512_mask_cmp_pd_mask, _mm512_maskz_mov_pd, _mm512_mul_pd,
-            _mm512_permutexvar_pd, _mm512_set1_epi64, _mm512_set1_pd, _mm512_setzero_pd,
-            _mm512_setzero_si512, _mm512_storeu_pd, _mm512_sub_pd, _mm512_xor_pd,
+            _mm512_mask_blend_pd, _mm512_mask_cmp_pd_mask, _mm512_mask_mov_pd, _mm512_maskz_mov_pd,
+            _mm512_maskz_mul_pd, _mm512_mul_pd, _mm512_permutexvar_pd, _mm512_set1_epi64,
+            _mm512_set1_pd, _mm512_setzero_pd, _mm512_setzero_si512, _mm512_storeu_pd,
+            _mm512_sub_pd, _mm512_xor_pd,
         };
         let stride = C * LANES;
         let width = start.width;
@@ -1104,6 +1114,11 @@ pub(crate) mod kernel {
         let sign = _mm512_set1_pd(-0.0);
         let rcv = _mm512_set1_pd(start.rc);
         let by = _mm512_set1_pd(super::RESCALE_BY);
+        assert_eq!(
+            POSITIVE_RC,
+            start.rc > 0.0,
+            "the copy for the threshold's sign"
+        );
         // [a1, ..., a7, b0] and [a7, b0, ..., b6].
         let shift_down = |a: __m512d, b: __m512d| {
             _mm512_castsi512_pd(_mm512_alignr_epi64::<1>(
@@ -1168,25 +1183,48 @@ pub(crate) mod kernel {
                 let d = _mm512_sub_pd(m[k], p[k]);
                 let t = _mm512_mul_pd(rcv, w);
                 let neg_d = _mm512_xor_pd(d, sign);
-                let right_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(d, t);
                 let left_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(neg_d, t);
-                let both = _mm512_mask_cmp_pd_mask::<_CMP_GE_OQ>(right_all, neg_d, t);
                 let qv = chunk(row.q, k);
-                let qe = _mm512_mask_blend_pd(left_all, qv, one);
-                let qe = _mm512_mask_blend_pd(right_all, qe, zero);
-                let qe = _mm512_mask_blend_pd(both, qe, qv);
                 // Only the first and last chunks hold wall grains or padding.
-                let qe = if is_wall[k] == 0 {
-                    qe
+                let wall = is_wall[k];
+                if POSITIVE_RC {
+                    // R_c > 0: both conditions hold only where w = 0, and there every
+                    // choice of q sends +0 both ways. So `w q`, zeroed where the load
+                    // goes right only (`d >= t`), and `w` where it goes left only: the
+                    // products `w * 0` (+0, as w >= 0) and `w * 1` of the general path,
+                    // in three instructions instead of six.
+                    let not_right = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d, t);
+                    left[k] = if wall == 0 {
+                        let l = _mm512_maskz_mul_pd(not_right, w, qv);
+                        _mm512_mask_mov_pd(l, left_all, w)
+                    } else {
+                        let qwall = _mm512_mask_blend_pd(is_left[k], wall_right, wall_left);
+                        let qv = _mm512_mask_blend_pd(wall, qv, qwall);
+                        let l = _mm512_maskz_mul_pd(not_right | wall, w, qv);
+                        _mm512_mask_mov_pd(l, left_all & !wall, w)
+                    };
                 } else {
-                    let qwall = _mm512_mask_blend_pd(is_left[k], wall_right, wall_left);
-                    _mm512_mask_blend_pd(is_wall[k], qe, qwall)
-                };
-                left[k] = _mm512_mul_pd(w, qe);
+                    let right_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(d, t);
+                    let both = _mm512_mask_cmp_pd_mask::<_CMP_GE_OQ>(right_all, neg_d, t);
+                    let qe = _mm512_mask_blend_pd(left_all, qv, one);
+                    let qe = _mm512_mask_blend_pd(right_all, qe, zero);
+                    let qe = _mm512_mask_blend_pd(both, qe, qv);
+                    let qe = if wall == 0 {
+                        qe
+                    } else {
+                        let qwall = _mm512_mask_blend_pd(is_left[k], wall_right, wall_left);
+                        _mm512_mask_blend_pd(wall, qe, qwall)
+                    };
+                    left[k] = _mm512_mul_pd(w, qe);
+                }
                 right[k] = _mm512_sub_pd(w, left[k]);
                 // `acc + w * bulk`: w >= 0, so `w * 0` is +0 and adding it changes
                 // nothing.
-                acc = _mm512_mask_add_pd(acc, is_bulk[k], acc, w);
+                acc = if is_bulk[k] == 0xff {
+                    _mm512_add_pd(acc, w)
+                } else {
+                    _mm512_mask_add_pd(acc, is_bulk[k], acc, w)
+                };
                 if k == 0 {
                     w_first = w;
                 }
@@ -1198,7 +1236,12 @@ pub(crate) mod kernel {
                 let next = if k + 1 < C { left[k + 1] } else { zero };
                 p[k] = shift_down(left[k], next);
                 let prev = if k > 0 { right[k - 1] } else { zero };
-                m[k] = _mm512_maskz_mov_pd(keep[k], shift_up(prev, right[k]));
+                let up = shift_up(prev, right[k]);
+                m[k] = if keep[k] == 0xff {
+                    up
+                } else {
+                    _mm512_maskz_mov_pd(keep[k], up)
+                };
             }
             if start.periodic {
                 // Column -L and column +L are neighbours: slot `W - 1` of `plus` gets
