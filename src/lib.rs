@@ -71,6 +71,7 @@ pub mod observables;
 pub mod params;
 pub mod process;
 pub mod propagator;
+pub mod rng;
 pub mod wall;
 
 pub use coefficients::{ConstantQ, UniformQ};
