@@ -3,6 +3,8 @@
 use rand::Rng;
 use rand_distr::Distribution;
 
+use core::any::TypeId;
+
 use crate::coefficients::{self, UniformQ, open01};
 use crate::error::{Error, Result};
 use crate::params::Params;
@@ -189,7 +191,7 @@ impl Lattice<UniformQ> {
     }
 }
 
-impl<D: Distribution<f64>> Lattice<D> {
+impl<D: Distribution<f64> + 'static> Lattice<D> {
     /// A lattice of the geometry of `params` whose `q` follow `law`, with a fresh
     /// configuration drawn from `rng`.
     ///
@@ -295,15 +297,22 @@ impl<D: Distribution<f64>> Lattice<D> {
     pub fn draw_rows<R: Rng + ?Sized>(&mut self, rows: usize, rng: &mut R) -> Result<()> {
         let rows = rows.min(self.walls.len());
         let w = self.width();
+        // The paper's law draws two coefficients per 64-bit output, a row at a time.
+        let uniform = TypeId::of::<D>() == TypeId::of::<UniformQ>();
         while self.drawn < rows {
             let n = self.drawn;
             let start = n * self.stride;
-            for q in &mut self.q[start..start + w] {
-                *q = coefficients::draw(&self.law, rng)?;
-            }
-            let left = open01(rng.next_u64());
-            let right = open01(rng.next_u64());
-            self.walls[n] = [left, right];
+            let row = &mut self.q[start..start + w];
+            self.walls[n] = if uniform {
+                UniformQ::fill_row(row, rng)
+            } else {
+                for q in row {
+                    *q = coefficients::draw(&self.law, rng)?;
+                }
+                let left = open01(rng.next_u64());
+                let right = open01(rng.next_u64());
+                [left, right]
+            };
             self.drawn = n + 1;
         }
         Ok(())
@@ -341,23 +350,34 @@ impl<D: Distribution<f64>> Lattice<D> {
         let inv_lambda = -1.0 / (-p).ln_1p();
         let w = self.width();
         let per_row = w + 2;
-        let total = self.drawn * per_row;
-        let mut index = 0usize;
+        let uniform = TypeId::of::<D>() == TypeId::of::<UniformQ>();
+        // The next index to consider, as row `n` and place `k` in the row.
+        let (mut n, mut k) = (0usize, 0usize);
         loop {
             let gap = -open01(rng.next_u64()).ln() * inv_lambda;
             // `as` saturates; a gap past the end ends the sweep.
             let gap = gap as usize;
-            index = match index.checked_add(gap) {
-                Some(i) if i < total => i,
-                _ => return Ok(()),
-            };
-            let (n, k) = (index / per_row, index % per_row);
+            if gap >= per_row.saturating_mul(self.drawn) {
+                return Ok(());
+            }
+            k += gap;
+            if k >= per_row {
+                n += k / per_row;
+                k %= per_row;
+            }
+            if n >= self.drawn {
+                return Ok(());
+            }
             if k < w {
-                self.q[n * self.stride + k] = coefficients::draw(&self.law, rng)?;
+                self.q[n * self.stride + k] = if uniform {
+                    UniformQ.sample(rng)
+                } else {
+                    coefficients::draw(&self.law, rng)?
+                };
             } else {
                 self.walls[n][k - w] = open01(rng.next_u64());
             }
-            index += 1;
+            k += 1;
         }
     }
 

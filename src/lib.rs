@@ -52,8 +52,10 @@
 //! Randomness always comes in explicitly: a `u64` seed for the default generator
 //! [`DefaultRng`] (Xoshiro256++, a stable stream), or any [`rand::Rng`].
 
-// `deny`, not `forbid`: the one audited exception is the run-time CPU dispatch of the
-// propagation kernel (`propagator::kernel`, one `unsafe` call after feature detection).
+// `deny`, not `forbid`: the two audited exceptions are the run-time CPU dispatch of the
+// propagation kernel (`propagator::kernel`) and of the generator's bulk fill
+// (`rng::simd`): `unsafe` calls after feature detection, and bounds-checked vector loads
+// and stores.
 #![deny(unsafe_code)]
 #![deny(missing_docs)]
 #![deny(missing_debug_implementations)]
@@ -86,6 +88,7 @@ pub use process::{
     ConfigurationChain, DefaultRng, Phase, Return, SlipEvent, Step, StickSlipProcess,
 };
 pub use propagator::{ForceBalance, LoadField, Propagator};
+pub use rng::Xoshiro256PlusPlusX8;
 pub use wall::{
     AnchoringWall, Boundary, FrictionWall, PeriodicSides, ReflectingWall, WallGrain, WallRule,
 };

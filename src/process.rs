@@ -2,7 +2,6 @@
 
 use rand::{Rng, SeedableRng};
 use rand_distr::Distribution;
-use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::coefficients::UniformQ;
 use crate::error::{Error, Result};
@@ -12,13 +11,16 @@ use crate::params::Params;
 use crate::propagator::Propagator;
 use crate::wall::{AnchoringWall, WallRule};
 
-/// The crate's default generator: Xoshiro256++ seeded from a `u64` through SplitMix64.
+/// The crate's default generator: eight Xoshiro256++ lanes, 2^128 steps apart, seeded
+/// from a `u64` through SplitMix64 ([`Xoshiro256PlusPlusX8`](crate::rng::Xoshiro256PlusPlusX8)).
 ///
-/// Its stream is fixed by its published definition and by `rand_xoshiro`'s documented
-/// seeding, so the same seed gives the same numbers on every platform and in every
-/// version of this crate that keeps this alias (a change would be a breaking change,
-/// announced in the changelog).
-pub type DefaultRng = Xoshiro256PlusPlus;
+/// Its stream is fixed by Xoshiro256++'s published definition, its `jump`, and
+/// `rand_xoshiro`'s documented seeding, so the same seed gives the same numbers on every
+/// platform and in every version of this crate that keeps this alias (a change would be
+/// a breaking change, announced in the changelog). Its bulk fill runs eight lanes per
+/// vector instruction, which makes a full redraw about five times cheaper than one
+/// Xoshiro256++ would (BENCHMARKS.md).
+pub type DefaultRng = crate::rng::Xoshiro256PlusPlusX8;
 
 /// Whether a step stuck or slipped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -160,7 +162,7 @@ impl<R: Rng> StickSlipProcess<R, UniformQ, AnchoringWall> {
     }
 }
 
-impl<R: Rng, D: Distribution<f64>, W: WallRule> StickSlipProcess<R, D, W> {
+impl<R: Rng, D: Distribution<f64> + 'static, W: WallRule> StickSlipProcess<R, D, W> {
     /// A process with the q law `law`, the wall rule `wall` and the generator `rng`;
     /// the first configuration is drawn from `rng` at once.
     ///
@@ -536,7 +538,7 @@ impl ConfigurationChain<DefaultRng, UniformQ, AnchoringWall> {
     }
 }
 
-impl<R: Rng, D: Distribution<f64>, W: WallRule> ConfigurationChain<R, D, W> {
+impl<R: Rng, D: Distribution<f64> + 'static, W: WallRule> ConfigurationChain<R, D, W> {
     /// A chain with the given q law, wall rule and generator.
     ///
     /// # Errors

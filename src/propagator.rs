@@ -383,7 +383,7 @@ struct DrawingRows<'a, D, R: ?Sized> {
     rng: &'a mut R,
 }
 
-impl<D: Distribution<f64>, R: Rng + ?Sized> RowSource for DrawingRows<'_, D, R> {
+impl<D: Distribution<f64> + 'static, R: Rng + ?Sized> RowSource for DrawingRows<'_, D, R> {
     #[inline]
     fn row(&mut self, n: usize) -> Result<(&[f64], [f64; 2])> {
         if n >= self.lattice.drawn_rows() {
@@ -465,7 +465,7 @@ impl<W: WallRule> Propagator<W> {
         rng: &mut R,
     ) -> Result<ForceBalance>
     where
-        D: Distribution<f64>,
+        D: Distribution<f64> + 'static,
         R: Rng + ?Sized,
     {
         check_force(force)?;
@@ -501,7 +501,7 @@ impl<W: WallRule> Propagator<W> {
     /// produces a value outside `[0, 1]`.
     pub fn transmits_drawing<D, R>(&mut self, lattice: &mut Lattice<D>, rng: &mut R) -> Result<bool>
     where
-        D: Distribution<f64>,
+        D: Distribution<f64> + 'static,
         R: Rng + ?Sized,
     {
         let width = lattice.width();
@@ -526,7 +526,7 @@ impl<W: WallRule> Propagator<W> {
         rng: &mut R,
     ) -> Result<bool>
     where
-        D: Distribution<f64>,
+        D: Distribution<f64> + 'static,
         R: Rng + ?Sized,
     {
         match drawing {

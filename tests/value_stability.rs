@@ -3,10 +3,11 @@
 //!
 //! What is pinned, and how:
 //! - the raw stream of [`DefaultRng`], against an independent implementation of
-//!   SplitMix64 seeding and Xoshiro256++ written here from their published definitions;
+//!   SplitMix64 seeding, Xoshiro256++ and its `jump` written here from their published
+//!   definitions: eight lanes, lane `j + 1` lane `j` jumped, outputs lane by lane;
 //! - `open01` on fixed bits, bit for bit (two exact operations);
 //! - `q` and wall numbers of seeded lattices and of a process after many steps, bit for
-//!   bit (they are `open01` of the stream);
+//!   bit (they are `open01_u32` and `open01` of the stream);
 //! - `k`, `t` and the number of returns of a seeded process after 5000 steps, exactly.
 //!   The fraction-p redraw draws its gaps through `ln`, which a platform's libm may
 //!   round differently by an ulp; that changes a gap only if the exact value lies within
@@ -39,28 +40,28 @@ const SEED: u64 = 12345;
 /// Steps of `StickSlipProcess::new(Params::default(), SEED)`.
 const STEPS: u64 = 5000;
 /// `k`, `t` and the number of returns to zero after `STEPS` steps.
-const PROCESS_K: u64 = 392;
-const PROCESS_T: u64 = 2696;
-const PROCESS_RETURNS: u64 = 24;
+const PROCESS_K: u64 = 506;
+const PROCESS_T: u64 = 2753;
+const PROCESS_RETURNS: u64 = 18;
 /// `q(i, n)` of the process's lattice after `STEPS` steps, as bits.
 const PROCESS_Q: [(isize, usize, u64); 4] = [
-    (-30, 0, 0x3fe9_ccb4_4c16_2c47), // 0.8062383161608374
-    (0, 0, 0x3fbe_51f1_7e23_d648),   // 0.11843785600270806
-    (30, 0, 0x3fe0_1c5c_a3cc_6333),  // 0.5034621428668288
-    (7, 1, 0x3fe2_c0d9_aa00_255d),   // 0.5860412903140674
+    (-30, 0, 0x3fe5_2de6_d670_0000), // 0.6618532360298559
+    (0, 0, 0x3fce_723d_5a40_0000),   // 0.23786131769884378
+    (30, 0, 0x3fe1_94e1_4710_0000),  // 0.5494238269748166
+    (7, 1, 0x3fda_3132_dc60_0000),   // 0.40925284882541746
 ];
 /// Wall numbers of the process's lattice after `STEPS` steps, as bits.
 const PROCESS_WALLS: [(Side, usize, u64); 2] = [
-    (Side::Left, 0, 0x3fe3_721b_9e7b_952b),  // 0.6076791854253875
-    (Side::Right, 0, 0x3fdc_3460_9ae3_cf3e), // 0.4406968605610365
+    (Side::Left, 0, 0x3fe1_8872_b41b_e7d1),  // 0.5479062574152015
+    (Side::Right, 0, 0x3fb0_ec6e_61ca_5ec8), // 0.06610765349830239
 ];
 
 /// The first outputs of `DefaultRng::seed_from_u64(SEED)`.
 const RNG_FIRST: [u64; 4] = [
     0x8d94_8a82_def8_a568,
-    0x3477_f953_7967_02a0,
-    0x15ca_a2fc_e6db_8d69,
-    0x2cef_8853_c20c_6dd0,
+    0xe4eb_f8ba_2daf_15f0,
+    0xe019_916d_8dae_231e,
+    0xd419_faa5_52de_6c56,
 ];
 
 /// `open01(bits)` as bits. Only bits whose top bit is clear: see
@@ -76,33 +77,33 @@ const OPEN01: [(u64, u64); 5] = [
 /// A seeded lattice: `Lattice::uniform` with `L = 5, H = 8` from `DefaultRng` seed 7.
 const LATTICE_SEED: u64 = 7;
 const LATTICE_Q: [(isize, usize, u64); 4] = [
-    (-5, 0, 0x3fac_5834_0055_5d30), // 0.05536043647833322
-    (0, 0, 0x3fdd_ce16_d89f_08b2),  // 0.46570368914047855
-    (5, 0, 0x3fbd_3ee9_ebb9_5718),  // 0.11424123768787486
-    (-2, 8, 0x3fe3_a565_eb93_d8eb), // 0.6139402009128195
+    (-5, 0, 0x3fc5_5748_9ec0_0000), // 0.16672618628945202
+    (0, 0, 0x3fe2_c491_ff70_0000),  // 0.5864953984273598
+    (5, 0, 0x3fce_5c83_c440_0000),  // 0.2371983249904588
+    (-2, 8, 0x3fed_71c0_5370_0000), // 0.9201356534613296
 ];
 const LATTICE_WALLS: [(Side, usize, u64); 3] = [
-    (Side::Left, 0, 0x3fc6_030d_520c_b4d4),  // 0.17196814066247745
-    (Side::Right, 0, 0x3fe7_7b7b_e0c5_c219), // 0.7338237180793526
-    (Side::Right, 8, 0x3fe1_8e9a_e679_c979), // 0.5486578465918647
+    (Side::Left, 0, 0x3fbf_3360_399e_db78),  // 0.1218776837039125
+    (Side::Right, 0, 0x3fe0_41bd_86c6_2f97), // 0.5080249435718426
+    (Side::Right, 8, 0x3fe9_6291_6fbb_57a5), // 0.7932822401296461
 ];
 /// Its field under `F = 11` (`R_c = 0.5`, `alpha = 0.5`, anchoring walls): loads,
 /// wall loads, totals, as bits, compared to 1e-13 relative.
 const FIELD_LOADS: [(isize, usize, u64); 6] = [
-    (0, 1, 0x3fe8_53f2_b80d_94b4),  // 0.7602475733553065
-    (-4, 3, 0x3fff_5b39_43d9_844a), // 1.9597714090707705
-    (-3, 3, 0x3fce_ed7c_c31d_2cb5), // 0.24162253882454868
-    (1, 5, 0x3ff7_39bb_eadf_9b51),  // 1.4515952276940036
+    (0, 1, 0x3fe5_1d27_52e0_0000),  // 0.6598087900783867
+    (-4, 3, 0x3fe4_55c3_dde1_1005), // 0.6354693730904734
+    (-3, 3, 0x3ff4_de17_2916_8ab3), // 1.3042213063242059
+    (-2, 4, 0x3ff1_bc18_3667_a3ec), // 1.108421528357435
     (3, 8, 0),                      // an empty grain: exactly 0
-    (4, 8, 0x3ffe_7381_2706_5447),  // 1.9031993412402401
+    (-1, 4, 0x3fef_f474_565b_7483), // 0.998590630213258
 ];
 const FIELD_WALL_LOADS: [(Side, usize, u64); 3] = [
     (Side::Left, 0, 0x3ff0_0000_0000_0000),  // 1.0
-    (Side::Right, 7, 0x3fd4_cd48_d999_99f8), // 0.3250295758247428
-    (Side::Left, 8, 0x4007_b21f_00a8_05e4),  // 2.9619731951977304
+    (Side::Right, 1, 0x3fe1_827f_bcf0_0000), // 0.5471800508676097
+    (Side::Left, 8, 0x3ff0_6543_7872_a108),  // 1.024722548007107
 ];
-const FIELD_WALLS: u64 = 0x401b_8b11_cc42_a566; // 6.885810081069712
-const FIELD_FREE_SURFACE: u64 = 0x4010_74ee_33bd_5a9a; // 4.114189918930288
+const FIELD_WALLS: u64 = 0x4023_d4b3_f984_a292; // 9.91543559784012
+const FIELD_FREE_SURFACE: u64 = 0x3ff1_5a60_33da_eb6f; // 1.0845644021598806
 
 // End of the pinned values.
 // =======================================================================================
@@ -137,6 +138,52 @@ impl Xoshiro256pp {
         s[2] ^= t;
         s[3] = s[3].rotate_left(45);
         result
+    }
+
+    /// The published `jump`: the state 2^128 steps on.
+    fn jump(&self) -> Self {
+        const JUMP: [u64; 4] = [
+            0x180e_c6d3_3cfd_0aba,
+            0xd5a6_1266_f0c9_392c,
+            0xa958_2618_e03f_c9aa,
+            0x39ab_dc45_29b1_661c,
+        ];
+        let mut s = Self(self.0);
+        let mut acc = [0u64; 4];
+        for word in JUMP {
+            for b in 0..64 {
+                if (word >> b) & 1 == 1 {
+                    for (a, x) in acc.iter_mut().zip(s.0) {
+                        *a ^= x;
+                    }
+                }
+                s.next();
+            }
+        }
+        Self(acc)
+    }
+}
+
+/// The default generator's definition: eight Xoshiro256++ lanes, lane 0 seeded by
+/// SplitMix64, lane `j + 1` lane `j` jumped; each step gives lane 0's output, then lane
+/// 1's, ..., then lane 7's.
+struct EightLanes(Vec<Xoshiro256pp>, Vec<u64>);
+
+impl EightLanes {
+    fn seed_from_u64(seed: u64) -> Self {
+        let mut lanes = vec![Xoshiro256pp::seed_from_u64(seed)];
+        for j in 1..8 {
+            let next = lanes[j - 1].jump();
+            lanes.push(next);
+        }
+        Self(lanes, Vec::new())
+    }
+
+    fn next(&mut self) -> u64 {
+        if self.1.is_empty() {
+            self.1 = self.0.iter_mut().map(Xoshiro256pp::next).collect();
+        }
+        self.1.remove(0)
     }
 }
 
@@ -190,9 +237,9 @@ impl Pins {
 }
 
 #[test]
-fn default_rng_is_splitmix_seeded_xoshiro256plusplus() {
+fn default_rng_is_eight_jumped_splitmix_seeded_xoshiro256plusplus() {
     for seed in [0, 1, SEED, u64::MAX] {
-        let mut ours = Xoshiro256pp::seed_from_u64(seed);
+        let mut ours = EightLanes::seed_from_u64(seed);
         let mut theirs = DefaultRng::seed_from_u64(seed);
         for j in 0..1000 {
             assert_eq!(theirs.next_u64(), ours.next(), "seed {seed}, output {j}");

@@ -127,7 +127,7 @@ pub fn stick_fraction_with<D, W>(
     seed: u64,
 ) -> Result<DriftPoint>
 where
-    D: Distribution<f64>,
+    D: Distribution<f64> + 'static,
     W: WallRule,
 {
     run.validate()?;
