@@ -88,43 +88,165 @@ impl Distribution<f64> for UniformQ {
 }
 
 impl UniformQ {
-    /// Fills `out` with independent draws, two per 64-bit output, then draws `open01` of
-    /// two more outputs (a row's wall numbers): `out[i]` from the `i`-th little-endian
-    /// 32-bit word of the bytes `rng.fill_bytes` gives (`4 * out.len()` rounded up to a
-    /// multiple of 8), the two extra values from the next 16 bytes, in one stream.
-    pub(crate) fn fill_row<R: Rng + ?Sized>(out: &mut [f64], rng: &mut R) -> [f64; 2] {
-        /// Coefficients per call of the generator (a multiple of 2).
-        const PIECE: usize = 128;
-        let mut bytes = [0u8; 4 * PIECE + 16];
-        // At least one piece, so that the extra outputs are drawn for an empty row too.
-        let n = out.len();
-        let pieces = n.div_ceil(PIECE).max(1);
-        let mut extra = [0.0; 2];
-        for p in 0..pieces {
-            let piece = &mut out[p * PIECE..((p + 1) * PIECE).min(n)];
-            let len = 8 * piece.len().div_ceil(2);
-            // The last piece also takes the two extra outputs.
-            let last = p + 1 == pieces;
-            let total = if last { len + 16 } else { len };
-            rng.fill_bytes(&mut bytes[..total]);
-            for (q, word) in piece.iter_mut().zip(bytes.chunks_exact(4)) {
-                let m = u32::from_le_bytes([word[0], word[1], word[2], word[3]]);
-                // `open01_u32(m)`, written so that it vectorises without a u32 -> f64
-                // instruction: `2^52 + m` by its bits, minus `2^52 - 1/2`, both exact.
-                let big = f64::from_bits(0x4330_0000_0000_0000 | u64::from(m));
-                *q = (big - (4_503_599_627_370_496.0 - 0.5)) * (1.0 / 4_294_967_296.0);
+    /// Draws rows of coefficients and their wall numbers: row `r` is
+    /// `q[r * stride..r * stride + width]` and `walls[r]`. Each row takes
+    /// `ceil(width / 2) + 2` outputs of `rng`, in order: its coefficients two per output
+    /// (`q(i)` from the row's `i`-th little-endian 32-bit word, [`open01_u32`]), then its
+    /// two wall numbers ([`open01`] of one output each). Rows are drawn with one
+    /// `fill_bytes` call per group of rows (the same stream as one call per row).
+    pub(crate) fn fill_rows<R: Rng + ?Sized>(
+        q: &mut [f64],
+        stride: usize,
+        width: usize,
+        walls: &mut [[f64; 2]],
+        rng: &mut R,
+    ) {
+        /// Bytes drawn per call of the generator.
+        const BUF: usize = 8192;
+        let q_bytes = 8 * width.div_ceil(2);
+        let row_bytes = q_bytes + 16;
+        debug_assert_eq!(q.len(), walls.len() * stride);
+        let mut bytes = [0u8; BUF];
+        if row_bytes > BUF {
+            // Wide rows: each row in pieces of `PIECE` (even) coefficients, the last one
+            // (1 to `PIECE` coefficients) with the wall numbers.
+            const PIECE: usize = (BUF - 16) / 4;
+            for (row, wall) in q.chunks_exact_mut(stride).zip(walls) {
+                let row = &mut row[..width];
+                let (head, last) = row.split_at_mut((width - 1) / PIECE * PIECE);
+                for piece in head.chunks_exact_mut(PIECE) {
+                    rng.fill_bytes(&mut bytes[..4 * PIECE]);
+                    simd::open01_words(bytes.as_chunks::<4>().0, piece);
+                }
+                let len = 8 * last.len().div_ceil(2);
+                rng.fill_bytes(&mut bytes[..len + 16]);
+                simd::open01_words(bytes.as_chunks::<4>().0, last);
+                *wall = wall_pair(&bytes[len..len + 16]);
             }
-            if last {
-                let word = |k: usize| {
-                    let b: [u8; 8] = bytes[len + 8 * k..len + 8 * k + 8]
-                        .try_into()
-                        .expect("8 bytes");
-                    open01(u64::from_le_bytes(b))
-                };
-                extra = [word(0), word(1)];
+            return;
+        }
+        let per_call = BUF / row_bytes;
+        for (rows, group) in q
+            .chunks_mut(per_call * stride)
+            .zip(walls.chunks_mut(per_call))
+        {
+            let used = group.len() * row_bytes;
+            rng.fill_bytes(&mut bytes[..used]);
+            for ((row, wall), b) in rows
+                .chunks_exact_mut(stride)
+                .zip(group)
+                .zip(bytes[..used].chunks_exact(row_bytes))
+            {
+                simd::open01_words(b.as_chunks::<4>().0, &mut row[..width]);
+                *wall = wall_pair(&b[q_bytes..]);
             }
         }
-        extra
+    }
+}
+
+/// `open01` of the two little-endian outputs in `b` (16 bytes).
+fn wall_pair(b: &[u8]) -> [f64; 2] {
+    let word = |k: usize| {
+        let w: [u8; 8] = b[8 * k..8 * k + 8].try_into().expect("8 bytes");
+        open01(u64::from_le_bytes(w))
+    };
+    [word(0), word(1)]
+}
+
+/// The conversion of 32-bit words to coefficients, compiled for the baseline target and,
+/// on x86-64, with AVX2 and with AVX-512F enabled, chosen at run time.
+///
+/// One `#[inline(always)]` body of plain, safe Rust is compiled three times; its
+/// operations (an integer `or`, then an exact subtraction and an exact multiplication)
+/// are the same IEEE operations in every copy, so every copy gives the same bits. The
+/// `unsafe` calls below are sound because each is made only after
+/// `is_x86_feature_detected!` has confirmed the feature the copy was compiled with.
+#[allow(unsafe_code)]
+mod simd {
+    /// `out[i] = open01_u32(words[i])` (little-endian words) for every `i < out.len()`.
+    #[inline(always)]
+    fn body(words: &[[u8; 4]], out: &mut [f64]) {
+        assert!(words.len() >= out.len(), "a word per coefficient");
+        for (q, word) in out.iter_mut().zip(words) {
+            // `open01_u32(m)` without a u32 -> f64 instruction: `2^52 + m` by its bits,
+            // minus `2^52 - 1/2`, then times `2^-32`, both exact.
+            let m = u32::from_le_bytes(*word);
+            let big = f64::from_bits(0x4330_0000_0000_0000 | u64::from(m));
+            *q = (big - (4_503_599_627_370_496.0 - 0.5)) * (1.0 / 4_294_967_296.0);
+        }
+    }
+
+    /// The baseline copy.
+    fn baseline(words: &[[u8; 4]], out: &mut [f64]) {
+        body(words, out);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn avx2(words: &[[u8; 4]], out: &mut [f64]) {
+        body(words, out);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn avx512(words: &[[u8; 4]], out: &mut [f64]) {
+        body(words, out);
+    }
+
+    /// The fastest copy for this CPU.
+    #[inline]
+    pub(super) fn open01_words(words: &[[u8; 4]], out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU has AVX-512F (checked just above), the only
+                // precondition of calling a function compiled with it enabled.
+                return unsafe { avx512(words, out) };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (checked just above), the only precondition
+                // of calling a function compiled with it enabled.
+                return unsafe { avx2(words, out) };
+            }
+        }
+        baseline(words, out);
+    }
+
+    #[cfg(test)]
+    mod tests {
+        /// Every copy gives the baseline's bits.
+        #[test]
+        fn every_copy_gives_the_same_bits() {
+            let words: Vec<[u8; 4]> = (0..1000u32)
+                .map(|k| {
+                    k.wrapping_mul(0x9E37_79B9)
+                        .rotate_left(k % 32)
+                        .to_le_bytes()
+                })
+                .chain([[0; 4], [255; 4], [0, 0, 0, 128], [255, 255, 255, 127]])
+                .collect();
+            for len in [0, 1, 7, 8, 9, 61, 64, 1004] {
+                let mut want = vec![0.0; len];
+                super::baseline(&words, &mut want);
+                for (k, w) in want.iter().enumerate() {
+                    assert_eq!(*w, super::super::open01_u32(u32::from_le_bytes(words[k])));
+                }
+                #[cfg(target_arch = "x86_64")]
+                {
+                    let mut got = vec![0.0; len];
+                    if std::arch::is_x86_feature_detected!("avx2") {
+                        // SAFETY: AVX2 checked just above.
+                        unsafe { super::avx2(&words, &mut got) };
+                        assert_eq!(got, want, "avx2, length {len}");
+                    }
+                    if std::arch::is_x86_feature_detected!("avx512f") {
+                        // SAFETY: AVX-512F checked just above.
+                        unsafe { super::avx512(&words, &mut got) };
+                        assert_eq!(got, want, "avx512, length {len}");
+                    }
+                }
+            }
+        }
     }
 }
 
@@ -248,26 +370,42 @@ mod tests {
     }
 
     /// The row fill is `open01_u32` of the little-endian words, two per output, then
-    /// `open01` of the next two outputs.
+    /// `open01` of the next two outputs, row after row, for narrow rows (several rows per
+    /// call of the generator) and wide ones (several calls per row).
     #[test]
-    fn fill_uses_both_halves_of_each_output() {
+    fn fill_rows_uses_both_halves_of_each_output() {
         use rand::SeedableRng;
-        for len in [0usize, 1, 2, 3, 61, 127, 128, 129, 255, 256, 257, 1001] {
-            let mut a = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(len as u64);
-            let mut b = a.clone();
-            let mut out = vec![-1.0; len];
-            let walls = UniformQ::fill_row(&mut out, &mut a);
-            let mut expect = Vec::new();
-            while expect.len() < len {
-                let x = b.next_u64();
-                expect.push(open01_u32(x as u32));
-                expect.push(open01_u32((x >> 32) as u32));
+        for width in [
+            1usize, 2, 3, 61, 127, 128, 129, 2047, 2048, 2049, 4001, 9001,
+        ] {
+            let stride = width.div_ceil(8) * 8;
+            for rows in [1usize, 2, 5, 40] {
+                let mut a = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(width as u64);
+                let mut b = a.clone();
+                let mut q = vec![-1.0; rows * stride];
+                let mut walls = vec![[-1.0; 2]; rows];
+                UniformQ::fill_rows(&mut q, stride, width, &mut walls, &mut a);
+                for r in 0..rows {
+                    let mut expect = Vec::new();
+                    while expect.len() < width {
+                        let x = b.next_u64();
+                        expect.push(open01_u32(x as u32));
+                        expect.push(open01_u32((x >> 32) as u32));
+                    }
+                    expect.truncate(width);
+                    let row = &q[r * stride..r * stride + width];
+                    assert_eq!(row, &expect[..], "width {width}, row {r}");
+                    assert!(
+                        q[r * stride + width..(r + 1) * stride]
+                            .iter()
+                            .all(|&v| v == -1.0)
+                    );
+                    let pair = [open01(b.next_u64()), open01(b.next_u64())];
+                    assert_eq!(walls[r], pair, "width {width}, row {r}");
+                }
+                // Both generators used the same number of outputs.
+                assert_eq!(a.next_u64(), b.next_u64(), "width {width}, {rows} rows");
             }
-            expect.truncate(len);
-            assert_eq!(out, expect, "length {len}");
-            assert_eq!(walls, [open01(b.next_u64()), open01(b.next_u64())]);
-            // Both generators used the same number of outputs.
-            assert_eq!(a.next_u64(), b.next_u64(), "length {len}");
         }
     }
 

@@ -5,7 +5,7 @@ use rand_distr::Distribution;
 
 use core::any::TypeId;
 
-use crate::coefficients::{self, UniformQ, open01};
+use crate::coefficients::{self, UniformQ, open01, open01_u32};
 use crate::error::{Error, Result};
 use crate::params::Params;
 
@@ -82,7 +82,8 @@ pub enum Drawing {
 ///
 /// [`redraw_all_lazy`](Self::redraw_all_lazy) redraws every number *in distribution*
 /// without touching the generator: it marks every row as not drawn yet, and a row is
-/// drawn (its `W + 2` numbers, in the order above) only when propagation reaches it
+/// drawn (its `W + 2` numbers, in the order above) only when propagation reaches it (the
+/// propagator draws it with the rows above it up to a block of eight)
 /// ([`draw_rows`](Self::draw_rows), called by
 /// [`Propagator::transmits_drawing`](crate::Propagator::transmits_drawing)). Rows not
 /// drawn yet always form a top block `n >= drawn_rows()`, since propagation reaches rows
@@ -177,6 +178,76 @@ fn pad_rows(q: &[f64], w: usize, stride: usize) -> Vec<f64> {
         dst[..w].copy_from_slice(src);
     }
     out
+}
+
+/// The walk of the fraction-p redraw over the indices `0..rows * per_row` (row `n`,
+/// place `k`): geometric gaps `floor(E / lambda)`, `E = -ln U`.
+struct Skip {
+    /// `1 / lambda = -1 / ln(1 - p)`.
+    inv_lambda: f64,
+    per_row: usize,
+    rows: usize,
+    /// The next index to consider.
+    n: usize,
+    k: usize,
+}
+
+impl Skip {
+    /// The next index to redraw, its gap drawn from the 64 random bits `bits`; `None`
+    /// once the gap passes the end.
+    #[inline]
+    fn next(&mut self, bits: u64) -> Option<(usize, usize)> {
+        // `as` saturates; a gap past the end ends the sweep.
+        let gap = (-open01(bits).ln() * self.inv_lambda) as usize;
+        if gap >= self.per_row.saturating_mul(self.rows) {
+            return None;
+        }
+        self.k += gap;
+        if self.k >= self.per_row {
+            self.n += self.k / self.per_row;
+            self.k %= self.per_row;
+        }
+        if self.n >= self.rows {
+            return None;
+        }
+        let at = (self.n, self.k);
+        self.k += 1;
+        Some(at)
+    }
+}
+
+/// A generator's 64-bit outputs, read `BATCH` at a time with one `fill_bytes` call.
+struct Batch<'a, R: ?Sized> {
+    rng: &'a mut R,
+    bytes: [u8; 8 * Batch::<()>::LEN],
+    /// Outputs `pos..LEN` of `bytes` are still to be served.
+    pos: usize,
+}
+
+impl<'a, R: Rng + ?Sized> Batch<'a, R> {
+    fn new(rng: &'a mut R) -> Self {
+        Self {
+            rng,
+            bytes: [0; 8 * Batch::<()>::LEN],
+            pos: Batch::<()>::LEN,
+        }
+    }
+
+    #[inline]
+    fn next(&mut self) -> u64 {
+        if self.pos == Batch::<()>::LEN {
+            self.rng.fill_bytes(&mut self.bytes);
+            self.pos = 0;
+        }
+        let b = self.bytes.as_chunks::<8>().0[self.pos];
+        self.pos += 1;
+        u64::from_le_bytes(b)
+    }
+}
+
+impl Batch<'_, ()> {
+    /// Outputs per call of the generator.
+    const LEN: usize = 32;
 }
 
 impl Lattice<UniformQ> {
@@ -297,22 +368,32 @@ impl<D: Distribution<f64> + 'static> Lattice<D> {
     pub fn draw_rows<R: Rng + ?Sized>(&mut self, rows: usize, rng: &mut R) -> Result<()> {
         let rows = rows.min(self.walls.len());
         let w = self.width();
-        // The paper's law draws two coefficients per 64-bit output, a row at a time.
-        let uniform = TypeId::of::<D>() == TypeId::of::<UniformQ>();
+        if self.drawn >= rows {
+            return Ok(());
+        }
+        if TypeId::of::<D>() == TypeId::of::<UniformQ>() {
+            // The paper's law: two coefficients per 64-bit output, many rows per call of
+            // the generator (the same stream as row by row).
+            let (from, stride) = (self.drawn, self.stride);
+            UniformQ::fill_rows(
+                &mut self.q[from * stride..rows * stride],
+                stride,
+                w,
+                &mut self.walls[from..rows],
+                rng,
+            );
+            self.drawn = rows;
+            return Ok(());
+        }
         while self.drawn < rows {
             let n = self.drawn;
             let start = n * self.stride;
-            let row = &mut self.q[start..start + w];
-            self.walls[n] = if uniform {
-                UniformQ::fill_row(row, rng)
-            } else {
-                for q in row {
-                    *q = coefficients::draw(&self.law, rng)?;
-                }
-                let left = open01(rng.next_u64());
-                let right = open01(rng.next_u64());
-                [left, right]
-            };
+            for q in &mut self.q[start..start + w] {
+                *q = coefficients::draw(&self.law, rng)?;
+            }
+            let left = open01(rng.next_u64());
+            let right = open01(rng.next_u64());
+            self.walls[n] = [left, right];
             self.drawn = n + 1;
         }
         Ok(())
@@ -326,8 +407,11 @@ impl<D: Distribution<f64> + 'static> Lattice<D> {
     /// The indices redrawn are found by geometric skipping: the gap `G` to the next
     /// redrawn number has `P(G >= g) = (1 - p)^g`, and is drawn as `floor(E / lambda)`
     /// with `E = -ln U` exponential and `lambda = -ln(1 - p)`, which has exactly that
-    /// law. For each redrawn index one gap and one new value are drawn, in index order.
-    /// `p = 0` draws nothing; `p = 1` is [`redraw_all`](Self::redraw_all).
+    /// law. For each redrawn index one gap and one new value are drawn, in index order,
+    /// each from one 64-bit output (a `q` of the default law [`UniformQ`] from its top 32
+    /// bits). With the default law the outputs are read from the generator 32 at a time,
+    /// by one [`Rng::fill_bytes`] call, and those left over when the sweep ends are
+    /// discarded. `p = 0` draws nothing; `p = 1` is [`redraw_all`](Self::redraw_all).
     ///
     /// Only the rows already drawn are visited (indices `0..drawn_rows() * (W + 2)`):
     /// the rows not drawn yet are fresh in distribution and stay so (see the type's
@@ -347,38 +431,35 @@ impl<D: Distribution<f64> + 'static> Lattice<D> {
         if p == 1.0 {
             return self.redraw_all(rng);
         }
-        let inv_lambda = -1.0 / (-p).ln_1p();
         let w = self.width();
-        let per_row = w + 2;
-        let uniform = TypeId::of::<D>() == TypeId::of::<UniformQ>();
-        // The next index to consider, as row `n` and place `k` in the row.
-        let (mut n, mut k) = (0usize, 0usize);
-        loop {
-            let gap = -open01(rng.next_u64()).ln() * inv_lambda;
-            // `as` saturates; a gap past the end ends the sweep.
-            let gap = gap as usize;
-            if gap >= per_row.saturating_mul(self.drawn) {
-                return Ok(());
-            }
-            k += gap;
-            if k >= per_row {
-                n += k / per_row;
-                k %= per_row;
-            }
-            if n >= self.drawn {
-                return Ok(());
-            }
-            if k < w {
-                self.q[n * self.stride + k] = if uniform {
-                    UniformQ.sample(rng)
+        let stride = self.stride;
+        let mut skip = Skip {
+            inv_lambda: -1.0 / (-p).ln_1p(),
+            per_row: w + 2,
+            rows: self.drawn,
+            n: 0,
+            k: 0,
+        };
+        if TypeId::of::<D>() == TypeId::of::<UniformQ>() {
+            // The paper's law: the generator's outputs 32 at a time.
+            let mut batch = Batch::new(rng);
+            while let Some((n, k)) = skip.next(batch.next()) {
+                if k < w {
+                    self.q[n * stride + k] = open01_u32((batch.next() >> 32) as u32);
                 } else {
-                    coefficients::draw(&self.law, rng)?
-                };
-            } else {
-                self.walls[n][k - w] = open01(rng.next_u64());
+                    self.walls[n][k - w] = open01(batch.next());
+                }
             }
-            k += 1;
+        } else {
+            while let Some((n, k)) = skip.next(rng.next_u64()) {
+                if k < w {
+                    self.q[n * stride + k] = coefficients::draw(&self.law, rng)?;
+                } else {
+                    self.walls[n][k - w] = open01(rng.next_u64());
+                }
+            }
         }
+        Ok(())
     }
 
     /// The mirror image: `i -> -i`, `q -> 1 - q`, the two walls swapped (MODEL.md 7).

@@ -377,7 +377,11 @@ impl<D> RowSource for AsDrawn<'_, D> {
     }
 }
 
-/// Rows of a lattice, drawn from `rng` when first reached (lazy drawing).
+/// Rows drawn at once by lazy drawing when propagation reaches a row not drawn yet.
+const LAZY_ROWS: usize = 8;
+
+/// Rows of a lattice, drawn from `rng` when first reached (lazy drawing), in blocks of
+/// [`LAZY_ROWS`].
 struct DrawingRows<'a, D, R: ?Sized> {
     lattice: &'a mut Lattice<D>,
     rng: &'a mut R,
@@ -387,7 +391,10 @@ impl<D: Distribution<f64> + 'static, R: Rng + ?Sized> RowSource for DrawingRows<
     #[inline]
     fn row(&mut self, n: usize) -> Result<(&[f64], [f64; 2])> {
         if n >= self.lattice.drawn_rows() {
-            self.lattice.draw_rows(n + 1, self.rng)?;
+            // Rows are drawn `LAZY_ROWS` at a time: a number drawn early that nobody
+            // reads is as fresh as one drawn later, and one call of the generator per
+            // block of rows costs less than one per row.
+            self.lattice.draw_rows(n + LAZY_ROWS, self.rng)?;
         }
         // Drawn just above; `padded_row` only fails for n > H, which a pass never asks.
         self.lattice.padded_row(n).ok_or(Error::Height {
@@ -492,8 +499,9 @@ impl<W: WallRule> Propagator<W> {
     }
 
     /// As [`transmits`](Self::transmits), drawing from `rng` each row not drawn yet
-    /// that the load reaches, and no other: the rows above the first row without load
-    /// stay not drawn (lazy drawing; see [`Lattice`]'s `# Lazy drawing`).
+    /// that the load reaches, eight rows at a time: the rows more than seven above the
+    /// first row without load stay not drawn (lazy drawing; see [`Lattice`]'s
+    /// `# Lazy drawing`).
     ///
     /// # Errors
     ///

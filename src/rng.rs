@@ -268,30 +268,49 @@ impl TryRng for Xoshiro256PlusPlusX8 {
         Ok(x)
     }
 
-    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Infallible> {
-        // In chunks of up to 64 outputs through a stack buffer.
-        const WORDS: usize = 64;
-        let fill = simd::select();
-        let mut words = [0u64; WORDS];
-        for chunk in dst.chunks_mut(8 * WORDS) {
-            let n = chunk.len().div_ceil(8);
-            self.fill_u64_with(fill, &mut words[..n]);
-            for (bytes, w) in chunk.chunks_mut(8).zip(&words[..n]) {
-                bytes.copy_from_slice(&w.to_le_bytes()[..bytes.len()]);
+    fn try_fill_bytes(&mut self, mut dst: &mut [u8]) -> Result<(), Infallible> {
+        // The rest of the current block first, one output per 8 bytes (a partial one
+        // consumed whole).
+        while !dst.is_empty() && self.pos < LANES {
+            let n = dst.len().min(8);
+            dst[..n].copy_from_slice(&self.block[self.pos].to_le_bytes()[..n]);
+            self.pos += 1;
+            dst = &mut dst[n..];
+        }
+        if dst.is_empty() {
+            return Ok(());
+        }
+        // Whole steps straight into `dst` (64 little-endian bytes each).
+        let (steps, tail) = dst.as_chunks_mut::<64>();
+        if !steps.is_empty() {
+            simd::select_bytes()(&mut self.s, steps);
+            // The block is kept the last step's outputs (all of them served).
+            let last = steps.last().expect("at least one step");
+            for (b, bytes) in self.block.iter_mut().zip(last.as_chunks::<8>().0) {
+                *b = u64::from_le_bytes(*bytes);
+            }
+        }
+        // The last partial step through the block.
+        if !tail.is_empty() {
+            self.refill();
+            for bytes in tail.chunks_mut(8) {
+                let n = bytes.len();
+                bytes.copy_from_slice(&self.block[self.pos].to_le_bytes()[..n]);
+                self.pos += 1;
             }
         }
         Ok(())
     }
 }
 
-/// `out.len() / 8` steps of all lanes, step `t`'s outputs at `out[8 t..8 t + 8]`: plain
-/// Rust over arrays of 8 lanes (which the compiler may vectorise for the baseline CPU).
-fn fill_baseline(s: &mut State, out: &mut [u64]) {
-    assert_eq!(out.len() % LANES, 0, "whole steps of {LANES} lanes");
+/// `out.len()` steps of all lanes, step `t`'s outputs in `out[t]`: plain Rust over arrays
+/// of 8 lanes (which the compiler may vectorise for the baseline CPU).
+fn fill_baseline<O: simd::Block>(s: &mut State, out: &mut [O]) {
     let [mut s0, mut s1, mut s2, mut s3] = *s;
-    for chunk in out.chunks_exact_mut(LANES) {
+    for chunk in out {
+        let mut r = [0u64; LANES];
         for l in 0..LANES {
-            chunk[l] = s0[l]
+            r[l] = s0[l]
                 .wrapping_add(s3[l])
                 .rotate_left(23)
                 .wrapping_add(s0[l]);
@@ -303,8 +322,14 @@ fn fill_baseline(s: &mut State, out: &mut [u64]) {
             s2[l] ^= t;
             s3[l] = s3[l].rotate_left(45);
         }
+        chunk.set(&r);
     }
     *s = [s0, s1, s2, s3];
+}
+
+/// The baseline copy on 64-bit outputs (`out.len()` a multiple of 8).
+fn fill_baseline_u64(s: &mut State, out: &mut [u64]) {
+    fill_baseline(s, simd::steps(out));
 }
 
 /// The vector copies of the step loop and their run-time dispatch: this module's only
@@ -318,17 +343,106 @@ fn fill_baseline(s: &mut State, out: &mut [u64]) {
 /// of exactly the bytes of a slice whose length is checked just before.
 #[allow(unsafe_code)]
 mod simd {
-    #[cfg(target_arch = "x86_64")]
-    use super::LANES;
-    use super::State;
+    use super::{LANES, State};
 
     /// A copy of the step loop: `out.len() / 8` steps (`out.len()` a multiple of 8).
     pub(super) type Fill = fn(&mut State, &mut [u64]);
 
+    /// A copy of the step loop writing little-endian bytes: `out.len()` steps.
+    pub(super) type FillBytes = fn(&mut State, &mut [[u8; 64]]);
+
+    /// 64 bytes that receive one step's eight outputs: eight `u64`, or their
+    /// little-endian bytes.
+    ///
+    /// # Safety
+    ///
+    /// `as_mut_bytes_ptr` must point to 64 bytes of `self`, writable, that make up the
+    /// whole block (the vector copies store to them).
+    pub(super) unsafe trait Block {
+        /// The first of the block's 64 bytes.
+        fn as_mut_bytes_ptr(&mut self) -> *mut u8;
+        /// Stores the eight outputs.
+        fn set(&mut self, lanes: &[u64; LANES]);
+    }
+
+    // SAFETY: `[u64; 8]` is 64 bytes, all of them the array's.
+    unsafe impl Block for [u64; LANES] {
+        fn as_mut_bytes_ptr(&mut self) -> *mut u8 {
+            self.as_mut_ptr().cast()
+        }
+        fn set(&mut self, lanes: &[u64; LANES]) {
+            *self = *lanes;
+        }
+    }
+
+    // SAFETY: `[u8; 64]` is 64 bytes, all of them the array's.
+    unsafe impl Block for [u8; 64] {
+        fn as_mut_bytes_ptr(&mut self) -> *mut u8 {
+            self.as_mut_ptr()
+        }
+        fn set(&mut self, lanes: &[u64; LANES]) {
+            for (b, x) in self.as_chunks_mut::<8>().0.iter_mut().zip(lanes) {
+                *b = x.to_le_bytes();
+            }
+        }
+    }
+
+    /// `out` as whole steps.
+    pub(super) fn steps(out: &mut [u64]) -> &mut [[u64; LANES]] {
+        let (steps, rest) = out.as_chunks_mut::<LANES>();
+        assert!(rest.is_empty(), "whole steps of {LANES} lanes");
+        steps
+    }
+
     /// The fastest copy for this CPU: AVX-512F, AVX2 or the baseline.
     #[inline]
     pub(super) fn select() -> Fill {
-        avx512().or_else(avx2).unwrap_or(super::fill_baseline)
+        avx512().or_else(avx2).unwrap_or(super::fill_baseline_u64)
+    }
+
+    /// The fastest copy for this CPU, writing little-endian bytes.
+    #[inline]
+    pub(super) fn select_bytes() -> FillBytes {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                return |s, out| {
+                    // SAFETY: the CPU has AVX-512F (checked just above), the only
+                    // precondition of calling a function compiled with it enabled.
+                    unsafe { fill_avx512(s, out) }
+                };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return |s, out| {
+                    // SAFETY: the CPU has AVX2 (checked just above), the only
+                    // precondition of calling a function compiled with it enabled.
+                    unsafe { fill_avx2(s, out) }
+                };
+            }
+        }
+        super::fill_baseline
+    }
+
+    /// Every copy writing bytes that this CPU can run, with its name.
+    #[cfg(test)]
+    pub(super) fn byte_copies() -> Vec<(&'static str, FillBytes)> {
+        let mut all: Vec<(&'static str, FillBytes)> = vec![("baseline", super::fill_baseline)];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                all.push(("avx2", |s, out| {
+                    // SAFETY: AVX2 checked just above.
+                    unsafe { fill_avx2(s, out) }
+                }));
+            }
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                all.push(("avx512", |s, out| {
+                    // SAFETY: AVX-512F checked just above.
+                    unsafe { fill_avx512(s, out) }
+                }));
+            }
+        }
+        all
     }
 
     /// The AVX-512F copy, if this CPU has AVX-512F.
@@ -338,7 +452,7 @@ mod simd {
             return Some(|s, out| {
                 // SAFETY: the CPU has AVX-512F (checked just above), the only
                 // precondition of calling a function compiled with it enabled.
-                unsafe { fill_avx512(s, out) }
+                unsafe { fill_avx512(s, steps(out)) }
             });
         }
         None
@@ -351,7 +465,7 @@ mod simd {
             return Some(|s, out| {
                 // SAFETY: the CPU has AVX2 (checked just above), the only precondition
                 // of calling a function compiled with it enabled.
-                unsafe { fill_avx2(s, out) }
+                unsafe { fill_avx2(s, steps(out)) }
             });
         }
         None
@@ -360,13 +474,13 @@ mod simd {
     /// AVX-512F: one 512-bit register per state word (all eight lanes).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
-    fn fill_avx512(s: &mut State, out: &mut [u64]) {
+    fn fill_avx512<O: Block>(s: &mut State, out: &mut [O]) {
         use core::arch::x86_64::{
             __m512i, _mm512_add_epi64, _mm512_loadu_epi64, _mm512_rol_epi64, _mm512_slli_epi64,
             _mm512_storeu_epi64, _mm512_xor_si512,
         };
-        assert_eq!(out.len() % LANES, 0, "whole steps of {LANES} lanes");
-        // The only memory accesses: 8 u64 from or to a slice checked to hold exactly 8.
+        // The only memory accesses: 8 u64 from or to a slice checked to hold exactly 8,
+        // and 64 bytes to a block.
         let load = |c: &[u64]| {
             assert_eq!(c.len(), LANES);
             // SAFETY: `c` holds 8 u64, so the 64 bytes read are in bounds; the
@@ -379,10 +493,15 @@ mod simd {
             // unaligned store needs no alignment.
             unsafe { _mm512_storeu_epi64(c.as_mut_ptr().cast::<i64>(), v) }
         };
+        let put = |b: &mut O, v: __m512i| {
+            // SAFETY: a block is 64 writable bytes; the unaligned store needs no
+            // alignment, and x86 stores the lanes little-endian, as `Block` asks.
+            unsafe { _mm512_storeu_epi64(b.as_mut_bytes_ptr().cast::<i64>(), v) }
+        };
         let (mut s0, mut s1, mut s2, mut s3) = (load(&s[0]), load(&s[1]), load(&s[2]), load(&s[3]));
-        for chunk in out.chunks_exact_mut(LANES) {
+        for chunk in out {
             let r = _mm512_add_epi64(_mm512_rol_epi64::<23>(_mm512_add_epi64(s0, s3)), s0);
-            store(chunk, r);
+            put(chunk, r);
             let t = _mm512_slli_epi64::<17>(s1);
             s2 = _mm512_xor_si512(s2, s0);
             s3 = _mm512_xor_si512(s3, s1);
@@ -400,14 +519,14 @@ mod simd {
     /// shifts and an or.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn fill_avx2(s: &mut State, out: &mut [u64]) {
+    fn fill_avx2<O: Block>(s: &mut State, out: &mut [O]) {
         use core::arch::x86_64::{
             __m256i, _mm256_add_epi64, _mm256_loadu_si256, _mm256_or_si256, _mm256_slli_epi64,
             _mm256_srli_epi64, _mm256_storeu_si256, _mm256_xor_si256,
         };
         const V: usize = 4;
-        assert_eq!(out.len() % LANES, 0, "whole steps of {LANES} lanes");
-        // The only memory accesses: 4 u64 from or to a slice checked to hold exactly 4.
+        // The only memory accesses: 4 u64 from or to a slice checked to hold exactly 4,
+        // and 2 x 32 bytes to a block.
         let load = |c: &[u64]| {
             assert_eq!(c.len(), V);
             // SAFETY: `c` holds 4 u64, so the 32 bytes read are in bounds; the
@@ -424,12 +543,17 @@ mod simd {
         let load2 = |w: &[u64; LANES]| [load(&w[..V]), load(&w[V..])];
         let [mut s0, mut s1, mut s2, mut s3] =
             [load2(&s[0]), load2(&s[1]), load2(&s[2]), load2(&s[3])];
-        for chunk in out.chunks_exact_mut(LANES) {
-            let (lo, hi) = chunk.split_at_mut(V);
-            for (h, half) in [lo, hi].into_iter().enumerate() {
+        let put = |b: &mut O, h: usize, v: __m256i| {
+            // SAFETY: a block is 64 writable bytes and `h` is 0 or 1, so bytes
+            // `32 h..32 h + 32` are in bounds; the unaligned store needs no alignment,
+            // and x86 stores the lanes little-endian, as `Block` asks.
+            unsafe { _mm256_storeu_si256(b.as_mut_bytes_ptr().add(32 * h).cast::<__m256i>(), v) }
+        };
+        for chunk in out {
+            for h in 0..2 {
                 let x = _mm256_add_epi64(s0[h], s3[h]);
                 let x = _mm256_or_si256(_mm256_slli_epi64::<23>(x), _mm256_srli_epi64::<41>(x));
-                store(half, _mm256_add_epi64(x, s0[h]));
+                put(chunk, h, _mm256_add_epi64(x, s0[h]));
                 let t = _mm256_slli_epi64::<17>(s1[h]);
                 s2[h] = _mm256_xor_si256(s2[h], s0[h]);
                 s3[h] = _mm256_xor_si256(s3[h], s1[h]);
@@ -515,7 +639,7 @@ mod tests {
 
     /// Every copy of the step loop this CPU can run, with its name.
     fn copies() -> Vec<(&'static str, simd::Fill)> {
-        let mut all: Vec<(&'static str, simd::Fill)> = vec![("baseline", fill_baseline)];
+        let mut all: Vec<(&'static str, simd::Fill)> = vec![("baseline", fill_baseline_u64)];
         match simd::avx2() {
             Some(f) => all.push(("avx2", f)),
             None => eprintln!("no AVX2 on this CPU: its copy is not tested"),
@@ -590,7 +714,7 @@ mod tests {
                 let mut a = Xoshiro256PlusPlusX8::seed_from_u64(seed).s;
                 let mut b = a;
                 let (mut x, mut y) = (vec![0; 8 * steps], vec![0; 8 * steps]);
-                fill_baseline(&mut a, &mut x);
+                fill_baseline_u64(&mut a, &mut x);
                 fill(&mut b, &mut y);
                 assert_eq!((a, &x), (b, &y), "{name}, {steps} steps");
             }
@@ -604,6 +728,44 @@ mod tests {
                 reference[100_000],
                 "{name}, after the long run"
             );
+        }
+    }
+
+    /// The byte copies write the stream's outputs little-endian, and `fill_bytes` of any
+    /// length after any offset gives the stream's bytes.
+    #[test]
+    fn byte_copies_write_the_stream_little_endian() {
+        let reference = model_stream(7, 8 * 40 + 64);
+        let bytes: Vec<u8> = reference.iter().flat_map(|x| x.to_le_bytes()).collect();
+        for (name, fill) in simd::byte_copies() {
+            for steps in [0usize, 1, 2, 39] {
+                let mut s = Xoshiro256PlusPlusX8::seed_from_u64(7).s;
+                let mut out = vec![[0u8; 64]; steps];
+                fill(&mut s, &mut out);
+                assert_eq!(
+                    out.as_flattened(),
+                    &bytes[..64 * steps],
+                    "{name}, {steps} steps"
+                );
+            }
+        }
+        for skip in [0usize, 1, 5, 8, 13] {
+            for len in [0usize, 1, 7, 8, 63, 64, 65, 200, 1000] {
+                let mut rng = Xoshiro256PlusPlusX8::seed_from_u64(7);
+                for _ in 0..skip {
+                    rng.next_u64();
+                }
+                let mut out = vec![0u8; len];
+                rng.fill_bytes(&mut out);
+                assert_eq!(
+                    out,
+                    bytes[8 * skip..8 * skip + len],
+                    "skip {skip}, length {len}"
+                );
+                // A partial output is consumed whole.
+                let used = skip + len.div_ceil(8);
+                assert_eq!(rng.next_u64(), reference[used], "skip {skip}, length {len}");
+            }
         }
     }
 

@@ -71,9 +71,12 @@ fn lazy_and_eager_drawing_agree_within_error_bars() {
 
 #[test]
 fn lazy_drawing_skips_rows_and_eager_is_the_default() {
+    // A tall lattice (H = 60 at L = 10), sliding at alpha = 0.8 so that slips redraw it
+    // lazily: loads that die out leave whole blocks of eight rows undrawn.
     let params = Params::builder()
         .with_half_width(10)
-        .with_alpha(0.95)
+        .with_aspect_ratio(3.0)
+        .with_alpha(0.8)
         .build()
         .unwrap();
     assert_eq!(
@@ -88,5 +91,6 @@ fn lazy_drawing_skips_rows_and_eager_is_the_default() {
         process.step().unwrap();
         partly_drawn += usize::from(!process.lattice().is_drawn());
     }
+    println!("{partly_drawn} of 2000 steps left rows undrawn");
     assert!(partly_drawn > 100, "lazy drawing never skipped a row");
 }

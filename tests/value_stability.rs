@@ -40,20 +40,20 @@ const SEED: u64 = 12345;
 /// Steps of `StickSlipProcess::new(Params::default(), SEED)`.
 const STEPS: u64 = 5000;
 /// `k`, `t` and the number of returns to zero after `STEPS` steps.
-const PROCESS_K: u64 = 506;
-const PROCESS_T: u64 = 2753;
-const PROCESS_RETURNS: u64 = 18;
+const PROCESS_K: u64 = 22;
+const PROCESS_T: u64 = 2511;
+const PROCESS_RETURNS: u64 = 104;
 /// `q(i, n)` of the process's lattice after `STEPS` steps, as bits.
 const PROCESS_Q: [(isize, usize, u64); 4] = [
-    (-30, 0, 0x3fe5_2de6_d670_0000), // 0.6618532360298559
-    (0, 0, 0x3fce_723d_5a40_0000),   // 0.23786131769884378
-    (30, 0, 0x3fe1_94e1_4710_0000),  // 0.5494238269748166
-    (7, 1, 0x3fda_3132_dc60_0000),   // 0.40925284882541746
+    (-30, 0, 0x3fb5_953a_4180_0000), // 0.08430828189011663
+    (0, 0, 0x3fed_39cd_ad90_0000),   // 0.9133060827152804
+    (30, 0, 0x3fe3_946f_9930_0000),  // 0.6118696205085143
+    (7, 1, 0x3fb0_5f53_a080_0000),   // 0.06395456951577216
 ];
 /// Wall numbers of the process's lattice after `STEPS` steps, as bits.
 const PROCESS_WALLS: [(Side, usize, u64); 2] = [
-    (Side::Left, 0, 0x3fe1_8872_b41b_e7d1),  // 0.5479062574152015
-    (Side::Right, 0, 0x3fb0_ec6e_61ca_5ec8), // 0.06610765349830239
+    (Side::Left, 0, 0x3fb2_4362_bde4_dae8),  // 0.07134072433550964
+    (Side::Right, 0, 0x3fe1_43ec_aa1b_6bcf), // 0.5395415613560263
 ];
 
 /// The first outputs of `DefaultRng::seed_from_u64(SEED)`.
