@@ -1,6 +1,6 @@
 //! `StickSlipProcess` steps at the paper's critical point (L = 30, b = 1, R_c = 0.5,
-//! p = 0.01, alpha = 0.838), in steps per second: lazy drawing (the default), eager
-//! drawing, and the same dynamics driven by the literal reference propagator of the
+//! p = 0.01, alpha = 0.838), in steps per second: lazy drawing, eager drawing (the
+//! default), and the same dynamics driven by the literal reference propagator of the
 //! tests (eager drawing), so the speed-up is a ratio of one run.
 //!
 //! Run with `cargo bench --bench step`.

@@ -1,8 +1,8 @@
 //! Laws for the coefficients `q`.
 //!
 //! A grain sends the fraction `q` of its load to its upper-left neighbour and `1 - q`
-//! to its upper-right one. Any [`rand_distr::Distribution<f64>`] with values in
-//! `[0, 1]` serves as the law of `q` (for example [`rand_distr::Beta`]); the default is
+//! to its upper-right one. Any `'static` [`rand_distr::Distribution<f64>`] with values
+//! in `[0, 1]` serves as the law of `q` (for example [`rand_distr::Beta`]); the default is
 //! [`UniformQ`]. Every value a law produces is checked: one outside `[0, 1]`, or NaN,
 //! stops the draw with [`Error::Coefficient`] instead of
 //! being used.

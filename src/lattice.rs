@@ -49,8 +49,8 @@ impl Side {
 /// Eager is the default because it measured faster where the crate is used most: at
 /// the paper's critical point (L = 30, b = 1, R_c = 0.5, p = 0.01, alpha = 0.838) about
 /// 84% of fresh configurations transmit, so their load reaches the top row and lazy
-/// drawing saves almost no numbers, while drawing row by row between propagation steps
-/// costs more than drawing all rows in one loop (about 5.1 against 5.9 us per step in
+/// drawing saves almost no numbers, while drawing eight rows at a time between propagation
+/// steps costs more than drawing all rows in one call (2.6 against 3.3 us per step in
 /// BENCHMARKS.md). Lazy drawing pays where loads die out low in the lattice.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -97,6 +97,13 @@ pub enum Drawing {
 /// with probability `p`, by another fresh independent number is still a fresh
 /// independent number. Only the random stream differs (the same seed gives other
 /// numbers than eager drawing), not the law of anything the process observes.
+///
+/// # The q law
+///
+/// Any `'static` [`Distribution<f64>`] with values in `[0, 1]` (it owns its data, as
+/// `rand_distr`'s laws do): the draws recognise the default law [`UniformQ`] by its type
+/// and draw its rows two coefficients per 64-bit output (see its `# Stream`); every
+/// other law draws one value after another through [`Distribution::sample`].
 ///
 /// While rows are not drawn yet, [`q`](Self::q) and [`wall_number`](Self::wall_number)
 /// return `None` for them and the setters refuse them.
