@@ -141,7 +141,7 @@ impl Xoshiro256PlusPlusX8 {
     }
 
     /// [`fill_u64`](Self::fill_u64) with a given copy of the step loop.
-    fn fill_u64_with(&mut self, fill: simd::Fill, out: &mut [u64]) {
+    fn fill_u64_with(&mut self, fill: simd::Fill<[u64; LANES]>, out: &mut [u64]) {
         // The rest of the current block first.
         let served = out.len().min(LANES - self.pos);
         let (head, rest) = out.split_at_mut(served);
@@ -153,13 +153,13 @@ impl Xoshiro256PlusPlusX8 {
         // Whole steps straight into `out`, the last partial one through the block.
         let whole = rest.len() - rest.len() % LANES;
         let (steps, tail) = rest.split_at_mut(whole);
-        fill(&mut self.s, steps);
+        fill(&mut self.s, simd::steps(steps));
         if tail.is_empty() {
             // Keep the block the last step's outputs (all of them served).
             let last = &steps[whole - LANES..];
             self.block.copy_from_slice(last);
         } else {
-            fill(&mut self.s, &mut self.block);
+            fill(&mut self.s, core::slice::from_mut(&mut self.block));
             tail.copy_from_slice(&self.block[..tail.len()]);
             self.pos = tail.len();
         }
@@ -168,7 +168,7 @@ impl Xoshiro256PlusPlusX8 {
     /// One step of all lanes into the block.
     #[inline]
     fn refill(&mut self) {
-        simd::select()(&mut self.s, &mut self.block);
+        simd::select()(&mut self.s, core::slice::from_mut(&mut self.block));
         self.pos = 0;
     }
 
@@ -283,7 +283,7 @@ impl TryRng for Xoshiro256PlusPlusX8 {
         // Whole steps straight into `dst` (64 little-endian bytes each).
         let (steps, tail) = dst.as_chunks_mut::<64>();
         if !steps.is_empty() {
-            simd::select_bytes()(&mut self.s, steps);
+            simd::select()(&mut self.s, steps);
             // The block is kept the last step's outputs (all of them served).
             let last = steps.last().expect("at least one step");
             for (b, bytes) in self.block.iter_mut().zip(last.as_chunks::<8>().0) {
@@ -327,11 +327,6 @@ fn fill_baseline<O: simd::Block>(s: &mut State, out: &mut [O]) {
     *s = [s0, s1, s2, s3];
 }
 
-/// The baseline copy on 64-bit outputs (`out.len()` a multiple of 8).
-fn fill_baseline_u64(s: &mut State, out: &mut [u64]) {
-    fill_baseline(s, simd::steps(out));
-}
-
 /// The vector copies of the step loop and their run-time dispatch: this module's only
 /// `unsafe`, audited here.
 ///
@@ -345,11 +340,9 @@ fn fill_baseline_u64(s: &mut State, out: &mut [u64]) {
 mod simd {
     use super::{LANES, State};
 
-    /// A copy of the step loop: `out.len() / 8` steps (`out.len()` a multiple of 8).
-    pub(super) type Fill = fn(&mut State, &mut [u64]);
-
-    /// A copy of the step loop writing little-endian bytes: `out.len()` steps.
-    pub(super) type FillBytes = fn(&mut State, &mut [[u8; 64]]);
+    /// A copy of the step loop: `out.len()` steps, into blocks of eight `u64` or of their
+    /// 64 little-endian bytes.
+    pub(super) type Fill<O> = fn(&mut State, &mut [O]);
 
     /// 64 bytes that receive one step's eight outputs: eight `u64`, or their
     /// little-endian bytes.
@@ -396,76 +389,31 @@ mod simd {
 
     /// The fastest copy for this CPU: AVX-512F, AVX2 or the baseline.
     #[inline]
-    pub(super) fn select() -> Fill {
-        avx512().or_else(avx2).unwrap_or(super::fill_baseline_u64)
-    }
-
-    /// The fastest copy for this CPU, writing little-endian bytes.
-    #[inline]
-    pub(super) fn select_bytes() -> FillBytes {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                return |s, out| {
-                    // SAFETY: the CPU has AVX-512F (checked just above), the only
-                    // precondition of calling a function compiled with it enabled.
-                    unsafe { fill_avx512(s, out) }
-                };
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                return |s, out| {
-                    // SAFETY: the CPU has AVX2 (checked just above), the only
-                    // precondition of calling a function compiled with it enabled.
-                    unsafe { fill_avx2(s, out) }
-                };
-            }
-        }
-        super::fill_baseline
-    }
-
-    /// Every copy writing bytes that this CPU can run, with its name.
-    #[cfg(test)]
-    pub(super) fn byte_copies() -> Vec<(&'static str, FillBytes)> {
-        let mut all: Vec<(&'static str, FillBytes)> = vec![("baseline", super::fill_baseline)];
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx2") {
-                all.push(("avx2", |s, out| {
-                    // SAFETY: AVX2 checked just above.
-                    unsafe { fill_avx2(s, out) }
-                }));
-            }
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                all.push(("avx512", |s, out| {
-                    // SAFETY: AVX-512F checked just above.
-                    unsafe { fill_avx512(s, out) }
-                }));
-            }
-        }
-        all
+    pub(super) fn select<O: Block>() -> Fill<O> {
+        avx512().or_else(avx2).unwrap_or(super::fill_baseline)
     }
 
     /// The AVX-512F copy, if this CPU has AVX-512F.
-    pub(super) fn avx512() -> Option<Fill> {
+    pub(super) fn avx512<O: Block>() -> Option<Fill<O>> {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx512f") {
             return Some(|s, out| {
                 // SAFETY: the CPU has AVX-512F (checked just above), the only
                 // precondition of calling a function compiled with it enabled.
-                unsafe { fill_avx512(s, steps(out)) }
+                unsafe { fill_avx512(s, out) }
             });
         }
         None
     }
 
     /// The AVX2 copy, if this CPU has AVX2.
-    pub(super) fn avx2() -> Option<Fill> {
+    pub(super) fn avx2<O: Block>() -> Option<Fill<O>> {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             return Some(|s, out| {
                 // SAFETY: the CPU has AVX2 (checked just above), the only precondition
                 // of calling a function compiled with it enabled.
-                unsafe { fill_avx2(s, steps(out)) }
+                unsafe { fill_avx2(s, out) }
             });
         }
         None
@@ -638,8 +586,8 @@ mod tests {
     }
 
     /// Every copy of the step loop this CPU can run, with its name.
-    fn copies() -> Vec<(&'static str, simd::Fill)> {
-        let mut all: Vec<(&'static str, simd::Fill)> = vec![("baseline", fill_baseline_u64)];
+    fn copies<O: simd::Block>() -> Vec<(&'static str, simd::Fill<O>)> {
+        let mut all: Vec<(&'static str, simd::Fill<O>)> = vec![("baseline", fill_baseline)];
         match simd::avx2() {
             Some(f) => all.push(("avx2", f)),
             None => eprintln!("no AVX2 on this CPU: its copy is not tested"),
@@ -692,7 +640,7 @@ mod tests {
 
     #[test]
     fn all_copies_give_the_same_bits() {
-        let copies = copies();
+        let copies = copies::<[u64; LANES]>();
         let seed = 77;
         let reference = model_stream(seed, 100_000 + 200);
         for (name, fill) in &copies {
@@ -714,8 +662,8 @@ mod tests {
                 let mut a = Xoshiro256PlusPlusX8::seed_from_u64(seed).s;
                 let mut b = a;
                 let (mut x, mut y) = (vec![0; 8 * steps], vec![0; 8 * steps]);
-                fill_baseline_u64(&mut a, &mut x);
-                fill(&mut b, &mut y);
+                fill_baseline(&mut a, simd::steps(&mut x));
+                fill(&mut b, simd::steps(&mut y));
                 assert_eq!((a, &x), (b, &y), "{name}, {steps} steps");
             }
             // A long run.
@@ -737,7 +685,7 @@ mod tests {
     fn byte_copies_write_the_stream_little_endian() {
         let reference = model_stream(7, 8 * 40 + 64);
         let bytes: Vec<u8> = reference.iter().flat_map(|x| x.to_le_bytes()).collect();
-        for (name, fill) in simd::byte_copies() {
+        for (name, fill) in copies::<[u8; 64]>() {
             for steps in [0usize, 1, 2, 39] {
                 let mut s = Xoshiro256PlusPlusX8::seed_from_u64(7).s;
                 let mut out = vec![[0u8; 64]; steps];
