@@ -1079,13 +1079,12 @@ pub(crate) mod kernel {
         feed: &mut F,
     ) -> Result<()> {
         use core::arch::x86_64::{
-            __m512d, __mmask8, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_LT_OQ, _mm512_add_pd,
-            _mm512_alignr_epi64, _mm512_castpd_si512, _mm512_castsi512_pd, _mm512_cmp_pd_mask,
-            _mm512_cmpeq_epi64_mask, _mm512_cvtsd_f64, _mm512_loadu_pd, _mm512_mask_add_pd,
-            _mm512_mask_blend_pd, _mm512_mask_cmp_pd_mask, _mm512_mask_mov_pd, _mm512_maskz_mov_pd,
-            _mm512_maskz_mul_pd, _mm512_mul_pd, _mm512_permutexvar_pd, _mm512_set1_epi64,
+            __m512d, __mmask8, _CMP_EQ_OQ, _CMP_LT_OQ, _mm512_add_pd, _mm512_alignr_epi64,
+            _mm512_castpd_si512, _mm512_castsi512_pd, _mm512_cmp_pd_mask, _mm512_cmpeq_epi64_mask,
+            _mm512_cvtsd_f64, _mm512_loadu_pd, _mm512_mask_add_pd, _mm512_mask_blend_pd,
+            _mm512_maskz_mov_pd, _mm512_mul_pd, _mm512_permutexvar_pd, _mm512_set1_epi64,
             _mm512_set1_pd, _mm512_setzero_pd, _mm512_setzero_si512, _mm512_storeu_pd,
-            _mm512_sub_pd, _mm512_xor_pd,
+            _mm512_sub_pd,
         };
         let stride = C * LANES;
         let width = start.width;
@@ -1119,7 +1118,6 @@ pub(crate) mod kernel {
         let chunk = |s: &[f64], k: usize| load(&s[k * LANES..(k + 1) * LANES]);
         let zero = _mm512_setzero_pd();
         let one = _mm512_set1_pd(1.0);
-        let sign = _mm512_set1_pd(-0.0);
         let rcv = _mm512_set1_pd(start.rc);
         let by = _mm512_set1_pd(super::RESCALE_BY);
         assert_eq!(
@@ -1187,44 +1185,12 @@ pub(crate) mod kernel {
             let mut acc = zero;
             let (mut w_first, mut w_last) = (zero, zero);
             for k in 0..C {
-                let w = _mm512_add_pd(p[k], m[k]);
-                let d = _mm512_sub_pd(m[k], p[k]);
-                let t = _mm512_mul_pd(rcv, w);
-                let neg_d = _mm512_xor_pd(d, sign);
-                let left_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(neg_d, t);
                 let qv = chunk(row.q, k);
                 // Only the first and last chunks hold wall grains or padding.
-                let wall = is_wall[k];
-                if POSITIVE_RC {
-                    // R_c > 0: both conditions hold only where w = 0, and there every
-                    // choice of q sends +0 both ways. So `w q`, zeroed where the load
-                    // goes right only (`d >= t`), and `w` where it goes left only: the
-                    // products `w * 0` (+0, as w >= 0) and `w * 1` of the general path,
-                    // in three instructions instead of six.
-                    let not_right = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d, t);
-                    left[k] = if wall == 0 {
-                        let l = _mm512_maskz_mul_pd(not_right, w, qv);
-                        _mm512_mask_mov_pd(l, left_all, w)
-                    } else {
-                        let qwall = _mm512_mask_blend_pd(is_left[k], wall_right, wall_left);
-                        let qv = _mm512_mask_blend_pd(wall, qv, qwall);
-                        let l = _mm512_maskz_mul_pd(not_right | wall, w, qv);
-                        _mm512_mask_mov_pd(l, left_all & !wall, w)
-                    };
-                } else {
-                    let right_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(d, t);
-                    let both = _mm512_mask_cmp_pd_mask::<_CMP_GE_OQ>(right_all, neg_d, t);
-                    let qe = _mm512_mask_blend_pd(left_all, qv, one);
-                    let qe = _mm512_mask_blend_pd(right_all, qe, zero);
-                    let qe = _mm512_mask_blend_pd(both, qe, qv);
-                    let qe = if wall == 0 {
-                        qe
-                    } else {
-                        let qwall = _mm512_mask_blend_pd(is_left[k], wall_right, wall_left);
-                        _mm512_mask_blend_pd(wall, qe, qwall)
-                    };
-                    left[k] = _mm512_mul_pd(w, qe);
-                }
+                let walls = [wall_left, wall_right];
+                let (w, l) =
+                    rule512::<POSITIVE_RC>(p[k], m[k], qv, rcv, is_wall[k], is_left[k], walls);
+                left[k] = l;
                 right[k] = _mm512_sub_pd(w, left[k]);
                 // `acc + w * bulk`: w >= 0, so `w * 0` is +0 and adding it changes
                 // nothing.
@@ -1269,6 +1235,68 @@ pub(crate) mod kernel {
             feed.end(bulk_total, wl, wr);
         }
         Ok(())
+    }
+
+    /// The arching rule on one chunk of eight grains with inputs `p` (from the lower
+    /// right) and `m` (from the lower left): returns the loads `w = p + m` and what each
+    /// grain sends upper-left (the rest, `w - left`, goes upper-right). Lanes in `wall`
+    /// split with `walls[0]` (those in `is_left`) or `walls[1]`, the others by the rule
+    /// with their `q`. The operations of the baseline's `grain`, bit for bit.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq")]
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn rule512<const POSITIVE_RC: bool>(
+        p: core::arch::x86_64::__m512d,
+        m: core::arch::x86_64::__m512d,
+        qv: core::arch::x86_64::__m512d,
+        rcv: core::arch::x86_64::__m512d,
+        wall: core::arch::x86_64::__mmask8,
+        is_left: core::arch::x86_64::__mmask8,
+        walls: [core::arch::x86_64::__m512d; 2],
+    ) -> (core::arch::x86_64::__m512d, core::arch::x86_64::__m512d) {
+        use core::arch::x86_64::{
+            _CMP_GE_OQ, _CMP_LT_OQ, _mm512_add_pd, _mm512_cmp_pd_mask, _mm512_mask_blend_pd,
+            _mm512_mask_cmp_pd_mask, _mm512_mask_mov_pd, _mm512_maskz_mul_pd, _mm512_mul_pd,
+            _mm512_set1_pd, _mm512_setzero_pd, _mm512_sub_pd, _mm512_xor_pd,
+        };
+        let w = _mm512_add_pd(p, m);
+        let d = _mm512_sub_pd(m, p);
+        let t = _mm512_mul_pd(rcv, w);
+        let neg_d = _mm512_xor_pd(d, _mm512_set1_pd(-0.0));
+        let left_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(neg_d, t);
+        let [wall_left, wall_right] = walls;
+        let left = if POSITIVE_RC {
+            // R_c > 0: both conditions hold only where w = 0, and there every choice of
+            // q sends +0 both ways. So `w q`, zeroed where the load goes right only
+            // (`d >= t`), and `w` where it goes left only: the products `w * 0` (+0, as
+            // w >= 0) and `w * 1` of the general path, in three instructions instead of
+            // six.
+            let not_right = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d, t);
+            if wall == 0 {
+                let l = _mm512_maskz_mul_pd(not_right, w, qv);
+                _mm512_mask_mov_pd(l, left_all, w)
+            } else {
+                let qwall = _mm512_mask_blend_pd(is_left, wall_right, wall_left);
+                let qv = _mm512_mask_blend_pd(wall, qv, qwall);
+                let l = _mm512_maskz_mul_pd(not_right | wall, w, qv);
+                _mm512_mask_mov_pd(l, left_all & !wall, w)
+            }
+        } else {
+            let right_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(d, t);
+            let both = _mm512_mask_cmp_pd_mask::<_CMP_GE_OQ>(right_all, neg_d, t);
+            let qe = _mm512_mask_blend_pd(left_all, qv, _mm512_set1_pd(1.0));
+            let qe = _mm512_mask_blend_pd(right_all, qe, _mm512_setzero_pd());
+            let qe = _mm512_mask_blend_pd(both, qe, qv);
+            let qe = if wall == 0 {
+                qe
+            } else {
+                let qwall = _mm512_mask_blend_pd(is_left, wall_right, wall_left);
+                _mm512_mask_blend_pd(wall, qe, qwall)
+            };
+            _mm512_mul_pd(w, qe)
+        };
+        (w, left)
     }
 
     /// Panics unless every slice has the row's padded stride.
