@@ -187,39 +187,49 @@ fn pad_rows(q: &[f64], w: usize, stride: usize) -> Vec<f64> {
     out
 }
 
-/// The walk of the fraction-p redraw over the indices `0..rows * per_row` (row `n`,
-/// place `k`): geometric gaps `floor(E / lambda)`, `E = -ln U`.
+/// The walk of the fraction-p redraw over the indices `0..total` (row `n`, place `k`
+/// of index `n * per_row + k`): geometric gaps `floor(E / lambda)`, `E = -ln U`.
 struct Skip {
     /// `1 / lambda = -1 / ln(1 - p)`.
     inv_lambda: f64,
     per_row: usize,
-    rows: usize,
+    /// `ceil(2^64 / per_row)`: `floor(i / per_row)` is `(i * magic) >> 64` for every
+    /// index `i < 2^32` (so that `i * per_row < 2^64`), without a division.
+    magic: u64,
+    total: usize,
     /// The next index to consider.
-    n: usize,
-    k: usize,
+    next: usize,
 }
 
 impl Skip {
-    /// The next index to redraw, its gap drawn from the 64 random bits `bits`; `None`
-    /// once the gap passes the end.
+    fn new(p: f64, per_row: usize, rows: usize) -> Self {
+        let total = per_row * rows;
+        // Lattices hold at most 2^27 grains, so indices stay far below 2^32.
+        assert!(
+            total < 1 << 32 && per_row >= 2,
+            "index range of the fraction-p walk"
+        );
+        Self {
+            inv_lambda: -1.0 / (-p).ln_1p(),
+            per_row,
+            magic: (u64::MAX / per_row as u64).wrapping_add(1),
+            total,
+            next: 0,
+        }
+    }
+
+    /// The next index to redraw as `(row, place)`, its gap drawn from the 64 random
+    /// bits `bits`; `None` once the gap passes the end.
     #[inline]
     fn next(&mut self, bits: u64) -> Option<(usize, usize)> {
         // `as` saturates; a gap past the end ends the sweep.
         let gap = (-open01(bits).ln() * self.inv_lambda) as usize;
-        if gap >= self.per_row.saturating_mul(self.rows) {
-            return None;
-        }
-        self.k += gap;
-        if self.k >= self.per_row {
-            self.n += self.k / self.per_row;
-            self.k %= self.per_row;
-        }
-        if self.n >= self.rows {
-            return None;
-        }
-        let at = (self.n, self.k);
-        self.k += 1;
-        Some(at)
+        let i = self.next.checked_add(gap).filter(|&i| i < self.total)?;
+        self.next = i + 1;
+        // The row and place off the walk's dependency chain, by a multiplication.
+        let n = ((i as u128 * u128::from(self.magic)) >> 64) as usize;
+        debug_assert_eq!(n, i / self.per_row);
+        Some((n, i - n * self.per_row))
     }
 }
 
@@ -440,13 +450,7 @@ impl<D: Distribution<f64> + 'static> Lattice<D> {
         }
         let w = self.width();
         let stride = self.stride;
-        let mut skip = Skip {
-            inv_lambda: -1.0 / (-p).ln_1p(),
-            per_row: w + 2,
-            rows: self.drawn,
-            n: 0,
-            k: 0,
-        };
+        let mut skip = Skip::new(p, w + 2, self.drawn);
         if TypeId::of::<D>() == TypeId::of::<UniformQ>() {
             // The paper's law: the generator's outputs 32 at a time.
             let mut batch = Batch::new(rng);
