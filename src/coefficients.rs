@@ -187,10 +187,30 @@ mod simd {
         body(words, out);
     }
 
+    /// AVX-512F: eight words at a time by `vcvtudq2pd` and one fused multiply-add,
+    /// `m 2^-32 + 2^-33`, whose exact value is a double, so the one rounding changes
+    /// nothing: the same bits as the body's two exact operations.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
     fn avx512(words: &[[u8; 4]], out: &mut [f64]) {
-        body(words, out);
+        use core::arch::x86_64::{
+            __m256i, _mm256_loadu_si256, _mm512_cvtepu32_pd, _mm512_fmadd_pd, _mm512_set1_pd,
+            _mm512_storeu_pd,
+        };
+        assert!(words.len() >= out.len(), "a word per coefficient");
+        let scale = _mm512_set1_pd(1.0 / 4_294_967_296.0);
+        let half = _mm512_set1_pd(0.5 / 4_294_967_296.0);
+        let done = out.len() - out.len() % 8;
+        let mut outs = out[..done].chunks_exact_mut(8);
+        let mut ins = words.chunks_exact(8);
+        for (o, w) in (&mut outs).zip(&mut ins) {
+            // SAFETY: `w` holds 8 words, 32 bytes, all read by the unaligned load.
+            let m = unsafe { _mm256_loadu_si256(w.as_ptr().cast::<__m256i>()) };
+            let q = _mm512_fmadd_pd(_mm512_cvtepu32_pd(m), scale, half);
+            // SAFETY: `o` holds 8 f64, 64 bytes, all written by the unaligned store.
+            unsafe { _mm512_storeu_pd(o.as_mut_ptr(), q) };
+        }
+        body(&words[done..], &mut out[done..]);
     }
 
     /// The fastest copy for this CPU.
