@@ -1330,11 +1330,25 @@ pub(crate) mod kernel {
         next_plus: &mut [f64],
         next_minus: &mut [f64],
     ) -> (f64, f64) {
+        if row.rc > 0.0 {
+            avx512_rows::<true>(row, next_plus, next_minus)
+        } else {
+            avx512_rows::<false>(row, next_plus, next_minus)
+        }
+    }
+
+    /// [`avx512`] for the sign of the threshold (the rule is [`rule512`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn avx512_rows<const POSITIVE_RC: bool>(
+        row: &RowIn<'_>,
+        next_plus: &mut [f64],
+        next_minus: &mut [f64],
+    ) -> (f64, f64) {
         use core::arch::x86_64::{
-            __m512d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_LT_OQ, _mm512_add_pd, _mm512_alignr_epi64,
-            _mm512_and_pd, _mm512_castpd_si512, _mm512_castsi512_pd, _mm512_cmp_pd_mask,
-            _mm512_loadu_pd, _mm512_mask_blend_pd, _mm512_mask_cmp_pd_mask, _mm512_mul_pd,
-            _mm512_set1_pd, _mm512_setzero_pd, _mm512_storeu_pd, _mm512_sub_pd, _mm512_xor_pd,
+            __m512d, _CMP_EQ_OQ, _CMP_LT_OQ, _mm512_add_pd, _mm512_alignr_epi64, _mm512_and_pd,
+            _mm512_castpd_si512, _mm512_castsi512_pd, _mm512_cmp_pd_mask, _mm512_loadu_pd,
+            _mm512_mul_pd, _mm512_set1_pd, _mm512_setzero_pd, _mm512_storeu_pd, _mm512_sub_pd,
         };
         check_lengths(row, next_plus, next_minus);
         // The only memory accesses: 8 f64 from or to a slice checked to hold exactly 8.
@@ -1351,9 +1365,7 @@ pub(crate) mod kernel {
             unsafe { _mm512_storeu_pd(c.as_mut_ptr(), v) }
         };
         let rcv = _mm512_set1_pd(row.rc);
-        let one = _mm512_set1_pd(1.0);
         let zero = _mm512_setzero_pd();
-        let sign = _mm512_set1_pd(-0.0);
         let (wall_left, wall_right) =
             (_mm512_set1_pd(row.wall_q[0]), _mm512_set1_pd(row.wall_q[1]));
         // [a1, ..., a7, b0] and [a7, b0, ..., b6].
@@ -1385,24 +1397,18 @@ pub(crate) mod kernel {
             .zip(next_plus.chunks_exact_mut(LANES))
             .zip(next_minus.chunks_exact_mut(LANES))
         {
-            let (p, m, bv) = (load(p), load(m), load(b));
-            let w = _mm512_add_pd(p, m);
-            let d = _mm512_sub_pd(m, p);
-            let t = _mm512_mul_pd(rcv, w);
-            let neg_d = _mm512_xor_pd(d, sign);
-            let right_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(d, t);
-            let left_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(neg_d, t);
-            // Both (only at R_c = 0 with equal inputs), computed in mask registers.
-            let both = _mm512_mask_cmp_pd_mask::<_CMP_GE_OQ>(right_all, neg_d, t);
-            let qv = load(qc);
-            let qe = _mm512_mask_blend_pd(left_all, qv, one);
-            let qe = _mm512_mask_blend_pd(right_all, qe, zero);
-            let qe = _mm512_mask_blend_pd(both, qe, qv);
+            let bv = load(b);
             let is_wall = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(bv, zero);
             let is_left = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(load(sd), zero);
-            let qwall = _mm512_mask_blend_pd(is_left, wall_right, wall_left);
-            let qe = _mm512_mask_blend_pd(is_wall, qe, qwall);
-            let left = _mm512_mul_pd(w, qe);
+            let (w, left) = rule512::<POSITIVE_RC>(
+                load(p),
+                load(m),
+                load(qc),
+                rcv,
+                is_wall,
+                is_left,
+                [wall_left, wall_right],
+            );
             let right = _mm512_sub_pd(w, left);
             acc = _mm512_add_pd(acc, _mm512_mul_pd(w, bv));
             match np_prev.take() {
