@@ -189,13 +189,14 @@ mod simd {
 
     /// AVX-512F: eight words at a time by `vcvtudq2pd` and one fused multiply-add,
     /// `m 2^-32 + 2^-33`, whose exact value is a double, so the one rounding changes
-    /// nothing: the same bits as the body's two exact operations.
+    /// nothing: the same bits as the body's two exact operations. The last one to seven
+    /// words take one masked load and store.
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,avx512vl")]
     fn avx512(words: &[[u8; 4]], out: &mut [f64]) {
         use core::arch::x86_64::{
-            __m256i, _mm256_loadu_si256, _mm512_cvtepu32_pd, _mm512_fmadd_pd, _mm512_set1_pd,
-            _mm512_storeu_pd,
+            __m256i, _mm256_loadu_si256, _mm256_maskz_loadu_epi32, _mm512_cvtepu32_pd,
+            _mm512_fmadd_pd, _mm512_mask_storeu_pd, _mm512_set1_pd, _mm512_storeu_pd,
         };
         assert!(words.len() >= out.len(), "a word per coefficient");
         let scale = _mm512_set1_pd(1.0 / 4_294_967_296.0);
@@ -210,7 +211,18 @@ mod simd {
             // SAFETY: `o` holds 8 f64, 64 bytes, all written by the unaligned store.
             unsafe { _mm512_storeu_pd(o.as_mut_ptr(), q) };
         }
-        body(&words[done..], &mut out[done..]);
+        let rest = out.len() - done;
+        if rest > 0 {
+            let lanes = (1u8 << rest) - 1;
+            let (w, o) = (&words[done..done + rest], &mut out[done..]);
+            // SAFETY: the mask selects the `rest` words of `w` and the `rest` f64 of
+            // `o`; masked-off lanes are neither read nor written (nor fault).
+            unsafe {
+                let m = _mm256_maskz_loadu_epi32(lanes, w.as_ptr().cast::<i32>());
+                let q = _mm512_fmadd_pd(_mm512_cvtepu32_pd(m), scale, half);
+                _mm512_mask_storeu_pd(o.as_mut_ptr(), lanes, q);
+            }
+        }
     }
 
     /// The fastest copy for this CPU.
@@ -218,9 +230,11 @@ mod simd {
     pub(super) fn open01_words(words: &[[u8; 4]], out: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU has AVX-512F (checked just above), the only
-                // precondition of calling a function compiled with it enabled.
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512vl")
+            {
+                // SAFETY: the CPU has AVX-512F and VL (checked just above), the only
+                // precondition of calling a function compiled with them enabled.
                 return unsafe { avx512(words, out) };
             }
             if std::arch::is_x86_feature_detected!("avx2") {
@@ -259,10 +273,15 @@ mod simd {
                         unsafe { super::avx2(&words, &mut got) };
                         assert_eq!(got, want, "avx2, length {len}");
                     }
-                    if std::arch::is_x86_feature_detected!("avx512f") {
-                        // SAFETY: AVX-512F checked just above.
-                        unsafe { super::avx512(&words, &mut got) };
-                        assert_eq!(got, want, "avx512, length {len}");
+                    if std::arch::is_x86_feature_detected!("avx512f")
+                        && std::arch::is_x86_feature_detected!("avx512vl")
+                    {
+                        // The masked tail writes the slice's last entries, nothing after.
+                        let mut padded = vec![-1.0; len + 8];
+                        // SAFETY: AVX-512F and VL checked just above.
+                        unsafe { super::avx512(&words[..len], &mut padded[..len]) };
+                        assert_eq!(padded[..len], want[..], "avx512, length {len}");
+                        assert!(padded[len..].iter().all(|&v| v == -1.0), "length {len}");
                     }
                 }
             }
