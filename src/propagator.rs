@@ -4,14 +4,14 @@ use rand::Rng;
 use rand_distr::Distribution;
 
 use crate::error::{Error, Result};
-use crate::lattice::{Drawing, Lattice, Side, padded};
+use crate::lattice::{Drawing, LANES, Lattice, Side, padded};
 use crate::params::Params;
 use crate::wall::{AnchoringWall, Boundary, WallGrain, WallRule, checked_fraction};
 
-/// A row whose total (in internal units) falls below `2^-RESCALE_BITS` is multiplied by
-/// `2^RESCALE_BITS`, exactly, and the row's exponent is lowered to match. Row totals
-/// thus stay within `[2^-256, W]`, and a grain's load underflows only if it is below
-/// `2^-818` times its row's total.
+/// A row whose lane totals (in internal units; see [`Propagator::pass`]) all fall below
+/// `2^-RESCALE_BITS` is multiplied by `2^RESCALE_BITS`, exactly, and the row's exponent
+/// is lowered to match. Row totals thus stay within `[2^-256, W]`, and a grain's load
+/// underflows only if it is below `2^-818` times its row's total.
 const RESCALE_BITS: i32 = 256;
 /// `2^-RESCALE_BITS`, built from its bit pattern so that it is exact.
 const RESCALE_BELOW: f64 = f64::from_bits(((1023 - RESCALE_BITS) as u64) << 52);
@@ -581,6 +581,20 @@ impl<W: WallRule> Propagator<W> {
     }
 
     /// One pass at unit injection per bottom grain, over the `n_rows` rows of `rows`.
+    ///
+    /// # Bookkeeping
+    ///
+    /// Every kernel keeps the same sums, in the same order, so that all give the same
+    /// bits. The load entering the next row is kept in [`LANES`] *lane totals*: lane
+    /// `l` sums the loads of the bulk grains in columns `j = l (mod LANES)`, chunk by
+    /// chunk, then adds what the left wall grain sends inwards (lane 0) and what the
+    /// right one does (lane `(W - 1) mod LANES`). A row is propagated only if some lane
+    /// is positive (a sum of loads is zero exactly when every load is), and its inputs
+    /// are rescaled first if every lane is below `2^-RESCALE_BITS`. What the wall grains
+    /// give their walls is summed the same way, lane 0 and lane `(W - 1) mod LANES`,
+    /// and added to the pass's wall total, times `2^exp`, before each rescaling and at
+    /// the end. The free-surface load is the top row's lane totals, summed by
+    /// [`lane_sum`].
     fn pass<S: RowSource>(
         &mut self,
         width: usize,
@@ -598,6 +612,8 @@ impl<W: WallRule> Propagator<W> {
         s.reset(width, periodic);
         let stride = s.bulk.len();
         let kernel = kernel::select();
+        // The lanes of the two wall grains.
+        let last = (width - 1) % LANES;
 
         // Row 0: every grain carries 1 and splits with its q (nothing below it).
         let (q0, a0) = rows.row(0)?;
@@ -615,10 +631,14 @@ impl<W: WallRule> Propagator<W> {
         if let Some(r) = rec.as_mut() {
             r.mantissa[..width].fill(1.0);
         }
-        let bulk_grains = if periodic { width } else { width - 2 };
-        // The load entering the next row (exactly 0 when there is none).
-        let mut next_total = bulk_grains as f64;
-        let mut walls_total = 0.0;
+        // The lane totals of the load entering the next row, and the walls' lane sums.
+        let mut lanes = [0.0f64; LANES];
+        for j in 0..width {
+            if periodic || (j > 0 && j + 1 < width) {
+                lanes[j % LANES] += 1.0;
+            }
+        }
+        let mut wall_lanes = [0.0f64; LANES];
         if !periodic {
             let (take, inward) = walls.split(
                 width,
@@ -632,15 +652,16 @@ impl<W: WallRule> Propagator<W> {
             if let Some(r) = rec.as_mut() {
                 r.wall[0] = take;
             }
-            walls_total += take[0] + take[1];
-            next_total += inward[0] + inward[1];
+            add_wall_parts(&mut lanes, &mut wall_lanes, last, take, inward);
         }
+        let mut walls_total = 0.0;
         let mut exp: i64 = 0; // true load = stored * 2^exp
 
         if rec.is_none()
             && let Some(rows_kernel) = kernel::select_rows(stride)
         {
-            // The whole row in registers from row 1 up; same arithmetic, same order.
+            // The whole row in registers from row 1 up; the same arithmetic, in the
+            // same order.
             let mut feed = Feed {
                 rows,
                 walls: &walls,
@@ -648,10 +669,7 @@ impl<W: WallRule> Propagator<W> {
                 periodic,
                 stride,
                 exp,
-                next_total,
                 walls_total,
-                fractions: [0.5, 0.5],
-                stopped: false,
             };
             let start = kernel::RowsIn {
                 plus: &s.next_plus,
@@ -663,33 +681,22 @@ impl<W: WallRule> Propagator<W> {
                 width,
                 periodic,
                 n_rows,
+                lanes,
+                wall_lanes,
             };
-            rows_kernel(&start, &mut feed)?;
-            return Ok(if feed.stopped {
-                Pass {
-                    walls: feed.walls_total,
-                    free_mantissa: 0.0,
-                    free_exp: 0,
-                }
-            } else {
-                Pass {
-                    walls: feed.walls_total,
-                    free_mantissa: feed.next_total,
-                    free_exp: if feed.next_total == 0.0 { 0 } else { feed.exp },
-                }
-            });
+            let end = rows_kernel(&start, &mut feed)?;
+            let walls_total = feed.walls_total + scaled(lane_sum(end.wall_lanes), feed.exp);
+            return Ok(Pass::new(walls_total, lane_sum(end.lanes), feed.exp));
         }
 
         for n in 1..n_rows {
-            if next_total == 0.0 {
+            if lanes.iter().all(|&v| v == 0.0) {
                 // No load beyond this row: the rest is never read (nor drawn).
-                return Ok(Pass {
-                    walls: walls_total,
-                    free_mantissa: 0.0,
-                    free_exp: 0,
-                });
+                break;
             }
-            if next_total < RESCALE_BELOW {
+            if lanes.iter().all(|&v| v < RESCALE_BELOW) {
+                walls_total += scaled(lane_sum(wall_lanes), exp);
+                wall_lanes = [0.0; LANES];
                 for v in s.next_plus.iter_mut().chain(s.next_minus.iter_mut()) {
                     *v *= RESCALE_BY;
                 }
@@ -716,7 +723,8 @@ impl<W: WallRule> Propagator<W> {
                 rc,
                 wall_q: [fl, 1.0 - fr],
             };
-            let (bulk_total, left0) = kernel(&row_in, &mut s.next_plus, &mut s.next_minus);
+            let (bulk_lanes, left0) = kernel(&row_in, &mut s.next_plus, &mut s.next_minus);
+            lanes = bulk_lanes;
             if periodic {
                 // Column -L and column +L are neighbours.
                 s.next_plus[width - 1] = left0;
@@ -734,7 +742,6 @@ impl<W: WallRule> Propagator<W> {
                 }
                 r.row_exp[n] = exp;
             }
-            next_total = bulk_total;
             if !periodic {
                 let wl = s.plus[0] + s.minus[0];
                 let wr = s.plus[width - 1] + s.minus[width - 1];
@@ -746,22 +753,58 @@ impl<W: WallRule> Propagator<W> {
                 if let Some(r) = rec.as_mut() {
                     r.wall[n] = take;
                 }
-                let t = take[0] + take[1];
-                walls_total += if exp == 0 { t } else { scale_by_pow2(t, exp) };
-                next_total += inward[0] + inward[1];
+                add_wall_parts(&mut lanes, &mut wall_lanes, last, take, inward);
             }
         }
         // What the top row sends upward, apart from what its wall grains give the walls.
-        Ok(Pass {
-            walls: walls_total,
-            free_mantissa: next_total,
-            free_exp: if next_total == 0.0 { 0 } else { exp },
-        })
+        walls_total += scaled(lane_sum(wall_lanes), exp);
+        Ok(Pass::new(walls_total, lane_sum(lanes), exp))
     }
 }
 
-/// The per-row bookkeeping of [`Propagator::pass`] for the register kernel: the same
-/// steps, in the same order and with the same arithmetic, as the pass's row loop.
+/// The sum of the lane totals of a pass, in the order of every kernel:
+/// `((a0 + a4) + (a2 + a6)) + ((a1 + a5) + (a3 + a7))`.
+#[inline]
+fn lane_sum(a: [f64; LANES]) -> f64 {
+    let a = [a[0] + a[4], a[1] + a[5], a[2] + a[6], a[3] + a[7]];
+    (a[0] + a[2]) + (a[1] + a[3])
+}
+
+/// `x * 2^exp` for a pass's exponent (`exp <= 0`).
+#[inline]
+fn scaled(x: f64, exp: i64) -> f64 {
+    if exp == 0 { x } else { scale_by_pow2(x, exp) }
+}
+
+/// Adds the parts of a row's two wall grains to the pass's lane sums: what they send
+/// inwards to the lane totals of the next row, what they give the walls to the walls'
+/// lanes; the left wall grain in lane 0, the right one in lane `last`.
+#[inline]
+fn add_wall_parts(
+    lanes: &mut [f64; LANES],
+    wall_lanes: &mut [f64; LANES],
+    last: usize,
+    take: [f64; 2],
+    inward: [f64; 2],
+) {
+    lanes[0] += inward[0];
+    lanes[last] += inward[1];
+    wall_lanes[0] += take[0];
+    wall_lanes[last] += take[1];
+}
+
+impl Pass {
+    fn new(walls: f64, free_mantissa: f64, exp: i64) -> Self {
+        Pass {
+            walls,
+            free_mantissa,
+            free_exp: if free_mantissa == 0.0 { 0 } else { exp },
+        }
+    }
+}
+
+/// The per-row bookkeeping of [`Propagator::pass`] for the register kernel: the row's
+/// numbers and wall fractions, and the walls' total across rescalings.
 struct Feed<'a, S, W> {
     rows: S,
     walls: &'a WallSplitter<'a, W>,
@@ -769,57 +812,28 @@ struct Feed<'a, S, W> {
     periodic: bool,
     stride: usize,
     exp: i64,
-    /// The load entering the next row (exactly 0 when there is none).
-    next_total: f64,
     walls_total: f64,
-    /// The wall rule's fractions `[fl, fr]` of the current row.
-    fractions: [f64; 2],
-    /// Whether the pass stopped at a row without load.
-    stopped: bool,
 }
 
 impl<S: RowSource, W: WallRule> kernel::RowFeed for Feed<'_, S, W> {
     #[inline(always)]
-    fn start(&mut self, n: usize) -> Result<Option<kernel::RowStart<'_>>> {
-        if self.next_total == 0.0 {
-            // No load beyond this row: the rest is never read (nor drawn).
-            self.stopped = true;
-            return Ok(None);
-        }
-        let rescale = self.next_total < RESCALE_BELOW;
-        if rescale {
-            self.exp -= i64::from(RESCALE_BITS);
-        }
+    fn row(&mut self, n: usize) -> Result<kernel::RowStart<'_>> {
         let (q, a) = self.rows.row(n)?;
         let [fl, fr] = if self.periodic {
             [0.5, 0.5]
         } else {
             self.walls.fractions(self.width, n, q, a)?
         };
-        self.fractions = [fl, fr];
-        Ok(Some(kernel::RowStart {
+        Ok(kernel::RowStart {
             q: &q[..self.stride],
             wall_q: [fl, 1.0 - fr],
-            rescale,
-        }))
+        })
     }
 
-    #[inline(always)]
-    fn end(&mut self, bulk_total: f64, wl: f64, wr: f64) {
-        self.next_total = bulk_total;
-        if !self.periodic {
-            let [fl, fr] = self.fractions;
-            let tl = wl * fl;
-            let ir = wr * (1.0 - fr);
-            let (take, inward) = ([tl, wr - ir], [wl - tl, ir]);
-            let t = take[0] + take[1];
-            self.walls_total += if self.exp == 0 {
-                t
-            } else {
-                scale_by_pow2(t, self.exp)
-            };
-            self.next_total += inward[0] + inward[1];
-        }
+    #[cold]
+    fn rescale(&mut self, wall_lanes: [f64; LANES]) {
+        self.walls_total += scaled(lane_sum(wall_lanes), self.exp);
+        self.exp -= i64::from(RESCALE_BITS);
     }
 }
 
@@ -949,9 +963,10 @@ pub(crate) mod kernel {
     /// The arching rule over a padded row of `stride` grains, the non-bulk grains split
     /// with `wall_q`. Outputs, already in the next row's input layout: `next_plus[j]`
     /// = what grain `j + 1` sends upper-left, `next_minus[j]` = what grain `j - 1` sends
-    /// upper-right (0 for `j = 0`), masked with `keep`. Returns the load of the bulk
-    /// grains and what grain 0 sends upper-left (which has no slot).
-    pub(crate) type Kernel = fn(&RowIn<'_>, &mut [f64], &mut [f64]) -> (f64, f64);
+    /// upper-right (0 for `j = 0`), masked with `keep`. Returns the lane totals of the
+    /// bulk grains' loads (lane `l`: columns `j = l mod 8`, chunk by chunk) and what
+    /// grain 0 sends upper-left (which has no slot).
+    pub(crate) type Kernel = fn(&RowIn<'_>, &mut [f64], &mut [f64]) -> ([f64; LANES], f64);
 
     /// The kernel for this CPU.
     #[inline]
@@ -982,27 +997,25 @@ pub(crate) mod kernel {
         baseline
     }
 
-    /// What [`RowFeed::start`] gives the register kernel for one row.
+    /// What [`RowFeed::row`] gives the register kernel for one row.
     pub(crate) struct RowStart<'a> {
         /// The row's coefficients, `stride` long.
         pub(crate) q: &'a [f64],
         /// The fraction sent upper-left by a non-bulk grain: `[left side, right side]`.
         pub(crate) wall_q: [f64; 2],
-        /// Whether the row's inputs are to be multiplied by `2^RESCALE_BITS` first.
-        pub(crate) rescale: bool,
     }
 
     /// The pass's bookkeeping between rows, called by the register kernel.
     pub(crate) trait RowFeed {
-        /// Before row `n`: its numbers, or `None` to stop (no load enters row `n`).
-        fn start(&mut self, n: usize) -> Result<Option<RowStart<'_>>>;
-        /// After the row: the load of its bulk grains (the kernel's row sum) and the
-        /// loads of its two wall grains (grains 0 and `W - 1`).
-        fn end(&mut self, bulk_total: f64, wl: f64, wr: f64);
+        /// Row `n`'s numbers (called only for rows the load reaches).
+        fn row(&mut self, n: usize) -> Result<RowStart<'_>>;
+        /// Before the kernel rescales a row's inputs by `2^RESCALE_BITS`: the walls'
+        /// lane sums since the last rescaling, in the units before it.
+        fn rescale(&mut self, wall_lanes: [f64; LANES]);
     }
 
     /// The register kernel's inputs: row 1's inputs and the row masks, all `stride`
-    /// long (a multiple of [`LANES`]).
+    /// long (a multiple of [`LANES`]), and the pass's sums after row 0.
     pub(crate) struct RowsIn<'a> {
         /// Row 1's `plus`.
         pub(crate) plus: &'a [f64],
@@ -1022,12 +1035,24 @@ pub(crate) mod kernel {
         pub(crate) periodic: bool,
         /// Rows `1..n_rows` are propagated.
         pub(crate) n_rows: usize,
+        /// The lane totals of the load entering row 1.
+        pub(crate) lanes: [f64; LANES],
+        /// The walls' lane sums of row 0.
+        pub(crate) wall_lanes: [f64; LANES],
+    }
+
+    /// What the register kernel leaves: the lane totals of the load the last row
+    /// propagated sends on (all zero if the load died out), and the walls' lane sums
+    /// since the last rescaling.
+    pub(crate) struct RowsOut {
+        pub(crate) lanes: [f64; LANES],
+        pub(crate) wall_lanes: [f64; LANES],
     }
 
     /// Rows `1..n_rows` with the whole row kept in registers, the per-row bookkeeping
-    /// done by `feed`: the same results, bit for bit, as the row kernel called once per
-    /// row by the pass.
-    pub(crate) type RowsKernel<F> = fn(&RowsIn<'_>, &mut F) -> Result<()>;
+    /// of the pass done in registers too: the same results, bit for bit, as the row
+    /// kernel called once per row by the pass.
+    pub(crate) type RowsKernel<F> = fn(&RowsIn<'_>, &mut F) -> Result<RowsOut>;
 
     /// The register kernel for this CPU and a padded stride, if there is one (AVX-512
     /// F and DQ, up to 64 grains a row).
@@ -1070,21 +1095,28 @@ pub(crate) mod kernel {
 
     /// The register kernel for AVX-512 (F and DQ), `C` chunks of eight grains a row:
     /// the operations of [`avx512`] on the same values, but the row's inputs stay in
-    /// registers from one row to the next, and the bulk, side and keep slices are read
-    /// once, as mask registers.
+    /// registers from one row to the next, and so do the pass's lane sums.
+    ///
+    /// The wall grains are told apart by data, not by masks: their lanes of the rule's
+    /// threshold hold `+inf`, so that neither arching condition ever holds there
+    /// (`-d >= inf` and `d >= inf` are false, and so are comparisons with the NaN of
+    /// `inf * 0` where there is no load), and their `q` is replaced by the wall rule's
+    /// fraction. The rule then computes `w * fraction` for them, or `+0` without load:
+    /// the masked path's bits. Only the bulk-grain mask of the lane totals and the
+    /// keep mask of the last chunk remain, in the first and last chunks.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512dq")]
     fn rows512<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
         start: &RowsIn<'_>,
         feed: &mut F,
-    ) -> Result<()> {
+    ) -> Result<RowsOut> {
         use core::arch::x86_64::{
-            __m512d, __mmask8, _CMP_EQ_OQ, _CMP_LT_OQ, _mm512_add_pd, _mm512_alignr_epi64,
-            _mm512_castpd_si512, _mm512_castsi512_pd, _mm512_cmp_pd_mask, _mm512_cmpeq_epi64_mask,
-            _mm512_cvtsd_f64, _mm512_loadu_pd, _mm512_mask_add_pd, _mm512_mask_blend_pd,
-            _mm512_maskz_mov_pd, _mm512_mul_pd, _mm512_permutexvar_pd, _mm512_set1_epi64,
-            _mm512_set1_pd, _mm512_setzero_pd, _mm512_setzero_si512, _mm512_storeu_pd,
-            _mm512_sub_pd,
+            __m512d, __mmask8, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_LT_OQ, _CMP_NEQ_OQ, _mm512_add_pd,
+            _mm512_alignr_epi64, _mm512_castpd_si512, _mm512_castsi512_pd, _mm512_cmp_pd_mask,
+            _mm512_cmpeq_epi64_mask, _mm512_loadu_pd, _mm512_mask_add_pd, _mm512_mask_blend_pd,
+            _mm512_mask_mov_pd, _mm512_maskz_mov_pd, _mm512_mul_pd, _mm512_permutexvar_pd,
+            _mm512_set1_epi64, _mm512_set1_pd, _mm512_setzero_pd, _mm512_setzero_si512,
+            _mm512_storeu_pd, _mm512_sub_pd,
         };
         let stride = C * LANES;
         let width = start.width;
@@ -1110,16 +1142,19 @@ pub(crate) mod kernel {
             // unaligned load needs no alignment.
             unsafe { _mm512_loadu_pd(c.as_ptr()) }
         };
-        let store = |c: &mut [f64; LANES], v: __m512d| {
+        let store = |v: __m512d| {
+            let mut c = [0.0f64; LANES];
             // SAFETY: `c` holds 8 f64, so the 64 bytes written are in bounds; the
             // unaligned store needs no alignment.
-            unsafe { _mm512_storeu_pd(c.as_mut_ptr(), v) }
+            unsafe { _mm512_storeu_pd(c.as_mut_ptr(), v) };
+            c
         };
         let chunk = |s: &[f64], k: usize| load(&s[k * LANES..(k + 1) * LANES]);
         let zero = _mm512_setzero_pd();
         let one = _mm512_set1_pd(1.0);
         let rcv = _mm512_set1_pd(start.rc);
         let by = _mm512_set1_pd(super::RESCALE_BY);
+        let below = _mm512_set1_pd(super::RESCALE_BELOW);
         assert_eq!(
             POSITIVE_RC,
             start.rc > 0.0,
@@ -1140,19 +1175,29 @@ pub(crate) mod kernel {
         };
         let mut p = [zero; C];
         let mut m = [zero; C];
-        let mut is_wall: [__mmask8; C] = [0; C];
         let mut is_bulk: [__mmask8; C] = [0; C];
-        let mut is_left: [__mmask8; C] = [0; C];
         let mut keep: [__mmask8; C] = [0; C];
+        let mut rcs = [rcv; C];
+        let (mut left_lane, mut right_lane): (__mmask8, __mmask8) = (0, 0);
         for k in 0..C {
             p[k] = chunk(start.plus, k);
             m[k] = chunk(start.minus, k);
             let b = chunk(start.bulk, k);
-            is_wall[k] = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(b, zero);
+            let is_wall = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(b, zero);
             is_bulk[k] = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(b, one);
             // `w * bulk` is a masked add only where bulk is exactly 0 or 1.
-            assert_eq!(is_wall[k] | is_bulk[k], 0xff, "bulk entries 0 or 1");
-            is_left[k] = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(chunk(start.side, k), zero);
+            assert_eq!(is_wall | is_bulk[k], 0xff, "bulk entries 0 or 1");
+            let side = chunk(start.side, k);
+            let is_side = !_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(side, zero);
+            if k == 0 {
+                left_lane = is_side & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(side, zero);
+            }
+            if k == C - 1 {
+                right_lane = is_side & !_mm512_cmp_pd_mask::<_CMP_LT_OQ>(side, zero);
+            }
+            // The rule never applies at the wall grains (nor in the padding, which
+            // carries no load).
+            rcs[k] = _mm512_mask_mov_pd(rcv, is_wall, _mm512_set1_pd(f64::INFINITY));
             let kp = _mm512_castpd_si512(chunk(start.keep, k));
             keep[k] = _mm512_cmpeq_epi64_mask(kp, _mm512_set1_epi64(-1));
             // The `and` with the keep bits is a zeroing move only for these two patterns.
@@ -1162,56 +1207,77 @@ pub(crate) mod kernel {
                 "keep entries all ones or zero"
             );
         }
-        // Grain `W - 1` is in the last chunk; with periodic sides slot `W` is too.
+        // The chunks between the first and the last hold bulk grains only, with
+        // nothing to clear; the wall grains are the first chunk's lane 0 and the last
+        // chunk's lane `(W - 1) mod 8`.
         let last = (width - 1) % LANES;
-        let last_idx = _mm512_set1_epi64(last as i64);
+        let plain = |k: usize| k > 0 && k + 1 < C;
+        let (left_wall, right_wall): (__mmask8, __mmask8) = if start.periodic {
+            (0, 0)
+        } else {
+            (1, 1 << last)
+        };
+        assert!(
+            (0..C).all(|k| !plain(k) || (is_bulk[k] == 0xff && keep[k] == 0xff))
+                && left_lane == left_wall
+                && right_lane == right_wall,
+            "wall grains and padding in the first and last chunks only"
+        );
+        // With periodic sides, slot `W` of the last chunk passes the wrapped load.
         let wrap = width % LANES;
         let wrap_idx = _mm512_set1_epi64(wrap as i64);
+        let mut acc = load(&start.lanes);
+        let mut wall_acc = load(&start.wall_lanes);
         for n in 1..start.n_rows {
-            let Some(row) = feed.start(n)? else {
-                return Ok(());
-            };
-            if row.rescale {
+            if _mm512_cmp_pd_mask::<_CMP_NEQ_OQ>(acc, zero) == 0 {
+                // No load beyond this row: the rest is never read (nor drawn).
+                break;
+            }
+            if _mm512_cmp_pd_mask::<_CMP_GE_OQ>(acc, below) == 0 {
+                feed.rescale(store(wall_acc));
+                wall_acc = zero;
                 for k in 0..C {
                     p[k] = _mm512_mul_pd(p[k], by);
                     m[k] = _mm512_mul_pd(m[k], by);
                 }
             }
+            let row = feed.row(n)?;
             assert_eq!(row.q.len(), stride);
-            let wall_left = _mm512_set1_pd(row.wall_q[0]);
-            let wall_right = _mm512_set1_pd(row.wall_q[1]);
             let mut left = [zero; C];
             let mut right = [zero; C];
-            let mut acc = zero;
-            let (mut w_first, mut w_last) = (zero, zero);
+            acc = zero;
             for k in 0..C {
-                let qv = chunk(row.q, k);
-                // Only the first and last chunks hold wall grains or padding.
-                let walls = [wall_left, wall_right];
-                let (w, l) =
-                    rule512::<POSITIVE_RC>(p[k], m[k], qv, rcv, is_wall[k], is_left[k], walls);
+                let mut qv = chunk(row.q, k);
+                if k == 0 && left_wall != 0 {
+                    qv = _mm512_mask_mov_pd(qv, left_wall, _mm512_set1_pd(row.wall_q[0]));
+                }
+                if k == C - 1 && right_wall != 0 {
+                    qv = _mm512_mask_mov_pd(qv, right_wall, _mm512_set1_pd(row.wall_q[1]));
+                }
+                let rck = if plain(k) { rcv } else { rcs[k] };
+                let (w, l) = rule512::<POSITIVE_RC>(p[k], m[k], qv, rck, 0, 0, [zero, zero]);
                 left[k] = l;
                 right[k] = _mm512_sub_pd(w, left[k]);
                 // `acc + w * bulk`: w >= 0, so `w * 0` is +0 and adding it changes
                 // nothing.
-                acc = if is_bulk[k] == 0xff {
+                acc = if plain(k) || is_bulk[k] == 0xff {
                     _mm512_add_pd(acc, w)
                 } else {
                     _mm512_mask_add_pd(acc, is_bulk[k], acc, w)
                 };
-                if k == 0 {
-                    w_first = w;
-                }
-                if k == C - 1 {
-                    w_last = w;
-                }
             }
+            // The wall grains: inwards to the lane totals, outwards to the walls' lanes
+            // (the pass's `add_wall_parts`).
+            acc = _mm512_mask_add_pd(acc, left_wall, acc, right[0]);
+            acc = _mm512_mask_add_pd(acc, right_wall, acc, left[C - 1]);
+            wall_acc = _mm512_mask_add_pd(wall_acc, left_wall, wall_acc, left[0]);
+            wall_acc = _mm512_mask_add_pd(wall_acc, right_wall, wall_acc, right[C - 1]);
             for k in 0..C {
                 let next = if k + 1 < C { left[k + 1] } else { zero };
                 p[k] = shift_down(left[k], next);
                 let prev = if k > 0 { right[k - 1] } else { zero };
                 let up = shift_up(prev, right[k]);
-                m[k] = if keep[k] == 0xff {
+                m[k] = if plain(k) || keep[k] == 0xff {
                     up
                 } else {
                     _mm512_maskz_mov_pd(keep[k], up)
@@ -1226,15 +1292,11 @@ pub(crate) mod kernel {
                 m[0] = _mm512_mask_blend_pd(1, m[0], moved);
                 m[C - 1] = _mm512_maskz_mov_pd(!(1u8 << wrap), m[C - 1]);
             }
-            let mut a = [0.0f64; LANES];
-            store(&mut a, acc);
-            let a = [a[0] + a[4], a[1] + a[5], a[2] + a[6], a[3] + a[7]];
-            let bulk_total = (a[0] + a[2]) + (a[1] + a[3]);
-            let wl = _mm512_cvtsd_f64(w_first);
-            let wr = _mm512_cvtsd_f64(_mm512_permutexvar_pd(last_idx, w_last));
-            feed.end(bulk_total, wl, wr);
         }
-        Ok(())
+        Ok(RowsOut {
+            lanes: store(acc),
+            wall_lanes: store(wall_acc),
+        })
     }
 
     /// The arching rule on one chunk of eight grains with inputs `p` (from the lower
@@ -1329,7 +1391,7 @@ pub(crate) mod kernel {
         row: &RowIn<'_>,
         next_plus: &mut [f64],
         next_minus: &mut [f64],
-    ) -> (f64, f64) {
+    ) -> ([f64; LANES], f64) {
         if row.rc > 0.0 {
             avx512_rows::<true>(row, next_plus, next_minus)
         } else {
@@ -1344,7 +1406,7 @@ pub(crate) mod kernel {
         row: &RowIn<'_>,
         next_plus: &mut [f64],
         next_minus: &mut [f64],
-    ) -> (f64, f64) {
+    ) -> ([f64; LANES], f64) {
         use core::arch::x86_64::{
             __m512d, _CMP_EQ_OQ, _CMP_LT_OQ, _mm512_add_pd, _mm512_alignr_epi64, _mm512_and_pd,
             _mm512_castpd_si512, _mm512_castsi512_pd, _mm512_cmp_pd_mask, _mm512_loadu_pd,
@@ -1430,8 +1492,7 @@ pub(crate) mod kernel {
         }
         let mut a = [0.0f64; LANES];
         store(&mut a, acc);
-        let a = [a[0] + a[4], a[1] + a[5], a[2] + a[6], a[3] + a[7]];
-        ((a[0] + a[2]) + (a[1] + a[3]), left0)
+        (a, left0)
     }
 
     /// The kernel for AVX2: the baseline's operations, four grains per instruction,
@@ -1443,7 +1504,7 @@ pub(crate) mod kernel {
         row: &RowIn<'_>,
         next_plus: &mut [f64],
         next_minus: &mut [f64],
-    ) -> (f64, f64) {
+    ) -> ([f64; LANES], f64) {
         use core::arch::x86_64::{
             __m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_LT_OQ, _mm256_add_pd, _mm256_and_pd,
             _mm256_andnot_pd, _mm256_blend_pd, _mm256_cmp_pd, _mm256_loadu_pd, _mm256_mul_pd,
@@ -1558,9 +1619,11 @@ pub(crate) mod kernel {
             // Grain `stride` does not exist: its slot gets 0.
             store(prev, shift_down(prev_left, _mm256_setzero_pd()));
         }
-        let mut a = [0.0f64; V];
-        store(&mut a, _mm256_add_pd(acc0, acc1));
-        ((a[0] + a[2]) + (a[1] + a[3]), left0)
+        let mut a = [0.0f64; LANES];
+        let (lo, hi) = a.split_at_mut(V);
+        store(lo, acc0);
+        store(hi, acc1);
+        (a, left0)
     }
 
     /// The kernel, compiled for the baseline target: the reference for the other
@@ -1569,7 +1632,7 @@ pub(crate) mod kernel {
         row: &RowIn<'_>,
         next_plus: &mut [f64],
         next_minus: &mut [f64],
-    ) -> (f64, f64) {
+    ) -> ([f64; LANES], f64) {
         let stride = check_lengths(row, next_plus, next_minus);
         let mut acc = [0.0f64; LANES];
         let mut left0 = 0.0;
@@ -1593,13 +1656,7 @@ pub(crate) mod kernel {
         }
         next_minus[0] = 0.0;
         next_plus[stride - 1] = 0.0;
-        let a = [
-            acc[0] + acc[4],
-            acc[1] + acc[5],
-            acc[2] + acc[6],
-            acc[3] + acc[7],
-        ];
-        ((a[0] + a[2]) + (a[1] + a[3]), left0)
+        (acc, left0)
     }
 
     /// The bit pattern of `1.0`.
@@ -1626,7 +1683,11 @@ pub(crate) mod kernel {
 
     /// The AVX2 kernel behind a check, for the tests.
     #[cfg(all(test, target_arch = "x86_64"))]
-    fn avx2_checked(row: &RowIn<'_>, next_plus: &mut [f64], next_minus: &mut [f64]) -> (f64, f64) {
+    fn avx2_checked(
+        row: &RowIn<'_>,
+        next_plus: &mut [f64],
+        next_minus: &mut [f64],
+    ) -> ([f64; LANES], f64) {
         assert!(std::arch::is_x86_feature_detected!("avx2"));
         // SAFETY: the CPU has AVX2 (asserted just above).
         unsafe { avx2(row, next_plus, next_minus) }
@@ -1638,7 +1699,7 @@ pub(crate) mod kernel {
         row: &RowIn<'_>,
         next_plus: &mut [f64],
         next_minus: &mut [f64],
-    ) -> (f64, f64) {
+    ) -> ([f64; LANES], f64) {
         assert!(
             std::arch::is_x86_feature_detected!("avx512f")
                 && std::arch::is_x86_feature_detected!("avx512dq")
@@ -1728,7 +1789,9 @@ pub(crate) mod kernel {
                     }
                     let (mut p2, mut m2) = (vec![0.0; stride], vec![0.0; stride]);
                     let r2 = kernel(&row, &mut p2, &mut m2);
-                    assert_eq!(r1.0.to_bits(), r2.0.to_bits(), "{name} bulk sum");
+                    for l in 0..LANES {
+                        assert_eq!(r1.0[l].to_bits(), r2.0[l].to_bits(), "{name} lane {l}");
+                    }
                     assert_eq!(r1.1.to_bits(), r2.1.to_bits(), "{name} left0");
                     for j in 0..stride {
                         assert_eq!(p1[j].to_bits(), p2[j].to_bits(), "{name} plus {j}");
