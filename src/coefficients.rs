@@ -132,14 +132,7 @@ impl UniformQ {
         {
             let used = group.len() * row_bytes;
             rng.fill_bytes(&mut bytes[..used]);
-            for ((row, wall), b) in rows
-                .chunks_exact_mut(stride)
-                .zip(group)
-                .zip(bytes[..used].chunks_exact(row_bytes))
-            {
-                simd::open01_words(b.as_chunks::<4>().0, &mut row[..width]);
-                *wall = wall_pair(&b[q_bytes..]);
-            }
+            simd::open01_rows(&bytes[..used], rows, stride, width, group);
         }
     }
 }
@@ -193,6 +186,7 @@ mod simd {
     /// words take one masked load and store.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512vl")]
+    #[inline]
     fn avx512(words: &[[u8; 4]], out: &mut [f64]) {
         use core::arch::x86_64::{
             __m256i, _mm256_loadu_si256, _mm256_maskz_loadu_epi32, _mm512_cvtepu32_pd,
@@ -223,6 +217,74 @@ mod simd {
                 _mm512_mask_storeu_pd(o.as_mut_ptr(), lanes, q);
             }
         }
+    }
+
+    /// The rows of one group drawn by `UniformQ::fill_rows` from `bytes`: row `r`'s
+    /// coefficients `q[r * stride..r * stride + width]` from its `4 width` bytes (in
+    /// pieces of eight), its wall numbers from the 16 bytes after its `8 ceil(width /
+    /// 2)`.
+    #[inline(always)]
+    fn rows_body(
+        bytes: &[u8],
+        q: &mut [f64],
+        stride: usize,
+        width: usize,
+        walls: &mut [[f64; 2]],
+        convert: impl Fn(&[[u8; 4]], &mut [f64]),
+    ) {
+        let q_bytes = 8 * width.div_ceil(2);
+        for ((row, wall), b) in q
+            .chunks_exact_mut(stride)
+            .zip(walls)
+            .zip(bytes.chunks_exact(q_bytes + 16))
+        {
+            convert(b.as_chunks::<4>().0, &mut row[..width]);
+            *wall = super::wall_pair(&b[q_bytes..]);
+        }
+    }
+
+    fn baseline_rows(b: &[u8], q: &mut [f64], stride: usize, width: usize, w: &mut [[f64; 2]]) {
+        rows_body(b, q, stride, width, w, body);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn avx2_rows(b: &[u8], q: &mut [f64], stride: usize, width: usize, w: &mut [[f64; 2]]) {
+        rows_body(b, q, stride, width, w, body);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512vl")]
+    fn avx512_rows(b: &[u8], q: &mut [f64], stride: usize, width: usize, w: &mut [[f64; 2]]) {
+        rows_body(b, q, stride, width, w, |words, out| avx512(words, out));
+    }
+
+    /// [`open01_words`] over a group of rows and their wall numbers, with one choice of
+    /// copy for the group.
+    #[inline]
+    pub(super) fn open01_rows(
+        bytes: &[u8],
+        q: &mut [f64],
+        stride: usize,
+        width: usize,
+        walls: &mut [[f64; 2]],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512vl")
+            {
+                // SAFETY: the CPU has AVX-512F and VL (checked just above), the only
+                // precondition of calling a function compiled with them enabled.
+                return unsafe { avx512_rows(bytes, q, stride, width, walls) };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (checked just above), the only precondition
+                // of calling a function compiled with it enabled.
+                return unsafe { avx2_rows(bytes, q, stride, width, walls) };
+            }
+        }
+        baseline_rows(bytes, q, stride, width, walls);
     }
 
     /// The fastest copy for this CPU.
