@@ -1,9 +1,10 @@
 //! The lattice: geometry plus one configuration of random numbers.
 
-use rand::Rng;
-use rand_distr::Distribution;
+use rand::{Rng, TryRng};
+use rand_distr::{Distribution, Exp1};
 
 use core::any::TypeId;
+use core::convert::Infallible;
 
 use crate::coefficients::{self, UniformQ, open01, open01_u32};
 use crate::error::{Error, Result};
@@ -188,7 +189,7 @@ fn pad_rows(q: &[f64], w: usize, stride: usize) -> Vec<f64> {
 }
 
 /// The walk of the fraction-p redraw over the indices `0..total` (row `n`, place `k`
-/// of index `n * per_row + k`): geometric gaps `floor(E / lambda)`, `E = -ln U`.
+/// of index `n * per_row + k`): geometric gaps `floor(E / lambda)`, `E` exponential.
 struct Skip {
     /// `1 / lambda = -1 / ln(1 - p)`.
     inv_lambda: f64,
@@ -218,12 +219,12 @@ impl Skip {
         }
     }
 
-    /// The next index to redraw as `(row, place)`, its gap drawn from the 64 random
-    /// bits `bits`; `None` once the gap passes the end.
+    /// The next index to redraw as `(row, place)`, its gap `floor(e / lambda)` from the
+    /// exponential variate `e`; `None` once the gap passes the end.
     #[inline]
-    fn next(&mut self, bits: u64) -> Option<(usize, usize)> {
+    fn next(&mut self, e: f64) -> Option<(usize, usize)> {
         // `as` saturates; a gap past the end ends the sweep.
-        let gap = (-open01(bits).ln() * self.inv_lambda) as usize;
+        let gap = (e * self.inv_lambda) as usize;
         let i = self.next.checked_add(gap).filter(|&i| i < self.total)?;
         self.next = i + 1;
         // The row and place off the walk's dependency chain, by a multiplication.
@@ -265,6 +266,29 @@ impl<'a, R: Rng + ?Sized> Batch<'a, R> {
 impl Batch<'_, ()> {
     /// Outputs per call of the generator.
     const LEN: usize = 32;
+}
+
+/// The batch as a generator, for [`Exp1`]: each call takes whole outputs, in order.
+impl<R: Rng + ?Sized> TryRng for Batch<'_, R> {
+    type Error = Infallible;
+
+    #[inline]
+    fn try_next_u32(&mut self) -> core::result::Result<u32, Infallible> {
+        Ok((self.next() >> 32) as u32)
+    }
+
+    #[inline]
+    fn try_next_u64(&mut self) -> core::result::Result<u64, Infallible> {
+        Ok(self.next())
+    }
+
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> core::result::Result<(), Infallible> {
+        for piece in dst.chunks_mut(8) {
+            let n = piece.len();
+            piece.copy_from_slice(&self.next().to_le_bytes()[..n]);
+        }
+        Ok(())
+    }
 }
 
 impl Lattice<UniformQ> {
@@ -423,9 +447,11 @@ impl<D: Distribution<f64> + 'static> Lattice<D> {
     ///
     /// The indices redrawn are found by geometric skipping: the gap `G` to the next
     /// redrawn number has `P(G >= g) = (1 - p)^g`, and is drawn as `floor(E / lambda)`
-    /// with `E = -ln U` exponential and `lambda = -ln(1 - p)`, which has exactly that
-    /// law. For each redrawn index one gap and one new value are drawn, in index order,
-    /// each from one 64-bit output (a `q` of the default law [`UniformQ`] from its top 32
+    /// with `E` exponential and `lambda = -ln(1 - p)`, which has exactly that law. `E`
+    /// is drawn by the ziggurat method of [`rand_distr::Exp1`] (one 64-bit output in
+    /// about 99% of draws, more in the others), which costs a third of `-ln U`. For each
+    /// redrawn index one gap and then one new value are drawn, in index order, the value
+    /// from one 64-bit output (a `q` of the default law [`UniformQ`] from its top 32
     /// bits). With the default law the outputs are read from the generator 32 at a time,
     /// by one [`Rng::fill_bytes`] call, and those left over when the sweep ends are
     /// discarded. `p = 0` draws nothing; `p = 1` is [`redraw_all`](Self::redraw_all).
@@ -454,7 +480,7 @@ impl<D: Distribution<f64> + 'static> Lattice<D> {
         if TypeId::of::<D>() == TypeId::of::<UniformQ>() {
             // The paper's law: the generator's outputs 32 at a time.
             let mut batch = Batch::new(rng);
-            while let Some((n, k)) = skip.next(batch.next()) {
+            while let Some((n, k)) = skip.next(Exp1.sample(&mut batch)) {
                 if k < w {
                     self.q[n * stride + k] = open01_u32((batch.next() >> 32) as u32);
                 } else {
@@ -462,7 +488,7 @@ impl<D: Distribution<f64> + 'static> Lattice<D> {
                 }
             }
         } else {
-            while let Some((n, k)) = skip.next(rng.next_u64()) {
+            while let Some((n, k)) = skip.next(Exp1.sample(rng)) {
                 if k < w {
                     self.q[n * stride + k] = coefficients::draw(&self.law, rng)?;
                 } else {

@@ -40,20 +40,20 @@ const SEED: u64 = 12345;
 /// Steps of `StickSlipProcess::new(Params::default(), SEED)`.
 const STEPS: u64 = 5000;
 /// `k`, `t` and the number of returns to zero after `STEPS` steps.
-const PROCESS_K: u64 = 22;
-const PROCESS_T: u64 = 2511;
-const PROCESS_RETURNS: u64 = 104;
+const PROCESS_K: u64 = 78;
+const PROCESS_T: u64 = 2539;
+const PROCESS_RETURNS: u64 = 39;
 /// `q(i, n)` of the process's lattice after `STEPS` steps, as bits.
 const PROCESS_Q: [(isize, usize, u64); 4] = [
-    (-30, 0, 0x3fb5_953a_4180_0000), // 0.08430828189011663
-    (0, 0, 0x3fed_39cd_ad90_0000),   // 0.9133060827152804
-    (30, 0, 0x3fe3_946f_9930_0000),  // 0.6118696205085143
-    (7, 1, 0x3fb0_5f53_a080_0000),   // 0.06395456951577216
+    (-30, 0, 0x3fdf_4f55_fca0_0000), // 0.48921727819833905
+    (0, 0, 0x3fd5_67b6_a060_0000),   // 0.3344551626360044
+    (30, 0, 0x3fe9_e05d_4650_0000),  // 0.80863822682295
+    (7, 1, 0x3fd7_71c7_9420_0000),   // 0.3663195559056476
 ];
 /// Wall numbers of the process's lattice after `STEPS` steps, as bits.
 const PROCESS_WALLS: [(Side, usize, u64); 2] = [
-    (Side::Left, 0, 0x3fb2_4362_bde4_dae8),  // 0.07134072433550964
-    (Side::Right, 0, 0x3fe1_43ec_aa1b_6bcf), // 0.5395415613560263
+    (Side::Left, 0, 0x3fe4_5eea_ddde_047b),  // 0.6365866025299874
+    (Side::Right, 0, 0x3fda_4487_779e_462e), // 0.41043268853636306
 ];
 
 /// The first outputs of `DefaultRng::seed_from_u64(SEED)`.
