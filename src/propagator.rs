@@ -387,6 +387,16 @@ struct DrawingRows<'a, D, R: ?Sized> {
     rng: &'a mut R,
 }
 
+impl<D: Distribution<f64> + 'static, R: Rng + ?Sized> DrawingRows<'_, D, R> {
+    /// Draws rows up to `n + LAZY_ROWS` (out of line: the register kernel's row loop
+    /// keeps its registers when the row is drawn already).
+    #[cold]
+    #[inline(never)]
+    fn draw_from(&mut self, n: usize) -> Result<()> {
+        self.lattice.draw_rows(n + LAZY_ROWS, self.rng)
+    }
+}
+
 impl<D: Distribution<f64> + 'static, R: Rng + ?Sized> RowSource for DrawingRows<'_, D, R> {
     #[inline]
     fn row(&mut self, n: usize) -> Result<(&[f64], [f64; 2])> {
@@ -394,7 +404,7 @@ impl<D: Distribution<f64> + 'static, R: Rng + ?Sized> RowSource for DrawingRows<
             // Rows are drawn `LAZY_ROWS` at a time: a number drawn early that nobody
             // reads is as fresh as one drawn later, and one call of the generator per
             // block of rows costs less than one per row.
-            self.lattice.draw_rows(n + LAZY_ROWS, self.rng)?;
+            self.draw_from(n)?;
         }
         // Drawn just above; `padded_row` only fails for n > H, which a pass never asks.
         self.lattice.padded_row(n).ok_or(Error::Height {
@@ -656,6 +666,8 @@ impl<W: WallRule> Propagator<W> {
         }
         let mut walls_total = 0.0;
         let mut exp: i64 = 0; // true load = stored * 2^exp
+        // A sum of the lane totals, for the checks between rows.
+        let mut total = lane_sum(lanes);
 
         if rec.is_none()
             && let Some(rows_kernel) = kernel::select_rows(stride)
@@ -690,11 +702,13 @@ impl<W: WallRule> Propagator<W> {
         }
 
         for n in 1..n_rows {
-            if lanes.iter().all(|&v| v == 0.0) {
+            // `total` is a sum of the lanes (>= 0): it is 0 exactly when every lane is,
+            // and below 16 times the threshold when every lane is below it.
+            if total == 0.0 {
                 // No load beyond this row: the rest is never read (nor drawn).
                 break;
             }
-            if lanes.iter().all(|&v| v < RESCALE_BELOW) {
+            if total < 16.0 * RESCALE_BELOW && lanes.iter().all(|&v| v < RESCALE_BELOW) {
                 walls_total += scaled(lane_sum(wall_lanes), exp);
                 wall_lanes = [0.0; LANES];
                 for v in s.next_plus.iter_mut().chain(s.next_minus.iter_mut()) {
@@ -723,8 +737,9 @@ impl<W: WallRule> Propagator<W> {
                 rc,
                 wall_q: [fl, 1.0 - fr],
             };
-            let (bulk_lanes, left0) = kernel(&row_in, &mut s.next_plus, &mut s.next_minus);
-            lanes = bulk_lanes;
+            let (bulk_total, left0) =
+                kernel(&row_in, &mut s.next_plus, &mut s.next_minus, &mut lanes);
+            total = bulk_total;
             if periodic {
                 // Column -L and column +L are neighbours.
                 s.next_plus[width - 1] = left0;
@@ -754,6 +769,7 @@ impl<W: WallRule> Propagator<W> {
                     r.wall[n] = take;
                 }
                 add_wall_parts(&mut lanes, &mut wall_lanes, last, take, inward);
+                total += inward[0] + inward[1];
             }
         }
         // What the top row sends upward, apart from what its wall grains give the walls.
@@ -963,10 +979,12 @@ pub(crate) mod kernel {
     /// The arching rule over a padded row of `stride` grains, the non-bulk grains split
     /// with `wall_q`. Outputs, already in the next row's input layout: `next_plus[j]`
     /// = what grain `j + 1` sends upper-left, `next_minus[j]` = what grain `j - 1` sends
-    /// upper-right (0 for `j = 0`), masked with `keep`. Returns the lane totals of the
-    /// bulk grains' loads (lane `l`: columns `j = l mod 8`, chunk by chunk) and what
-    /// grain 0 sends upper-left (which has no slot).
-    pub(crate) type Kernel = fn(&RowIn<'_>, &mut [f64], &mut [f64]) -> ([f64; LANES], f64);
+    /// upper-right (0 for `j = 0`), masked with `keep`. Writes the lane totals of the
+    /// bulk grains' loads (lane `l`: columns `j = l mod 8`, chunk by chunk) to the last
+    /// argument, and returns their [`lane_sum`](super::lane_sum) and what grain 0 sends
+    /// upper-left (which has no slot).
+    pub(crate) type Kernel =
+        fn(&RowIn<'_>, &mut [f64], &mut [f64], &mut [f64; LANES]) -> (f64, f64);
 
     /// The kernel for this CPU.
     #[inline]
@@ -980,17 +998,17 @@ pub(crate) mod kernel {
             if std::arch::is_x86_feature_detected!("avx512f")
                 && std::arch::is_x86_feature_detected!("avx512dq")
             {
-                return |row, next_plus, next_minus| {
+                return |row, next_plus, next_minus, lanes| {
                     // SAFETY: the CPU has AVX-512F and AVX-512DQ (checked just above),
                     // the only precondition of calling a function compiled with them.
-                    unsafe { avx512(row, next_plus, next_minus) }
+                    unsafe { avx512(row, next_plus, next_minus, lanes) }
                 };
             }
             if std::arch::is_x86_feature_detected!("avx2") {
-                return |row, next_plus, next_minus| {
+                return |row, next_plus, next_minus, lanes| {
                     // SAFETY: the CPU has AVX2 (checked just above), the only
                     // precondition of calling a function compiled with it enabled.
-                    unsafe { avx2(row, next_plus, next_minus) }
+                    unsafe { avx2(row, next_plus, next_minus, lanes) }
                 };
             }
         }
@@ -1391,11 +1409,12 @@ pub(crate) mod kernel {
         row: &RowIn<'_>,
         next_plus: &mut [f64],
         next_minus: &mut [f64],
-    ) -> ([f64; LANES], f64) {
+        lanes: &mut [f64; LANES],
+    ) -> (f64, f64) {
         if row.rc > 0.0 {
-            avx512_rows::<true>(row, next_plus, next_minus)
+            avx512_rows::<true>(row, next_plus, next_minus, lanes)
         } else {
-            avx512_rows::<false>(row, next_plus, next_minus)
+            avx512_rows::<false>(row, next_plus, next_minus, lanes)
         }
     }
 
@@ -1406,7 +1425,8 @@ pub(crate) mod kernel {
         row: &RowIn<'_>,
         next_plus: &mut [f64],
         next_minus: &mut [f64],
-    ) -> ([f64; LANES], f64) {
+        lanes: &mut [f64; LANES],
+    ) -> (f64, f64) {
         use core::arch::x86_64::{
             __m512d, _CMP_EQ_OQ, _CMP_LT_OQ, _mm512_add_pd, _mm512_alignr_epi64, _mm512_and_pd,
             _mm512_castpd_si512, _mm512_castsi512_pd, _mm512_cmp_pd_mask, _mm512_loadu_pd,
@@ -1492,7 +1512,8 @@ pub(crate) mod kernel {
         }
         let mut a = [0.0f64; LANES];
         store(&mut a, acc);
-        (a, left0)
+        *lanes = a;
+        (super::lane_sum(a), left0)
     }
 
     /// The kernel for AVX2: the baseline's operations, four grains per instruction,
@@ -1504,7 +1525,8 @@ pub(crate) mod kernel {
         row: &RowIn<'_>,
         next_plus: &mut [f64],
         next_minus: &mut [f64],
-    ) -> ([f64; LANES], f64) {
+        lanes: &mut [f64; LANES],
+    ) -> (f64, f64) {
         use core::arch::x86_64::{
             __m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_LT_OQ, _mm256_add_pd, _mm256_and_pd,
             _mm256_andnot_pd, _mm256_blend_pd, _mm256_cmp_pd, _mm256_loadu_pd, _mm256_mul_pd,
@@ -1623,7 +1645,8 @@ pub(crate) mod kernel {
         let (lo, hi) = a.split_at_mut(V);
         store(lo, acc0);
         store(hi, acc1);
-        (a, left0)
+        *lanes = a;
+        (super::lane_sum(a), left0)
     }
 
     /// The kernel, compiled for the baseline target: the reference for the other
@@ -1632,7 +1655,8 @@ pub(crate) mod kernel {
         row: &RowIn<'_>,
         next_plus: &mut [f64],
         next_minus: &mut [f64],
-    ) -> ([f64; LANES], f64) {
+        lanes: &mut [f64; LANES],
+    ) -> (f64, f64) {
         let stride = check_lengths(row, next_plus, next_minus);
         let mut acc = [0.0f64; LANES];
         let mut left0 = 0.0;
@@ -1656,7 +1680,8 @@ pub(crate) mod kernel {
         }
         next_minus[0] = 0.0;
         next_plus[stride - 1] = 0.0;
-        (acc, left0)
+        *lanes = acc;
+        (super::lane_sum(acc), left0)
     }
 
     /// The bit pattern of `1.0`.
@@ -1687,10 +1712,11 @@ pub(crate) mod kernel {
         row: &RowIn<'_>,
         next_plus: &mut [f64],
         next_minus: &mut [f64],
-    ) -> ([f64; LANES], f64) {
+        lanes: &mut [f64; LANES],
+    ) -> (f64, f64) {
         assert!(std::arch::is_x86_feature_detected!("avx2"));
         // SAFETY: the CPU has AVX2 (asserted just above).
-        unsafe { avx2(row, next_plus, next_minus) }
+        unsafe { avx2(row, next_plus, next_minus, lanes) }
     }
 
     /// The AVX-512 kernel behind a check, for the tests.
@@ -1699,13 +1725,14 @@ pub(crate) mod kernel {
         row: &RowIn<'_>,
         next_plus: &mut [f64],
         next_minus: &mut [f64],
-    ) -> ([f64; LANES], f64) {
+        lanes: &mut [f64; LANES],
+    ) -> (f64, f64) {
         assert!(
             std::arch::is_x86_feature_detected!("avx512f")
                 && std::arch::is_x86_feature_detected!("avx512dq")
         );
         // SAFETY: the CPU has AVX-512F and DQ (asserted just above).
-        unsafe { avx512(row, next_plus, next_minus) }
+        unsafe { avx512(row, next_plus, next_minus, lanes) }
     }
 
     #[cfg(test)]
@@ -1763,7 +1790,8 @@ pub(crate) mod kernel {
                     rc,
                     wall_q: [rng.random(), rng.random()],
                 };
-                let r1 = baseline(&row, &mut p1, &mut m1);
+                let mut lanes1 = [0.0; LANES];
+                let r1 = baseline(&row, &mut p1, &mut m1, &mut lanes1);
                 // The shifted layout: next_plus[j] is grain j + 1's left output.
                 for j in 0..stride - 1 {
                     let w = plus[j + 1] + minus[j + 1];
@@ -1788,10 +1816,12 @@ pub(crate) mod kernel {
                         continue;
                     }
                     let (mut p2, mut m2) = (vec![0.0; stride], vec![0.0; stride]);
-                    let r2 = kernel(&row, &mut p2, &mut m2);
+                    let mut lanes2 = [0.0; LANES];
+                    let r2 = kernel(&row, &mut p2, &mut m2, &mut lanes2);
                     for l in 0..LANES {
-                        assert_eq!(r1.0[l].to_bits(), r2.0[l].to_bits(), "{name} lane {l}");
+                        assert_eq!(lanes1[l].to_bits(), lanes2[l].to_bits(), "{name} lane {l}");
                     }
+                    assert_eq!(r1.0.to_bits(), r2.0.to_bits(), "{name} total");
                     assert_eq!(r1.1.to_bits(), r2.1.to_bits(), "{name} left0");
                     for j in 0..stride {
                         assert_eq!(p1[j].to_bits(), p2[j].to_bits(), "{name} plus {j}");
