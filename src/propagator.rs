@@ -219,9 +219,12 @@ impl LoadField {
 ///
 /// One pass per row over two row buffers padded to a multiple of 8 grains (the padding
 /// carries no load, so the kernel has no edge cases); the arching rule is branch-free
-/// selects, evaluated as `w_minus - w_plus >= R_c w`, which is the rule multiplied
-/// through by `w > 0`. The kernel runs over every grain of the row, wall grains
-/// included, and the wall rule then overwrites what the two wall grains send.
+/// selects. For `R_c > 0` it is evaluated as `w_minus >= c w_plus` (everything
+/// upper-right) and `w_plus >= c w_minus` (upper-left) with `c = (1 + R_c) / (1 - R_c)`,
+/// which is the rule multiplied through by `w (1 - R_c) > 0` (for `R_c = 1`, `c` is the
+/// largest double; for `R_c > 1`, where the rule is off, infinity); for `R_c = 0` as
+/// `w_minus - w_plus >= 0`. The kernel runs over every grain of the row, wall grains
+/// included, with the wall rule's fraction in place of `q` there.
 ///
 /// The kernel is plain, safe Rust that LLVM vectorises for the baseline target; on
 /// x86-64 a copy compiled for AVX2 is chosen at run time when the CPU has it. Both
@@ -229,8 +232,9 @@ impl LoadField {
 /// contraction: Rust never fuses `a * b + c` on its own; the row sums use eight
 /// fixed accumulators, combined in a fixed order), so results are bit-identical
 /// whichever copy runs; a test checks this. With AVX-512 and rows of up to 64 padded
-/// grains, a register copy keeps the whole row in registers from row to row and does
-/// the pass's per-row bookkeeping in between (bit-identical too; tested).
+/// grains, a register copy keeps the whole row in registers from row to row, with the
+/// pass's per-row bookkeeping (the lane totals that decide the early exit and the
+/// rescaling, the walls' sums) in registers too (bit-identical; tested).
 ///
 /// The propagation is done at unit injection and scaled by `F / W` at the end, so
 /// `F_fs` is exactly linear in `F` up to one rounding. A row whose total drops below
@@ -956,6 +960,25 @@ pub(crate) mod kernel {
     use crate::error::Result;
     use crate::lattice::LANES;
 
+    /// The arching rule's constant for `R_c > 0`. A bulk grain with inputs `p` (from
+    /// the lower right) and `m` (from the lower left) sends everything upper-right when
+    /// `(m - p) / (m + p) >= R_c`, that is when `m (1 - R_c) >= p (1 + R_c)`: every
+    /// kernel tests `m >= c p` (and `p >= c m` for upper-left) with
+    /// `c = (1 + R_c) / (1 - R_c)`, two multiplications and no subtraction. For
+    /// `R_c = 1`, `c` is the largest double (only a grain fed from one side, up to
+    /// ratios of inputs below `2^-1024`), for `R_c > 1` infinity (the rule is off: `inf
+    /// * p` exceeds any load, and `inf * 0` is NaN, for which the tests are false).
+    #[inline]
+    pub(crate) fn rule_constant(rc: f64) -> f64 {
+        if rc < 1.0 {
+            (1.0 + rc) / (1.0 - rc)
+        } else if rc == 1.0 {
+            f64::MAX
+        } else {
+            f64::INFINITY
+        }
+    }
+
     /// One row's inputs. All slices are `stride` long, a multiple of [`LANES`].
     pub(crate) struct RowIn<'a> {
         /// `plus[j]`: what grain `j` receives from its lower-right neighbour.
@@ -1170,7 +1193,12 @@ pub(crate) mod kernel {
         let chunk = |s: &[f64], k: usize| load(&s[k * LANES..(k + 1) * LANES]);
         let zero = _mm512_setzero_pd();
         let one = _mm512_set1_pd(1.0);
-        let rcv = _mm512_set1_pd(start.rc);
+        // The rule's constant: `c` for `R_c > 0`, the threshold itself (0) otherwise.
+        let rcv = _mm512_set1_pd(if POSITIVE_RC {
+            rule_constant(start.rc)
+        } else {
+            start.rc
+        });
         let by = _mm512_set1_pd(super::RESCALE_BY);
         let below = _mm512_set1_pd(super::RESCALE_BELOW);
         assert_eq!(
@@ -1336,23 +1364,22 @@ pub(crate) mod kernel {
         walls: [core::arch::x86_64::__m512d; 2],
     ) -> (core::arch::x86_64::__m512d, core::arch::x86_64::__m512d) {
         use core::arch::x86_64::{
-            _CMP_GE_OQ, _CMP_LT_OQ, _mm512_add_pd, _mm512_cmp_pd_mask, _mm512_mask_blend_pd,
+            _CMP_GE_OQ, _CMP_NGE_UQ, _mm512_add_pd, _mm512_cmp_pd_mask, _mm512_mask_blend_pd,
             _mm512_mask_cmp_pd_mask, _mm512_mask_mov_pd, _mm512_maskz_mul_pd, _mm512_mul_pd,
             _mm512_set1_pd, _mm512_setzero_pd, _mm512_sub_pd, _mm512_xor_pd,
         };
         let w = _mm512_add_pd(p, m);
-        let d = _mm512_sub_pd(m, p);
-        let t = _mm512_mul_pd(rcv, w);
-        let neg_d = _mm512_xor_pd(d, _mm512_set1_pd(-0.0));
-        let left_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(neg_d, t);
         let [wall_left, wall_right] = walls;
         let left = if POSITIVE_RC {
-            // R_c > 0: both conditions hold only where w = 0, and there every choice of
-            // q sends +0 both ways. So `w q`, zeroed where the load goes right only
-            // (`d >= t`), and `w` where it goes left only: the products `w * 0` (+0, as
-            // w >= 0) and `w * 1` of the general path, in three instructions instead of
-            // six.
-            let not_right = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d, t);
+            // R_c > 0, `rcv` the rule's constant c (`rule_constant`): everything goes
+            // upper-right where `m >= c p`, upper-left where `p >= c m`. Both hold only
+            // where w = 0, and there every choice of q sends +0 both ways. So `w q`,
+            // zeroed where the load goes right only, and `w` where it goes left only: the
+            // products `w * 0` (+0, as w >= 0) and `w * 1` of the baseline. `not_right`
+            // is "not m >= c p", true for the NaN of `inf * 0` (lanes where c is
+            // infinite).
+            let not_right = _mm512_cmp_pd_mask::<_CMP_NGE_UQ>(m, _mm512_mul_pd(rcv, p));
+            let left_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(p, _mm512_mul_pd(rcv, m));
             if wall == 0 {
                 let l = _mm512_maskz_mul_pd(not_right, w, qv);
                 _mm512_mask_mov_pd(l, left_all, w)
@@ -1363,6 +1390,10 @@ pub(crate) mod kernel {
                 _mm512_mask_mov_pd(l, left_all & !wall, w)
             }
         } else {
+            let d = _mm512_sub_pd(m, p);
+            let t = _mm512_mul_pd(rcv, w);
+            let neg_d = _mm512_xor_pd(d, _mm512_set1_pd(-0.0));
+            let left_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(neg_d, t);
             let right_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(d, t);
             let both = _mm512_mask_cmp_pd_mask::<_CMP_GE_OQ>(right_all, neg_d, t);
             let qe = _mm512_mask_blend_pd(left_all, qv, _mm512_set1_pd(1.0));
@@ -1446,7 +1477,11 @@ pub(crate) mod kernel {
             // unaligned store needs no alignment.
             unsafe { _mm512_storeu_pd(c.as_mut_ptr(), v) }
         };
-        let rcv = _mm512_set1_pd(row.rc);
+        let rcv = _mm512_set1_pd(if POSITIVE_RC {
+            rule_constant(row.rc)
+        } else {
+            row.rc
+        });
         let zero = _mm512_setzero_pd();
         let (wall_left, wall_right) =
             (_mm512_set1_pd(row.wall_q[0]), _mm512_set1_pd(row.wall_q[1]));
@@ -1550,6 +1585,8 @@ pub(crate) mod kernel {
             unsafe { _mm256_storeu_pd(c.as_mut_ptr(), v) }
         };
         let rcv = _mm256_set1_pd(row.rc);
+        let positive = row.rc > 0.0;
+        let cv = _mm256_set1_pd(rule_constant(row.rc));
         let one = _mm256_set1_pd(1.0);
         let zero = _mm256_setzero_pd();
         let sign = _mm256_set1_pd(-0.0);
@@ -1562,10 +1599,20 @@ pub(crate) mod kernel {
         // One grain's rule on four grains: (upper-left, upper-right, w * bulk).
         let rule = |p: __m256d, m: __m256d, qv: __m256d, bv: __m256d, sv: __m256d| {
             let w = _mm256_add_pd(p, m);
-            let d = _mm256_sub_pd(m, p);
-            let t = _mm256_mul_pd(rcv, w);
-            let right_all = _mm256_cmp_pd::<_CMP_GE_OQ>(d, t);
-            let left_all = _mm256_cmp_pd::<_CMP_GE_OQ>(_mm256_xor_pd(d, sign), t);
+            let (right_all, left_all) = if positive {
+                // `m >= c p` and `p >= c m` (see `rule_constant`).
+                (
+                    _mm256_cmp_pd::<_CMP_GE_OQ>(m, _mm256_mul_pd(cv, p)),
+                    _mm256_cmp_pd::<_CMP_GE_OQ>(p, _mm256_mul_pd(cv, m)),
+                )
+            } else {
+                let d = _mm256_sub_pd(m, p);
+                let t = _mm256_mul_pd(rcv, w);
+                (
+                    _mm256_cmp_pd::<_CMP_GE_OQ>(d, t),
+                    _mm256_cmp_pd::<_CMP_GE_OQ>(_mm256_xor_pd(d, sign), t),
+                )
+            };
             let one_only = _mm256_xor_pd(right_all, left_all);
             let qe = _mm256_or_pd(
                 _mm256_andnot_pd(one_only, qv),
@@ -1658,6 +1705,7 @@ pub(crate) mod kernel {
         lanes: &mut [f64; LANES],
     ) -> (f64, f64) {
         let stride = check_lengths(row, next_plus, next_minus);
+        let c = rule_constant(row.rc);
         let mut acc = [0.0f64; LANES];
         let mut left0 = 0.0;
         for j in 0..stride {
@@ -1667,7 +1715,7 @@ pub(crate) mod kernel {
             } else {
                 row.wall_q[1]
             };
-            let (left, right, w) = grain(p, m, row.q[j], row.rc, b == 0.0, qwall);
+            let (left, right, w) = grain(p, m, row.q[j], row.rc, c, b == 0.0, qwall);
             acc[j % LANES] += w * b;
             if j == 0 {
                 left0 = left;
@@ -1688,15 +1736,22 @@ pub(crate) mod kernel {
     const ONE_BITS: u64 = 0x3ff0_0000_0000_0000;
 
     /// One grain: `(upper-left, upper-right, load)` from its inputs `p = w_plus`,
-    /// `m = w_minus`, its `q` and the threshold; a wall grain splits with `qwall`.
+    /// `m = w_minus`, its `q`, the threshold and the rule's constant
+    /// `c = rule_constant(rc)`; a wall grain splits with `qwall`.
     #[inline(always)]
-    fn grain(p: f64, m: f64, q: f64, rc: f64, wall: bool, qwall: f64) -> (f64, f64, f64) {
+    fn grain(p: f64, m: f64, q: f64, rc: f64, c: f64, wall: bool, qwall: f64) -> (f64, f64, f64) {
         let w = p + m;
-        let d = m - p;
-        let t = rc * w;
+        let (right, left) = if rc > 0.0 {
+            // `(m - p) / w >= R_c` as `m >= c p` (see `rule_constant`); false for NaN.
+            (m >= c * p, p >= c * m)
+        } else {
+            let d = m - p;
+            let t = rc * w;
+            (d >= t, -d >= t)
+        };
         // All-ones masks of the two conditions.
-        let right_all = 0u64.wrapping_sub(u64::from(d >= t));
-        let left_all = 0u64.wrapping_sub(u64::from(-d >= t));
+        let right_all = 0u64.wrapping_sub(u64::from(right));
+        let left_all = 0u64.wrapping_sub(u64::from(left));
         // Split with q unless exactly one condition holds (MODEL.md 3); then q = 1
         // (left only) or q = 0 (right only, the all-zero bit pattern).
         let split = !(right_all ^ left_all);
