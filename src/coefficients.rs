@@ -259,6 +259,34 @@ mod simd {
         rows_body(b, q, stride, width, w, |words, out| avx512(words, out));
     }
 
+    /// The copies of the conversion.
+    #[derive(Clone, Copy)]
+    enum Copy {
+        Baseline,
+        #[cfg(target_arch = "x86_64")]
+        Avx2,
+        #[cfg(target_arch = "x86_64")]
+        Avx512,
+    }
+
+    /// The fastest copy for this CPU: AVX-512 needs F and VL, AVX2 itself, detected at
+    /// run time.
+    #[inline]
+    fn fastest() -> Copy {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512vl")
+            {
+                return Copy::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return Copy::Avx2;
+            }
+        }
+        Copy::Baseline
+    }
+
     /// [`open01_words`] over a group of rows and their wall numbers, with one choice of
     /// copy for the group.
     #[inline]
@@ -269,43 +297,31 @@ mod simd {
         width: usize,
         walls: &mut [[f64; 2]],
     ) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("avx512vl")
-            {
-                // SAFETY: the CPU has AVX-512F and VL (checked just above), the only
-                // precondition of calling a function compiled with them enabled.
-                return unsafe { avx512_rows(bytes, q, stride, width, walls) };
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU has AVX2 (checked just above), the only precondition
-                // of calling a function compiled with it enabled.
-                return unsafe { avx2_rows(bytes, q, stride, width, walls) };
-            }
+        match fastest() {
+            Copy::Baseline => baseline_rows(bytes, q, stride, width, walls),
+            // SAFETY: `fastest` returns `Avx2` only when the CPU has AVX2, the only
+            // precondition of calling a function compiled with it enabled.
+            #[cfg(target_arch = "x86_64")]
+            Copy::Avx2 => unsafe { avx2_rows(bytes, q, stride, width, walls) },
+            // SAFETY: `fastest` returns `Avx512` only when the CPU has AVX-512F and VL,
+            // the only precondition of calling a function compiled with them enabled.
+            #[cfg(target_arch = "x86_64")]
+            Copy::Avx512 => unsafe { avx512_rows(bytes, q, stride, width, walls) },
         }
-        baseline_rows(bytes, q, stride, width, walls);
     }
 
     /// The fastest copy for this CPU.
     #[inline]
     pub(super) fn open01_words(words: &[[u8; 4]], out: &mut [f64]) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("avx512vl")
-            {
-                // SAFETY: the CPU has AVX-512F and VL (checked just above), the only
-                // precondition of calling a function compiled with them enabled.
-                return unsafe { avx512(words, out) };
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU has AVX2 (checked just above), the only precondition
-                // of calling a function compiled with it enabled.
-                return unsafe { avx2(words, out) };
-            }
+        match fastest() {
+            Copy::Baseline => baseline(words, out),
+            // SAFETY: as in `open01_rows`.
+            #[cfg(target_arch = "x86_64")]
+            Copy::Avx2 => unsafe { avx2(words, out) },
+            // SAFETY: as in `open01_rows`.
+            #[cfg(target_arch = "x86_64")]
+            Copy::Avx512 => unsafe { avx512(words, out) },
         }
-        baseline(words, out);
     }
 
     #[cfg(test)]
