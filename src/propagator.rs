@@ -960,6 +960,16 @@ pub(crate) mod kernel {
     use crate::error::Result;
     use crate::lattice::LANES;
 
+    /// The largest `R_c` whose [`rule_constant`] rounds to 1. For two doubles
+    /// `m > p >= 0`, `(m - p) / (m + p) > 2^-54` (the smallest ratio is
+    /// `2^-54 / (1 - 2^-54)`, at `p = 2^(e+1) - ulp`, `m = 2^(e+1)`), so for
+    /// `0 < R_c <= 2^-54` the exact rule sends everything upper-right exactly when
+    /// `m > p`, upper-left exactly when `p > m`, and splits a tie with q; with `c = 1`
+    /// the tests `m >= c p` and `p >= c m` do exactly that, provided a tie, which meets
+    /// both, splits with q (MODEL.md section 3), as it does at `R_c = 0`.
+    #[cfg(test)]
+    pub(crate) const TINY_THRESHOLD: f64 = f64::from_bits((1023 - 54) << 52);
+
     /// The arching rule's constant for `R_c > 0`. A bulk grain with inputs `p` (from
     /// the lower right) and `m` (from the lower left) sends everything upper-right when
     /// `(m - p) / (m + p) >= R_c`, that is when `m (1 - R_c) >= p (1 + R_c)`: every
@@ -1372,22 +1382,25 @@ pub(crate) mod kernel {
         let [wall_left, wall_right] = walls;
         let left = if POSITIVE_RC {
             // R_c > 0, `rcv` the rule's constant c (`rule_constant`): everything goes
-            // upper-right where `m >= c p`, upper-left where `p >= c m`. Both hold only
-            // where w = 0, and there every choice of q sends +0 both ways. So `w q`,
-            // zeroed where the load goes right only, and `w` where it goes left only: the
-            // products `w * 0` (+0, as w >= 0) and `w * 1` of the baseline. `not_right`
-            // is "not m >= c p", true for the NaN of `inf * 0` (lanes where c is
-            // infinite).
+            // upper-right where `m >= c p` only, upper-left where `p >= c m` only, and
+            // a grain meeting both or neither splits with q. Both hold at w = 0, and at
+            // a tie `m = p` where `c p` rounds to `p` (c = 1 for `R_c <= 2^-54`, or a
+            // subnormal load with c close to 1). So `w q`, zeroed where the load goes
+            // right only, and `w` where it goes left only: the products `w * 0` (+0,
+            // as w >= 0) and `w * 1` of the baseline. `not_right` is "not m >= c p",
+            // true for the NaN of `inf * 0` (lanes where c is infinite).
             let not_right = _mm512_cmp_pd_mask::<_CMP_NGE_UQ>(m, _mm512_mul_pd(rcv, p));
             let left_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(p, _mm512_mul_pd(rcv, m));
+            let split = not_right | left_all;
+            let left_only = not_right & left_all;
             if wall == 0 {
-                let l = _mm512_maskz_mul_pd(not_right, w, qv);
-                _mm512_mask_mov_pd(l, left_all, w)
+                let l = _mm512_maskz_mul_pd(split, w, qv);
+                _mm512_mask_mov_pd(l, left_only, w)
             } else {
                 let qwall = _mm512_mask_blend_pd(is_left, wall_right, wall_left);
                 let qv = _mm512_mask_blend_pd(wall, qv, qwall);
-                let l = _mm512_maskz_mul_pd(not_right | wall, w, qv);
-                _mm512_mask_mov_pd(l, left_all & !wall, w)
+                let l = _mm512_maskz_mul_pd(split | wall, w, qv);
+                _mm512_mask_mov_pd(l, left_only & !wall, w)
             }
         } else {
             let d = _mm512_sub_pd(m, p);
@@ -1802,6 +1815,22 @@ pub(crate) mod kernel {
                 const { core::cell::Cell::new(false) };
         }
 
+        /// `2^-54` is the last threshold whose constant rounds to 1, and for it and
+        /// every smaller one the tests with `c = 1` are the exact rule.
+        #[test]
+        fn tiny_thresholds_have_the_constant_one() {
+            assert_eq!(TINY_THRESHOLD, 2f64.powi(-54));
+            assert_eq!(rule_constant(TINY_THRESHOLD), 1.0);
+            assert_eq!(rule_constant(f64::from_bits(1)), 1.0);
+            let above = f64::from_bits(TINY_THRESHOLD.to_bits() + 1);
+            assert!(rule_constant(above) > 1.0);
+            // The smallest ratio (m - p) / (m + p) of two distinct doubles, at
+            // m = 1, p = 1 - 2^-53, exceeds 2^-54: 2^54 (m - p) > m + p, all exact.
+            let (m, p) = (1.0f64, 1.0 - f64::EPSILON / 2.0);
+            assert_eq!((m - p) * 2f64.powi(54), 2.0);
+            assert!(2.0 - m > p);
+        }
+
         /// Rows with zeros, equal inputs, one-sided inputs and random loads, for every
         /// threshold regime.
         #[test]
@@ -1833,7 +1862,18 @@ pub(crate) mod kernel {
                     q[j] = rng.random();
                     bulk[j] = f64::from(u8::from(rng.random::<bool>()));
                 }
-                let rc = [0.0, 0.25, 0.5, 1.0, 2.0][trial % 5];
+                let rc = [
+                    0.0,
+                    0.25,
+                    0.5,
+                    1.0,
+                    2.0,
+                    1e-300,
+                    TINY_THRESHOLD,
+                    TINY_THRESHOLD * (1.0 + f64::EPSILON),
+                    2f64.powi(-40),
+                    f64::from_bits(1),
+                ][trial % 10];
                 let (mut p1, mut m1) = (vec![0.0; stride], vec![0.0; stride]);
                 let row = RowIn {
                     plus: &plus,
@@ -1941,7 +1981,7 @@ mod tests {
                 2 => 300 + rng.random_range(0..600usize),
                 _ => rng.random_range(1..100usize),
             };
-            let rc = [0.0, 0.25, 0.5, 1.0, 2.0, 0.7][trial % 6];
+            let rc = [0.0, 0.25, 0.5, 1.0, 2.0, 0.7, 1e-300, 2f64.powi(-54)][trial % 8];
             let alpha = [0.0, 0.3, 0.85, 1.0][(trial / 6) % 4];
             let params = Params::builder()
                 .with_half_width(half_width)
