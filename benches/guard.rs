@@ -1,5 +1,6 @@
-//! The bench guard: fails unless the optimised propagator is at least 3x faster than the
-//! literal reference propagator, both timed in the same run.
+//! The bench guard: fails unless the optimised propagator, on the path dispatched on
+//! this CPU (`Kernel::detected()`), is at least 3x faster than the literal reference
+//! propagator, both timed in the same run.
 //!
 //! A ratio survives a noisy, shared machine where an absolute time does not; each side
 //! is timed as the minimum over many short rounds, interleaved, so that a burst of load
@@ -72,10 +73,11 @@ fn main() -> ExitCode {
     let ratio = slow_best / fast_best;
     println!(
         "bench guard (L = 30, b = 1, {} grains, best of {ROUNDS} rounds, {:.2} s): \
-         optimised {:.3} ns/grain, reference {:.3} ns/grain, speed-up {ratio:.1}x \
+         optimised ({}) {:.3} ns/grain, reference {:.3} ns/grain, speed-up {ratio:.1}x \
          (required >= {REQUIRED}x)",
         params.grains(),
         start.elapsed().as_secs_f64(),
+        propagator.kernel(),
         fast_best * 1e9 / grains,
         slow_best * 1e9 / grains,
     );

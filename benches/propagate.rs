@@ -4,12 +4,14 @@
 //! every configuration and every grain is visited: the throughput in elements is then
 //! grains per second, and ns/grain is read off directly. The reference propagator of
 //! the tests runs in the same group, so the speed-up is a ratio of one run.
+//! `optimised` is the path dispatched on this CPU (`Kernel::detected()`); each path the
+//! CPU has is also timed on its own (`scalar`, `avx2`, `avx512`, `neon`).
 //!
 //! Run with `cargo bench --bench propagate`.
 
 use std::hint::black_box;
 
-use arching::{DefaultRng, Lattice, Params, Propagator};
+use arching::{DefaultRng, Kernel, Lattice, Params, Propagator};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use rand::SeedableRng;
 
@@ -49,6 +51,19 @@ fn propagate(c: &mut Criterion) {
                     .expect("valid force")
             });
         });
+        for kernel in Kernel::available() {
+            let mut propagator = Propagator::new(&params)
+                .with_kernel(kernel)
+                .expect("available kernel");
+            group.bench_with_input(BenchmarkId::new(kernel.name(), l), &l, |b, _| {
+                b.iter(|| {
+                    k = (k + 1) % POOL;
+                    propagator
+                        .propagate(black_box(&lattices[k]), black_box(1.0))
+                        .expect("valid force")
+                });
+            });
+        }
         if l <= 100 {
             let wall = reference::RefWall::Anchoring { alpha: 0.0 };
             group.bench_with_input(BenchmarkId::new("reference", l), &l, |b, _| {

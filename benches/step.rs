@@ -1,13 +1,14 @@
 //! `StickSlipProcess` steps at the paper's critical point (L = 30, b = 1, R_c = 0.5,
 //! p = 0.01, alpha = 0.838), in steps per second: lazy drawing, eager drawing (the
 //! default), and the same dynamics driven by the literal reference propagator of the
-//! tests (eager drawing), so the speed-up is a ratio of one run.
+//! tests (eager drawing), so the speed-up is a ratio of one run. `lazy` and `eager` run
+//! on the path dispatched on this CPU; `eager-<kernel>` on each path the CPU has.
 //!
 //! Run with `cargo bench --bench step`.
 
 use std::hint::black_box;
 
-use arching::{DefaultRng, Drawing, Lattice, Params, StickSlipProcess};
+use arching::{DefaultRng, Drawing, Kernel, Lattice, Params, StickSlipProcess};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use rand::SeedableRng;
 
@@ -68,6 +69,20 @@ fn step(c: &mut Criterion) {
             .expect("valid process")
             .with_drawing(drawing);
         process.run_steps(BURN_IN, &mut ()).expect("steps");
+        group.bench_function(BenchmarkId::new(name, 30), |b| {
+            b.iter(|| {
+                for _ in 0..STEPS {
+                    black_box(process.step().expect("step"));
+                }
+            });
+        });
+    }
+    for kernel in Kernel::available() {
+        let mut process = StickSlipProcess::new(params, 7)
+            .and_then(|p| p.with_kernel(kernel))
+            .expect("valid process");
+        process.run_steps(BURN_IN, &mut ()).expect("steps");
+        let name = format!("eager-{kernel}");
         group.bench_function(BenchmarkId::new(name, 30), |b| {
             b.iter(|| {
                 for _ in 0..STEPS {

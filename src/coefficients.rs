@@ -146,16 +146,17 @@ fn wall_pair(b: &[u8]) -> [f64; 2] {
     [word(0), word(1)]
 }
 
-/// The conversion of 32-bit words to coefficients, compiled for the baseline target and,
-/// on x86-64, with AVX2 and with AVX-512F enabled, chosen at run time.
+/// The conversion of 32-bit words to coefficients, one copy per instruction set, chosen
+/// by the path [`crate::simd`] detected.
 ///
-/// One `#[inline(always)]` body of plain, safe Rust is compiled three times; its
-/// operations (an integer `or`, then an exact subtraction and an exact multiplication)
-/// are the same IEEE operations in every copy, so every copy gives the same bits. The
-/// `unsafe` calls below are sound because each is made only after
-/// `is_x86_feature_detected!` has confirmed the feature the copy was compiled with.
-#[allow(unsafe_code)]
-mod simd {
+/// The plain-Rust `body` is the definition: an integer `or`, then an exact subtraction
+/// and an exact multiplication. The AVX2 copy is the same body compiled with AVX2; the
+/// AVX-512 and NEON copies convert the words with vector instructions and compute
+/// `m 2^-32 + 2^-33`, whose exact value is a double, so every rounding changes nothing:
+/// every copy gives the same bits (tested on every path the CPU has).
+pub(crate) mod simd {
+    use crate::simd::Simd;
+
     /// `out[i] = open01_u32(words[i])` (little-endian words) for every `i < out.len()`.
     #[inline(always)]
     fn body(words: &[[u8; 4]], out: &mut [f64]) {
@@ -169,54 +170,70 @@ mod simd {
         }
     }
 
-    /// The baseline copy.
-    fn baseline(words: &[[u8; 4]], out: &mut [f64]) {
+    /// The plain-Rust copy.
+    fn scalar_words(words: &[[u8; 4]], out: &mut [f64]) {
         body(words, out);
     }
 
+    /// AVX2: the body, compiled with AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn avx2(words: &[[u8; 4]], out: &mut [f64]) {
+    pub(crate) fn avx2_words(words: &[[u8; 4]], out: &mut [f64]) {
         body(words, out);
     }
 
-    /// AVX-512F: eight words at a time by `vcvtudq2pd` and one fused multiply-add,
+    /// AVX-512: eight words at a time by `vcvtudq2pd` and one fused multiply-add,
     /// `m 2^-32 + 2^-33`, whose exact value is a double, so the one rounding changes
-    /// nothing: the same bits as the body's two exact operations. The last one to seven
-    /// words take one masked load and store.
+    /// nothing. The last one to seven words take one masked load and store.
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512vl")]
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
     #[inline]
-    fn avx512(words: &[[u8; 4]], out: &mut [f64]) {
-        use core::arch::x86_64::{
-            __m256i, _mm256_loadu_si256, _mm256_maskz_loadu_epi32, _mm512_cvtepu32_pd,
-            _mm512_fmadd_pd, _mm512_mask_storeu_pd, _mm512_set1_pd, _mm512_storeu_pd,
-        };
+    pub(crate) fn avx512_words(words: &[[u8; 4]], out: &mut [f64]) {
+        use crate::simd::x86::{load_words_tail, load_words8, store_pd_tail, store_pd8};
+        use core::arch::x86_64::{_mm512_cvtepu32_pd, _mm512_fmadd_pd, _mm512_set1_pd};
         assert!(words.len() >= out.len(), "a word per coefficient");
         let scale = _mm512_set1_pd(1.0 / 4_294_967_296.0);
         let half = _mm512_set1_pd(0.5 / 4_294_967_296.0);
-        let done = out.len() - out.len() % 8;
-        let mut outs = out[..done].chunks_exact_mut(8);
-        let mut ins = words.chunks_exact(8);
-        for (o, w) in (&mut outs).zip(&mut ins) {
-            // SAFETY: `w` holds 8 words, 32 bytes, all read by the unaligned load.
-            let m = unsafe { _mm256_loadu_si256(w.as_ptr().cast::<__m256i>()) };
-            let q = _mm512_fmadd_pd(_mm512_cvtepu32_pd(m), scale, half);
-            // SAFETY: `o` holds 8 f64, 64 bytes, all written by the unaligned store.
-            unsafe { _mm512_storeu_pd(o.as_mut_ptr(), q) };
+        let (outs, out_tail) = out.as_chunks_mut::<8>();
+        let (ins, _) = words.as_chunks::<8>();
+        for (o, w) in outs.iter_mut().zip(ins) {
+            let q = _mm512_fmadd_pd(_mm512_cvtepu32_pd(load_words8(w)), scale, half);
+            store_pd8(o, q);
         }
-        let rest = out.len() - done;
-        if rest > 0 {
-            let lanes = (1u8 << rest) - 1;
-            let (w, o) = (&words[done..done + rest], &mut out[done..]);
-            // SAFETY: the mask selects the `rest` words of `w` and the `rest` f64 of
-            // `o`; masked-off lanes are neither read nor written (nor fault).
-            unsafe {
-                let m = _mm256_maskz_loadu_epi32(lanes, w.as_ptr().cast::<i32>());
-                let q = _mm512_fmadd_pd(_mm512_cvtepu32_pd(m), scale, half);
-                _mm512_mask_storeu_pd(o.as_mut_ptr(), lanes, q);
-            }
+        if !out_tail.is_empty() {
+            let done = 8 * outs.len();
+            let w = &words[done..done + out_tail.len()];
+            let q = _mm512_fmadd_pd(_mm512_cvtepu32_pd(load_words_tail(w)), scale, half);
+            store_pd_tail(out_tail, q);
         }
+    }
+
+    /// NEON: four words at a time, widened to 64 bits, converted exactly, then
+    /// `m 2^-32 + 2^-33` by an exact multiplication and an exact addition; the last
+    /// one to three words by the body.
+    #[cfg(target_arch = "aarch64")]
+    #[target_feature(enable = "neon")]
+    pub(crate) fn neon_words(words: &[[u8; 4]], out: &mut [f64]) {
+        use crate::simd::aarch64::{load_words4, store_pd2};
+        use core::arch::aarch64::{
+            vaddq_f64, vcvtq_f64_u64, vdupq_n_f64, vget_low_u32, vmovl_high_u32, vmovl_u32,
+            vmulq_f64,
+        };
+        assert!(words.len() >= out.len(), "a word per coefficient");
+        let scale = vdupq_n_f64(1.0 / 4_294_967_296.0);
+        let half = vdupq_n_f64(0.5 / 4_294_967_296.0);
+        let (outs, out_tail) = out.as_chunks_mut::<4>();
+        let (ins, _) = words.as_chunks::<4>();
+        for (o, w) in outs.iter_mut().zip(ins) {
+            let m = load_words4(w);
+            let lo = vcvtq_f64_u64(vmovl_u32(vget_low_u32(m)));
+            let hi = vcvtq_f64_u64(vmovl_high_u32(m));
+            let (o_lo, o_hi) = o.as_chunks_mut::<2>().0.split_at_mut(1);
+            store_pd2(&mut o_lo[0], vaddq_f64(vmulq_f64(lo, scale), half));
+            store_pd2(&mut o_hi[0], vaddq_f64(vmulq_f64(hi, scale), half));
+        }
+        let done = 4 * outs.len();
+        body(&words[done..], out_tail);
     }
 
     /// The rows of one group drawn by `UniformQ::fill_rows` from `bytes`: row `r`'s
@@ -243,52 +260,53 @@ mod simd {
         }
     }
 
-    fn baseline_rows(b: &[u8], q: &mut [f64], stride: usize, width: usize, w: &mut [[f64; 2]]) {
+    fn scalar_rows(b: &[u8], q: &mut [f64], stride: usize, width: usize, w: &mut [[f64; 2]]) {
         rows_body(b, q, stride, width, w, body);
     }
 
+    /// AVX2: the rows' body, compiled with AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn avx2_rows(b: &[u8], q: &mut [f64], stride: usize, width: usize, w: &mut [[f64; 2]]) {
+    pub(crate) fn avx2_rows(
+        b: &[u8],
+        q: &mut [f64],
+        stride: usize,
+        width: usize,
+        w: &mut [[f64; 2]],
+    ) {
         rows_body(b, q, stride, width, w, body);
     }
 
+    /// AVX-512: the rows' body around [`avx512_words`], all compiled with AVX-512.
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512vl")]
-    fn avx512_rows(b: &[u8], q: &mut [f64], stride: usize, width: usize, w: &mut [[f64; 2]]) {
-        rows_body(b, q, stride, width, w, |words, out| avx512(words, out));
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+    pub(crate) fn avx512_rows(
+        b: &[u8],
+        q: &mut [f64],
+        stride: usize,
+        width: usize,
+        w: &mut [[f64; 2]],
+    ) {
+        rows_body(b, q, stride, width, w, |words, out| {
+            avx512_words(words, out)
+        });
     }
 
-    /// The copies of the conversion.
-    #[derive(Clone, Copy)]
-    enum Copy {
-        Baseline,
-        #[cfg(target_arch = "x86_64")]
-        Avx2,
-        #[cfg(target_arch = "x86_64")]
-        Avx512,
+    /// NEON: the rows' body around [`neon_words`].
+    #[cfg(target_arch = "aarch64")]
+    #[target_feature(enable = "neon")]
+    pub(crate) fn neon_rows(
+        b: &[u8],
+        q: &mut [f64],
+        stride: usize,
+        width: usize,
+        w: &mut [[f64; 2]],
+    ) {
+        rows_body(b, q, stride, width, w, |words, out| neon_words(words, out));
     }
 
-    /// The fastest copy for this CPU: AVX-512 needs F and VL, AVX2 itself, detected at
-    /// run time.
-    #[inline]
-    fn fastest() -> Copy {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("avx512vl")
-            {
-                return Copy::Avx512;
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                return Copy::Avx2;
-            }
-        }
-        Copy::Baseline
-    }
-
-    /// [`open01_words`] over a group of rows and their wall numbers, with one choice of
-    /// copy for the group.
+    /// [`open01_words`] over a group of rows and their wall numbers, on one path for
+    /// the group.
     #[inline]
     pub(super) fn open01_rows(
         bytes: &[u8],
@@ -297,36 +315,42 @@ mod simd {
         width: usize,
         walls: &mut [[f64; 2]],
     ) {
-        match fastest() {
-            Copy::Baseline => baseline_rows(bytes, q, stride, width, walls),
-            // SAFETY: `fastest` returns `Avx2` only when the CPU has AVX2, the only
-            // precondition of calling a function compiled with it enabled.
+        match Simd::detected() {
+            Simd::Scalar => scalar_rows(bytes, q, stride, width, walls),
             #[cfg(target_arch = "x86_64")]
-            Copy::Avx2 => unsafe { avx2_rows(bytes, q, stride, width, walls) },
-            // SAFETY: `fastest` returns `Avx512` only when the CPU has AVX-512F and VL,
-            // the only precondition of calling a function compiled with them enabled.
+            Simd::Avx2(t) => t.open01_rows(bytes, q, stride, width, walls),
             #[cfg(target_arch = "x86_64")]
-            Copy::Avx512 => unsafe { avx512_rows(bytes, q, stride, width, walls) },
+            Simd::Avx512(t) => t.open01_rows(bytes, q, stride, width, walls),
+            #[cfg(target_arch = "aarch64")]
+            Simd::Neon(t) => t.open01_rows(bytes, q, stride, width, walls),
         }
     }
 
-    /// The fastest copy for this CPU.
+    /// `out[i] = open01_u32(words[i])` on `simd`.
+    #[inline]
+    fn words_on(simd: Simd, words: &[[u8; 4]], out: &mut [f64]) {
+        match simd {
+            Simd::Scalar => scalar_words(words, out),
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx2(t) => t.open01_words(words, out),
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx512(t) => t.open01_words(words, out),
+            #[cfg(target_arch = "aarch64")]
+            Simd::Neon(t) => t.open01_words(words, out),
+        }
+    }
+
+    /// `out[i] = open01_u32(words[i])` on the detected path.
     #[inline]
     pub(super) fn open01_words(words: &[[u8; 4]], out: &mut [f64]) {
-        match fastest() {
-            Copy::Baseline => baseline(words, out),
-            // SAFETY: as in `open01_rows`.
-            #[cfg(target_arch = "x86_64")]
-            Copy::Avx2 => unsafe { avx2(words, out) },
-            // SAFETY: as in `open01_rows`.
-            #[cfg(target_arch = "x86_64")]
-            Copy::Avx512 => unsafe { avx512(words, out) },
-        }
+        words_on(Simd::detected(), words, out);
     }
 
     #[cfg(test)]
     mod tests {
-        /// Every copy gives the baseline's bits.
+        use crate::simd::{Kernel, Simd};
+
+        /// Every path gives the definition's bits, and writes nothing past the slice.
         #[test]
         fn every_copy_gives_the_same_bits() {
             let words: Vec<[u8; 4]> = (0..1000u32)
@@ -337,30 +361,18 @@ mod simd {
                 })
                 .chain([[0; 4], [255; 4], [0, 0, 0, 128], [255, 255, 255, 127]])
                 .collect();
-            for len in [0, 1, 7, 8, 9, 61, 64, 1004] {
+            for len in [0, 1, 3, 4, 5, 7, 8, 9, 61, 64, 1004] {
                 let mut want = vec![0.0; len];
-                super::baseline(&words, &mut want);
+                super::scalar_words(&words, &mut want);
                 for (k, w) in want.iter().enumerate() {
                     assert_eq!(*w, super::super::open01_u32(u32::from_le_bytes(words[k])));
                 }
-                #[cfg(target_arch = "x86_64")]
-                {
-                    let mut got = vec![0.0; len];
-                    if std::arch::is_x86_feature_detected!("avx2") {
-                        // SAFETY: AVX2 checked just above.
-                        unsafe { super::avx2(&words, &mut got) };
-                        assert_eq!(got, want, "avx2, length {len}");
-                    }
-                    if std::arch::is_x86_feature_detected!("avx512f")
-                        && std::arch::is_x86_feature_detected!("avx512vl")
-                    {
-                        // The masked tail writes the slice's last entries, nothing after.
-                        let mut padded = vec![-1.0; len + 8];
-                        // SAFETY: AVX-512F and VL checked just above.
-                        unsafe { super::avx512(&words[..len], &mut padded[..len]) };
-                        assert_eq!(padded[..len], want[..], "avx512, length {len}");
-                        assert!(padded[len..].iter().all(|&v| v == -1.0), "length {len}");
-                    }
+                for kernel in Kernel::available() {
+                    let simd = Simd::new(kernel).expect("available");
+                    let mut padded = vec![-1.0; len + 8];
+                    super::words_on(simd, &words[..len], &mut padded[..len]);
+                    assert_eq!(padded[..len], want[..], "{kernel}, length {len}");
+                    assert!(padded[len..].iter().all(|&v| v == -1.0), "{kernel}, {len}");
                 }
             }
         }

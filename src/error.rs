@@ -156,6 +156,17 @@ pub enum Error {
         /// The allowed range, in words.
         allowed: &'static str,
     },
+    /// The kernel asked for needs an instruction set this CPU does not have.
+    #[error(
+        "kernel {kernel} is not available on this CPU: allowed the kernels this CPU has \
+         (`Kernel::available()`; the fastest is {detected})"
+    )]
+    Kernel {
+        /// The kernel asked for.
+        kernel: crate::simd::Kernel,
+        /// The fastest kernel this CPU has.
+        detected: crate::simd::Kernel,
+    },
     /// An estimator was given too little usable data (too few points, or degenerate ones).
     #[error("{estimator} needs at least {needed} usable {what}, got {got}")]
     InsufficientData {

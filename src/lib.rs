@@ -52,10 +52,9 @@
 //! Randomness always comes in explicitly: a `u64` seed for the default generator
 //! [`DefaultRng`] (Xoshiro256++, a stable stream), or any [`rand::Rng`].
 
-// `deny`, not `forbid`: the two audited exceptions are the run-time CPU dispatch of the
-// propagation kernel (`propagator::kernel`) and of the generator's bulk fill
-// (`rng::simd`): `unsafe` calls after feature detection, and bounds-checked vector loads
-// and stores.
+// `deny`, not `forbid`: the one audited exception is `simd`, the CPU detection, the
+// calls of the copies compiled for an instruction set, and vector loads and stores of
+// fixed-size arrays.
 #![deny(unsafe_code)]
 #![deny(missing_docs)]
 #![deny(missing_debug_implementations)]
@@ -74,6 +73,7 @@ pub mod params;
 pub mod process;
 pub mod propagator;
 pub mod rng;
+pub mod simd;
 pub mod wall;
 
 pub use coefficients::{ConstantQ, UniformQ};
@@ -89,6 +89,7 @@ pub use process::{
 };
 pub use propagator::{ForceBalance, LoadField, Propagator};
 pub use rng::Xoshiro256PlusPlusX8;
+pub use simd::Kernel;
 pub use wall::{
     AnchoringWall, Boundary, FrictionWall, PeriodicSides, ReflectingWall, WallGrain, WallRule,
 };

@@ -198,6 +198,18 @@ impl<R: Rng, D: Distribution<f64> + 'static, W: WallRule> StickSlipProcess<R, D,
         self.chain.drawing
     }
 
+    /// Runs propagation on `kernel` instead of the fastest path of this CPU (see
+    /// [`Propagator::with_kernel`]): the same numbers, for checking a result on another
+    /// path. Not saved in checkpoints (a resumed process runs on the detected path).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Kernel`](crate::Error::Kernel) if this CPU cannot run `kernel`.
+    pub fn with_kernel(mut self, kernel: crate::Kernel) -> Result<Self> {
+        self.chain = self.chain.with_kernel(kernel)?;
+        Ok(self)
+    }
+
     /// One step of the dynamics.
     ///
     /// # Errors
@@ -562,6 +574,16 @@ impl<R: Rng, D: Distribution<f64> + 'static, W: WallRule> ConfigurationChain<R, 
     pub fn with_drawing(mut self, drawing: Drawing) -> Self {
         self.drawing = drawing;
         self
+    }
+
+    /// Runs propagation on `kernel` (see [`StickSlipProcess::with_kernel`]).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Kernel`](crate::Error::Kernel) if this CPU cannot run `kernel`.
+    pub fn with_kernel(mut self, kernel: crate::Kernel) -> Result<Self> {
+        self.propagator = self.propagator.with_kernel(kernel)?;
+        Ok(self)
     }
 
     /// One step: tests the configuration, then redraws a fraction `p` (stick) or all

@@ -6,6 +6,7 @@ use rand_distr::Distribution;
 use crate::error::{Error, Result};
 use crate::lattice::{Drawing, LANES, Lattice, Side, padded};
 use crate::params::Params;
+use crate::simd::{Kernel, Simd};
 use crate::wall::{AnchoringWall, Boundary, WallGrain, WallRule, checked_fraction};
 
 /// A row whose lane totals (in internal units; see [`Propagator::pass`]) all fall below
@@ -279,6 +280,8 @@ pub struct Propagator<W = AnchoringWall> {
     alpha: f64,
     /// `min(R_c, 2)`: any value above 1 switches the rule off, and 2 avoids `inf * 0`.
     threshold: f64,
+    /// The path the kernels run on.
+    simd: Simd,
     scratch: Scratch,
 }
 
@@ -435,8 +438,27 @@ impl<W: WallRule> Propagator<W> {
             wall,
             alpha: params.alpha(),
             threshold: params.threshold().min(2.0),
+            simd: Simd::detected(),
             scratch: Scratch::default(),
         }
+    }
+
+    /// Runs propagation on `kernel` instead of the fastest path this CPU has
+    /// ([`Kernel::detected`], the default). Every path gives the same bits: this is
+    /// for benches, tests, and checking a result on another path.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Kernel`] if this CPU cannot run `kernel`.
+    pub fn with_kernel(mut self, kernel: Kernel) -> Result<Self> {
+        self.simd = Simd::try_new(kernel)?;
+        Ok(self)
+    }
+
+    /// The path propagation runs on.
+    #[must_use]
+    pub fn kernel(&self) -> Kernel {
+        self.simd.kernel()
     }
 
     /// The wall rule.
@@ -625,7 +647,7 @@ impl<W: WallRule> Propagator<W> {
         let s = &mut self.scratch;
         s.reset(width, periodic);
         let stride = s.bulk.len();
-        let kernel = kernel::select();
+        let kernel = kernel::RowKernel(self.simd);
         // The lanes of the two wall grains.
         let last = (width - 1) % LANES;
 
@@ -673,8 +695,9 @@ impl<W: WallRule> Propagator<W> {
         // A sum of the lane totals, for the checks between rows.
         let mut total = lane_sum(lanes);
 
+        #[cfg(target_arch = "x86_64")]
         if rec.is_none()
-            && let Some(rows_kernel) = kernel::select_rows(stride)
+            && let Some(rows_kernel) = kernel::RowsKernel::new(self.simd, stride)
         {
             // The whole row in registers from row 1 up; the same arithmetic, in the
             // same order.
@@ -700,7 +723,7 @@ impl<W: WallRule> Propagator<W> {
                 lanes,
                 wall_lanes,
             };
-            let end = rows_kernel(&start, &mut feed)?;
+            let end = rows_kernel.run(&start, &mut feed)?;
             let walls_total = feed.walls_total + scaled(lane_sum(end.wall_lanes), feed.exp);
             return Ok(Pass::new(walls_total, lane_sum(end.lanes), feed.exp));
         }
@@ -742,7 +765,7 @@ impl<W: WallRule> Propagator<W> {
                 wall_q: [fl, 1.0 - fr],
             };
             let (bulk_total, left0) =
-                kernel(&row_in, &mut s.next_plus, &mut s.next_minus, &mut lanes);
+                kernel.run(&row_in, &mut s.next_plus, &mut s.next_minus, &mut lanes);
             total = bulk_total;
             if periodic {
                 // Column -L and column +L are neighbours.
@@ -785,7 +808,7 @@ impl<W: WallRule> Propagator<W> {
 /// The sum of the lane totals of a pass, in the order of every kernel:
 /// `((a0 + a4) + (a2 + a6)) + ((a1 + a5) + (a3 + a7))`.
 #[inline]
-fn lane_sum(a: [f64; LANES]) -> f64 {
+pub(crate) fn lane_sum(a: [f64; LANES]) -> f64 {
     let a = [a[0] + a[4], a[1] + a[5], a[2] + a[6], a[3] + a[7]];
     (a[0] + a[2]) + (a[1] + a[3])
 }
@@ -823,6 +846,7 @@ impl Pass {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
 /// The per-row bookkeeping of [`Propagator::pass`] for the register kernel: the row's
 /// numbers and wall fractions, and the walls' total across rescalings.
 struct Feed<'a, S, W> {
@@ -835,6 +859,7 @@ struct Feed<'a, S, W> {
     walls_total: f64,
 }
 
+#[cfg(target_arch = "x86_64")]
 impl<S: RowSource, W: WallRule> kernel::RowFeed for Feed<'_, S, W> {
     #[inline(always)]
     fn row(&mut self, n: usize) -> Result<kernel::RowStart<'_>> {
@@ -945,988 +970,7 @@ fn check_force(force: f64) -> Result<()> {
     }
 }
 
-/// The row kernel and its run-time dispatch: the crate's only `unsafe`, audited here.
-///
-/// The kernel's body is one `#[inline(always)]` function of plain, safe Rust, compiled
-/// twice: for the baseline target, and (on x86-64) with AVX2 enabled. The one `unsafe`
-/// block calls the AVX2 copy, and only after `is_x86_feature_detected!("avx2")` has
-/// confirmed at run time that the CPU has AVX2, which is the whole safety condition of
-/// calling a `#[target_feature(enable = "avx2")]` function. FMA is not enabled, and LLVM
-/// does not fuse multiplies and adds without fast-math flags, which Rust never sets; the
-/// two copies therefore do the same IEEE operations in the same order and give
-/// bit-identical results (tested below).
-#[allow(unsafe_code)]
-pub(crate) mod kernel {
-    use crate::error::Result;
-    use crate::lattice::LANES;
-
-    /// The largest `R_c` whose [`rule_constant`] rounds to 1. For two doubles
-    /// `m > p >= 0`, `(m - p) / (m + p) > 2^-54` (the smallest ratio is
-    /// `2^-54 / (1 - 2^-54)`, at `p = 2^(e+1) - ulp`, `m = 2^(e+1)`), so for
-    /// `0 < R_c <= 2^-54` the exact rule sends everything upper-right exactly when
-    /// `m > p`, upper-left exactly when `p > m`, and splits a tie with q; with `c = 1`
-    /// the tests `m >= c p` and `p >= c m` do exactly that, provided a tie, which meets
-    /// both, splits with q (MODEL.md section 3), as it does at `R_c = 0`.
-    #[cfg(test)]
-    pub(crate) const TINY_THRESHOLD: f64 = f64::from_bits((1023 - 54) << 52);
-
-    /// The arching rule's constant for `R_c > 0`. A bulk grain with inputs `p` (from
-    /// the lower right) and `m` (from the lower left) sends everything upper-right when
-    /// `(m - p) / (m + p) >= R_c`, that is when `m (1 - R_c) >= p (1 + R_c)`: every
-    /// kernel tests `m >= c p` (and `p >= c m` for upper-left) with
-    /// `c = (1 + R_c) / (1 - R_c)`, two multiplications and no subtraction. For
-    /// `R_c = 1`, `c` is the largest double (only a grain fed from one side, up to
-    /// ratios of inputs below `2^-1024`), for `R_c > 1` infinity (the rule is off: `inf
-    /// * p` exceeds any load, and `inf * 0` is NaN, for which the tests are false).
-    #[inline]
-    pub(crate) fn rule_constant(rc: f64) -> f64 {
-        if rc < 1.0 {
-            (1.0 + rc) / (1.0 - rc)
-        } else if rc == 1.0 {
-            f64::MAX
-        } else {
-            f64::INFINITY
-        }
-    }
-
-    /// One row's inputs. All slices are `stride` long, a multiple of [`LANES`].
-    pub(crate) struct RowIn<'a> {
-        /// `plus[j]`: what grain `j` receives from its lower-right neighbour.
-        pub(crate) plus: &'a [f64],
-        /// `minus[j]`: what grain `j` receives from its lower-left neighbour.
-        pub(crate) minus: &'a [f64],
-        /// The row's coefficients.
-        pub(crate) q: &'a [f64],
-        /// 1 at bulk grains (the arching rule applies), 0 elsewhere.
-        pub(crate) bulk: &'a [f64],
-        /// Negative at the left wall grain: which of `wall_q` a non-bulk grain uses.
-        pub(crate) side: &'a [f64],
-        /// Bit masks (all ones or zero) applied to `next_minus`.
-        pub(crate) keep: &'a [f64],
-        /// The threshold `R_c` (capped at 2).
-        pub(crate) rc: f64,
-        /// The fraction sent upper-left by a non-bulk grain: `[left side, right side]`.
-        pub(crate) wall_q: [f64; 2],
-    }
-
-    /// The arching rule over a padded row of `stride` grains, the non-bulk grains split
-    /// with `wall_q`. Outputs, already in the next row's input layout: `next_plus[j]`
-    /// = what grain `j + 1` sends upper-left, `next_minus[j]` = what grain `j - 1` sends
-    /// upper-right (0 for `j = 0`), masked with `keep`. Writes the lane totals of the
-    /// bulk grains' loads (lane `l`: columns `j = l mod 8`, chunk by chunk) to the last
-    /// argument, and returns their [`lane_sum`](super::lane_sum) and what grain 0 sends
-    /// upper-left (which has no slot).
-    pub(crate) type Kernel =
-        fn(&RowIn<'_>, &mut [f64], &mut [f64], &mut [f64; LANES]) -> (f64, f64);
-
-    /// The kernel for this CPU.
-    #[inline]
-    pub(crate) fn select() -> Kernel {
-        #[cfg(test)]
-        if tests::BASELINE_ONLY.get() {
-            return baseline;
-        }
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("avx512dq")
-            {
-                return |row, next_plus, next_minus, lanes| {
-                    // SAFETY: the CPU has AVX-512F and AVX-512DQ (checked just above),
-                    // the only precondition of calling a function compiled with them.
-                    unsafe { avx512(row, next_plus, next_minus, lanes) }
-                };
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                return |row, next_plus, next_minus, lanes| {
-                    // SAFETY: the CPU has AVX2 (checked just above), the only
-                    // precondition of calling a function compiled with it enabled.
-                    unsafe { avx2(row, next_plus, next_minus, lanes) }
-                };
-            }
-        }
-        baseline
-    }
-
-    /// What [`RowFeed::row`] gives the register kernel for one row.
-    pub(crate) struct RowStart<'a> {
-        /// The row's coefficients, `stride` long.
-        pub(crate) q: &'a [f64],
-        /// The fraction sent upper-left by a non-bulk grain: `[left side, right side]`.
-        pub(crate) wall_q: [f64; 2],
-    }
-
-    /// The pass's bookkeeping between rows, called by the register kernel.
-    pub(crate) trait RowFeed {
-        /// Row `n`'s numbers (called only for rows the load reaches).
-        fn row(&mut self, n: usize) -> Result<RowStart<'_>>;
-        /// Before the kernel rescales a row's inputs by `2^RESCALE_BITS`: the walls'
-        /// lane sums since the last rescaling, in the units before it.
-        fn rescale(&mut self, wall_lanes: [f64; LANES]);
-    }
-
-    /// The register kernel's inputs: row 1's inputs and the row masks, all `stride`
-    /// long (a multiple of [`LANES`]), and the pass's sums after row 0.
-    pub(crate) struct RowsIn<'a> {
-        /// Row 1's `plus`.
-        pub(crate) plus: &'a [f64],
-        /// Row 1's `minus`.
-        pub(crate) minus: &'a [f64],
-        /// 1 at bulk grains, 0 elsewhere.
-        pub(crate) bulk: &'a [f64],
-        /// Negative at the left wall grain.
-        pub(crate) side: &'a [f64],
-        /// Bit masks (all ones or zero) applied to `next_minus`.
-        pub(crate) keep: &'a [f64],
-        /// The threshold `R_c` (capped at 2).
-        pub(crate) rc: f64,
-        /// The lattice width `W` (odd and below `stride` with periodic sides).
-        pub(crate) width: usize,
-        /// Periodic sides: the pass's wrap of the outputs, done in registers.
-        pub(crate) periodic: bool,
-        /// Rows `1..n_rows` are propagated.
-        pub(crate) n_rows: usize,
-        /// The lane totals of the load entering row 1.
-        pub(crate) lanes: [f64; LANES],
-        /// The walls' lane sums of row 0.
-        pub(crate) wall_lanes: [f64; LANES],
-    }
-
-    /// What the register kernel leaves: the lane totals of the load the last row
-    /// propagated sends on (all zero if the load died out), and the walls' lane sums
-    /// since the last rescaling.
-    pub(crate) struct RowsOut {
-        pub(crate) lanes: [f64; LANES],
-        pub(crate) wall_lanes: [f64; LANES],
-    }
-
-    /// Rows `1..n_rows` with the whole row kept in registers, the per-row bookkeeping
-    /// of the pass done in registers too: the same results, bit for bit, as the row
-    /// kernel called once per row by the pass.
-    pub(crate) type RowsKernel<F> = fn(&RowsIn<'_>, &mut F) -> Result<RowsOut>;
-
-    /// The register kernel for this CPU and a padded stride, if there is one (AVX-512
-    /// F and DQ, up to 64 grains a row).
-    #[inline]
-    pub(crate) fn select_rows<F: RowFeed>(stride: usize) -> Option<RowsKernel<F>> {
-        #[cfg(test)]
-        if tests::BASELINE_ONLY.get() {
-            return None;
-        }
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("avx512dq")
-            {
-                macro_rules! chunks {
-                    ($($c:literal)*) => {
-                        match stride / LANES {
-                            $($c if stride % LANES == 0 => Some(|start, feed| {
-                                // SAFETY: the CPU has AVX-512F and AVX-512DQ (checked
-                                // just above), the only precondition of calling a
-                                // function compiled with them.
-                                unsafe {
-                                    if start.rc > 0.0 {
-                                        rows512::<$c, true, F>(start, feed)
-                                    } else {
-                                        rows512::<$c, false, F>(start, feed)
-                                    }
-                                }
-                            }),)*
-                            _ => None,
-                        }
-                    };
-                }
-                return chunks!(1 2 3 4 5 6 7 8);
-            }
-        }
-        let _ = stride;
-        None
-    }
-
-    /// The register kernel for AVX-512 (F and DQ), `C` chunks of eight grains a row:
-    /// the operations of [`avx512`] on the same values, but the row's inputs stay in
-    /// registers from one row to the next, and so do the pass's lane sums.
-    ///
-    /// The wall grains are told apart by data, not by masks: their lanes of the rule's
-    /// threshold hold `+inf`, so that neither arching condition ever holds there
-    /// (`-d >= inf` and `d >= inf` are false, and so are comparisons with the NaN of
-    /// `inf * 0` where there is no load), and their `q` is replaced by the wall rule's
-    /// fraction. The rule then computes `w * fraction` for them, or `+0` without load:
-    /// the masked path's bits. Only the bulk-grain mask of the lane totals and the
-    /// keep mask of the last chunk remain, in the first and last chunks.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512dq")]
-    fn rows512<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
-        start: &RowsIn<'_>,
-        feed: &mut F,
-    ) -> Result<RowsOut> {
-        use core::arch::x86_64::{
-            __m512d, __mmask8, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_LT_OQ, _CMP_NEQ_OQ, _mm512_add_pd,
-            _mm512_alignr_epi64, _mm512_castpd_si512, _mm512_castsi512_pd, _mm512_cmp_pd_mask,
-            _mm512_cmpeq_epi64_mask, _mm512_loadu_pd, _mm512_mask_add_pd, _mm512_mask_blend_pd,
-            _mm512_mask_mov_pd, _mm512_maskz_mov_pd, _mm512_mul_pd, _mm512_permutexvar_pd,
-            _mm512_set1_epi64, _mm512_set1_pd, _mm512_setzero_pd, _mm512_setzero_si512,
-            _mm512_storeu_pd, _mm512_sub_pd,
-        };
-        let stride = C * LANES;
-        let width = start.width;
-        assert!(
-            [
-                start.plus.len(),
-                start.minus.len(),
-                start.bulk.len(),
-                start.side.len(),
-                start.keep.len(),
-            ]
-            .iter()
-            .all(|&n| n == stride)
-                && width >= 1
-                && width <= stride
-                && (!start.periodic || (width < stride && width % 2 == 1)),
-            "register kernel slices of one padded stride"
-        );
-        // The only memory accesses: 8 f64 from or to a slice checked to hold exactly 8.
-        let load = |c: &[f64]| {
-            assert_eq!(c.len(), LANES);
-            // SAFETY: `c` holds 8 f64, so the 64 bytes read are in bounds; the
-            // unaligned load needs no alignment.
-            unsafe { _mm512_loadu_pd(c.as_ptr()) }
-        };
-        let store = |v: __m512d| {
-            let mut c = [0.0f64; LANES];
-            // SAFETY: `c` holds 8 f64, so the 64 bytes written are in bounds; the
-            // unaligned store needs no alignment.
-            unsafe { _mm512_storeu_pd(c.as_mut_ptr(), v) };
-            c
-        };
-        let chunk = |s: &[f64], k: usize| load(&s[k * LANES..(k + 1) * LANES]);
-        let zero = _mm512_setzero_pd();
-        let one = _mm512_set1_pd(1.0);
-        // The rule's constant: `c` for `R_c > 0`, the threshold itself (0) otherwise.
-        let rcv = _mm512_set1_pd(if POSITIVE_RC {
-            rule_constant(start.rc)
-        } else {
-            start.rc
-        });
-        let by = _mm512_set1_pd(super::RESCALE_BY);
-        let below = _mm512_set1_pd(super::RESCALE_BELOW);
-        assert_eq!(
-            POSITIVE_RC,
-            start.rc > 0.0,
-            "the copy for the threshold's sign"
-        );
-        // [a1, ..., a7, b0] and [a7, b0, ..., b6].
-        let shift_down = |a: __m512d, b: __m512d| {
-            _mm512_castsi512_pd(_mm512_alignr_epi64::<1>(
-                _mm512_castpd_si512(b),
-                _mm512_castpd_si512(a),
-            ))
-        };
-        let shift_up = |a: __m512d, b: __m512d| {
-            _mm512_castsi512_pd(_mm512_alignr_epi64::<7>(
-                _mm512_castpd_si512(b),
-                _mm512_castpd_si512(a),
-            ))
-        };
-        let mut p = [zero; C];
-        let mut m = [zero; C];
-        let mut is_bulk: [__mmask8; C] = [0; C];
-        let mut keep: [__mmask8; C] = [0; C];
-        let mut rcs = [rcv; C];
-        let (mut left_lane, mut right_lane): (__mmask8, __mmask8) = (0, 0);
-        for k in 0..C {
-            p[k] = chunk(start.plus, k);
-            m[k] = chunk(start.minus, k);
-            let b = chunk(start.bulk, k);
-            let is_wall = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(b, zero);
-            is_bulk[k] = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(b, one);
-            // `w * bulk` is a masked add only where bulk is exactly 0 or 1.
-            assert_eq!(is_wall | is_bulk[k], 0xff, "bulk entries 0 or 1");
-            let side = chunk(start.side, k);
-            let is_side = !_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(side, zero);
-            if k == 0 {
-                left_lane = is_side & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(side, zero);
-            }
-            if k == C - 1 {
-                right_lane = is_side & !_mm512_cmp_pd_mask::<_CMP_LT_OQ>(side, zero);
-            }
-            // The rule never applies at the wall grains (nor in the padding, which
-            // carries no load).
-            rcs[k] = _mm512_mask_mov_pd(rcv, is_wall, _mm512_set1_pd(f64::INFINITY));
-            let kp = _mm512_castpd_si512(chunk(start.keep, k));
-            keep[k] = _mm512_cmpeq_epi64_mask(kp, _mm512_set1_epi64(-1));
-            // The `and` with the keep bits is a zeroing move only for these two patterns.
-            assert_eq!(
-                keep[k] | _mm512_cmpeq_epi64_mask(kp, _mm512_setzero_si512()),
-                0xff,
-                "keep entries all ones or zero"
-            );
-        }
-        // The chunks between the first and the last hold bulk grains only, with
-        // nothing to clear; the wall grains are the first chunk's lane 0 and the last
-        // chunk's lane `(W - 1) mod 8`.
-        let last = (width - 1) % LANES;
-        let plain = |k: usize| k > 0 && k + 1 < C;
-        let (left_wall, right_wall): (__mmask8, __mmask8) = if start.periodic {
-            (0, 0)
-        } else {
-            (1, 1 << last)
-        };
-        assert!(
-            (0..C).all(|k| !plain(k) || (is_bulk[k] == 0xff && keep[k] == 0xff))
-                && left_lane == left_wall
-                && right_lane == right_wall,
-            "wall grains and padding in the first and last chunks only"
-        );
-        // With periodic sides, slot `W` of the last chunk passes the wrapped load.
-        let wrap = width % LANES;
-        let wrap_idx = _mm512_set1_epi64(wrap as i64);
-        let mut acc = load(&start.lanes);
-        let mut wall_acc = load(&start.wall_lanes);
-        for n in 1..start.n_rows {
-            if _mm512_cmp_pd_mask::<_CMP_NEQ_OQ>(acc, zero) == 0 {
-                // No load beyond this row: the rest is never read (nor drawn).
-                break;
-            }
-            if _mm512_cmp_pd_mask::<_CMP_GE_OQ>(acc, below) == 0 {
-                feed.rescale(store(wall_acc));
-                wall_acc = zero;
-                for k in 0..C {
-                    p[k] = _mm512_mul_pd(p[k], by);
-                    m[k] = _mm512_mul_pd(m[k], by);
-                }
-            }
-            let row = feed.row(n)?;
-            assert_eq!(row.q.len(), stride);
-            let mut left = [zero; C];
-            let mut right = [zero; C];
-            acc = zero;
-            for k in 0..C {
-                let mut qv = chunk(row.q, k);
-                if k == 0 && left_wall != 0 {
-                    qv = _mm512_mask_mov_pd(qv, left_wall, _mm512_set1_pd(row.wall_q[0]));
-                }
-                if k == C - 1 && right_wall != 0 {
-                    qv = _mm512_mask_mov_pd(qv, right_wall, _mm512_set1_pd(row.wall_q[1]));
-                }
-                let rck = if plain(k) { rcv } else { rcs[k] };
-                let (w, l) = rule512::<POSITIVE_RC>(p[k], m[k], qv, rck, 0, 0, [zero, zero]);
-                left[k] = l;
-                right[k] = _mm512_sub_pd(w, left[k]);
-                // `acc + w * bulk`: w >= 0, so `w * 0` is +0 and adding it changes
-                // nothing.
-                acc = if plain(k) || is_bulk[k] == 0xff {
-                    _mm512_add_pd(acc, w)
-                } else {
-                    _mm512_mask_add_pd(acc, is_bulk[k], acc, w)
-                };
-            }
-            // The wall grains: inwards to the lane totals, outwards to the walls' lanes
-            // (the pass's `add_wall_parts`).
-            acc = _mm512_mask_add_pd(acc, left_wall, acc, right[0]);
-            acc = _mm512_mask_add_pd(acc, right_wall, acc, left[C - 1]);
-            wall_acc = _mm512_mask_add_pd(wall_acc, left_wall, wall_acc, left[0]);
-            wall_acc = _mm512_mask_add_pd(wall_acc, right_wall, wall_acc, right[C - 1]);
-            for k in 0..C {
-                let next = if k + 1 < C { left[k + 1] } else { zero };
-                p[k] = shift_down(left[k], next);
-                let prev = if k > 0 { right[k - 1] } else { zero };
-                let up = shift_up(prev, right[k]);
-                m[k] = if plain(k) || keep[k] == 0xff {
-                    up
-                } else {
-                    _mm512_maskz_mov_pd(keep[k], up)
-                };
-            }
-            if start.periodic {
-                // Column -L and column +L are neighbours: slot `W - 1` of `plus` gets
-                // what grain 0 sends upper-left, slot 0 of `minus` what slot `W` got.
-                let left0 = _mm512_permutexvar_pd(_mm512_setzero_si512(), left[0]);
-                p[C - 1] = _mm512_mask_blend_pd(1 << last, p[C - 1], left0);
-                let moved = _mm512_permutexvar_pd(wrap_idx, m[C - 1]);
-                m[0] = _mm512_mask_blend_pd(1, m[0], moved);
-                m[C - 1] = _mm512_maskz_mov_pd(!(1u8 << wrap), m[C - 1]);
-            }
-        }
-        Ok(RowsOut {
-            lanes: store(acc),
-            wall_lanes: store(wall_acc),
-        })
-    }
-
-    /// The arching rule on one chunk of eight grains with inputs `p` (from the lower
-    /// right) and `m` (from the lower left): returns the loads `w = p + m` and what each
-    /// grain sends upper-left (the rest, `w - left`, goes upper-right). Lanes in `wall`
-    /// split with `walls[0]` (those in `is_left`) or `walls[1]`, the others by the rule
-    /// with their `q`. The operations of the baseline's `grain`, bit for bit.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512dq")]
-    #[inline]
-    #[allow(clippy::too_many_arguments)]
-    fn rule512<const POSITIVE_RC: bool>(
-        p: core::arch::x86_64::__m512d,
-        m: core::arch::x86_64::__m512d,
-        qv: core::arch::x86_64::__m512d,
-        rcv: core::arch::x86_64::__m512d,
-        wall: core::arch::x86_64::__mmask8,
-        is_left: core::arch::x86_64::__mmask8,
-        walls: [core::arch::x86_64::__m512d; 2],
-    ) -> (core::arch::x86_64::__m512d, core::arch::x86_64::__m512d) {
-        use core::arch::x86_64::{
-            _CMP_GE_OQ, _CMP_NGE_UQ, _mm512_add_pd, _mm512_cmp_pd_mask, _mm512_mask_blend_pd,
-            _mm512_mask_cmp_pd_mask, _mm512_mask_mov_pd, _mm512_maskz_mul_pd, _mm512_mul_pd,
-            _mm512_set1_pd, _mm512_setzero_pd, _mm512_sub_pd, _mm512_xor_pd,
-        };
-        let w = _mm512_add_pd(p, m);
-        let [wall_left, wall_right] = walls;
-        let left = if POSITIVE_RC {
-            // R_c > 0, `rcv` the rule's constant c (`rule_constant`): everything goes
-            // upper-right where `m >= c p` only, upper-left where `p >= c m` only, and
-            // a grain meeting both or neither splits with q. Both hold at w = 0, and at
-            // a tie `m = p` where `c p` rounds to `p` (c = 1 for `R_c <= 2^-54`, or a
-            // subnormal load with c close to 1). So `w q`, zeroed where the load goes
-            // right only, and `w` where it goes left only: the products `w * 0` (+0,
-            // as w >= 0) and `w * 1` of the baseline. `not_right` is "not m >= c p",
-            // true for the NaN of `inf * 0` (lanes where c is infinite).
-            let not_right = _mm512_cmp_pd_mask::<_CMP_NGE_UQ>(m, _mm512_mul_pd(rcv, p));
-            let left_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(p, _mm512_mul_pd(rcv, m));
-            let split = not_right | left_all;
-            let left_only = not_right & left_all;
-            if wall == 0 {
-                let l = _mm512_maskz_mul_pd(split, w, qv);
-                _mm512_mask_mov_pd(l, left_only, w)
-            } else {
-                let qwall = _mm512_mask_blend_pd(is_left, wall_right, wall_left);
-                let qv = _mm512_mask_blend_pd(wall, qv, qwall);
-                let l = _mm512_maskz_mul_pd(split | wall, w, qv);
-                _mm512_mask_mov_pd(l, left_only & !wall, w)
-            }
-        } else {
-            let d = _mm512_sub_pd(m, p);
-            let t = _mm512_mul_pd(rcv, w);
-            let neg_d = _mm512_xor_pd(d, _mm512_set1_pd(-0.0));
-            let left_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(neg_d, t);
-            let right_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(d, t);
-            let both = _mm512_mask_cmp_pd_mask::<_CMP_GE_OQ>(right_all, neg_d, t);
-            let qe = _mm512_mask_blend_pd(left_all, qv, _mm512_set1_pd(1.0));
-            let qe = _mm512_mask_blend_pd(right_all, qe, _mm512_setzero_pd());
-            let qe = _mm512_mask_blend_pd(both, qe, qv);
-            let qe = if wall == 0 {
-                qe
-            } else {
-                let qwall = _mm512_mask_blend_pd(is_left, wall_right, wall_left);
-                _mm512_mask_blend_pd(wall, qe, qwall)
-            };
-            _mm512_mul_pd(w, qe)
-        };
-        (w, left)
-    }
-
-    /// Panics unless every slice has the row's padded stride.
-    #[inline(always)]
-    fn check_lengths(row: &RowIn<'_>, next_plus: &[f64], next_minus: &[f64]) -> usize {
-        let stride = row.plus.len();
-        assert!(
-            stride.is_multiple_of(LANES)
-                && [
-                    row.minus.len(),
-                    row.q.len(),
-                    row.bulk.len(),
-                    row.side.len(),
-                    row.keep.len(),
-                    next_plus.len(),
-                    next_minus.len(),
-                ]
-                .iter()
-                .all(|&n| n == stride),
-            "kernel slices of one padded stride"
-        );
-        stride
-    }
-
-    /// The kernel for AVX-512 (F and DQ): the baseline's operations, eight grains (one
-    /// chunk) per instruction, the one-grain shift of the outputs done by `valignq`.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512dq")]
-    pub(crate) fn avx512(
-        row: &RowIn<'_>,
-        next_plus: &mut [f64],
-        next_minus: &mut [f64],
-        lanes: &mut [f64; LANES],
-    ) -> (f64, f64) {
-        if row.rc > 0.0 {
-            avx512_rows::<true>(row, next_plus, next_minus, lanes)
-        } else {
-            avx512_rows::<false>(row, next_plus, next_minus, lanes)
-        }
-    }
-
-    /// [`avx512`] for the sign of the threshold (the rule is [`rule512`]).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512dq")]
-    fn avx512_rows<const POSITIVE_RC: bool>(
-        row: &RowIn<'_>,
-        next_plus: &mut [f64],
-        next_minus: &mut [f64],
-        lanes: &mut [f64; LANES],
-    ) -> (f64, f64) {
-        use core::arch::x86_64::{
-            __m512d, _CMP_EQ_OQ, _CMP_LT_OQ, _mm512_add_pd, _mm512_alignr_epi64, _mm512_and_pd,
-            _mm512_castpd_si512, _mm512_castsi512_pd, _mm512_cmp_pd_mask, _mm512_loadu_pd,
-            _mm512_mul_pd, _mm512_set1_pd, _mm512_setzero_pd, _mm512_storeu_pd, _mm512_sub_pd,
-        };
-        check_lengths(row, next_plus, next_minus);
-        // The only memory accesses: 8 f64 from or to a slice checked to hold exactly 8.
-        let load = |c: &[f64]| {
-            assert_eq!(c.len(), LANES);
-            // SAFETY: `c` holds 8 f64, so the 64 bytes read are in bounds; the
-            // unaligned load needs no alignment.
-            unsafe { _mm512_loadu_pd(c.as_ptr()) }
-        };
-        let store = |c: &mut [f64], v: __m512d| {
-            assert_eq!(c.len(), LANES);
-            // SAFETY: `c` holds 8 f64, so the 64 bytes written are in bounds; the
-            // unaligned store needs no alignment.
-            unsafe { _mm512_storeu_pd(c.as_mut_ptr(), v) }
-        };
-        let rcv = _mm512_set1_pd(if POSITIVE_RC {
-            rule_constant(row.rc)
-        } else {
-            row.rc
-        });
-        let zero = _mm512_setzero_pd();
-        let (wall_left, wall_right) =
-            (_mm512_set1_pd(row.wall_q[0]), _mm512_set1_pd(row.wall_q[1]));
-        // [a1, ..., a7, b0] and [a7, b0, ..., b6].
-        let shift_down = |a: __m512d, b: __m512d| {
-            _mm512_castsi512_pd(_mm512_alignr_epi64::<1>(
-                _mm512_castpd_si512(b),
-                _mm512_castpd_si512(a),
-            ))
-        };
-        let shift_up = |a: __m512d, b: __m512d| {
-            _mm512_castsi512_pd(_mm512_alignr_epi64::<7>(
-                _mm512_castpd_si512(b),
-                _mm512_castpd_si512(a),
-            ))
-        };
-        let mut acc = _mm512_setzero_pd();
-        let mut prev_left = _mm512_setzero_pd();
-        let mut prev_right = _mm512_setzero_pd();
-        let mut left0 = 0.0;
-        let mut np_prev: Option<&mut [f64]> = None;
-        for (((((((p, m), qc), b), sd), kp), np), nm) in row
-            .plus
-            .chunks_exact(LANES)
-            .zip(row.minus.chunks_exact(LANES))
-            .zip(row.q.chunks_exact(LANES))
-            .zip(row.bulk.chunks_exact(LANES))
-            .zip(row.side.chunks_exact(LANES))
-            .zip(row.keep.chunks_exact(LANES))
-            .zip(next_plus.chunks_exact_mut(LANES))
-            .zip(next_minus.chunks_exact_mut(LANES))
-        {
-            let bv = load(b);
-            let is_wall = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(bv, zero);
-            let is_left = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(load(sd), zero);
-            let (w, left) = rule512::<POSITIVE_RC>(
-                load(p),
-                load(m),
-                load(qc),
-                rcv,
-                is_wall,
-                is_left,
-                [wall_left, wall_right],
-            );
-            let right = _mm512_sub_pd(w, left);
-            acc = _mm512_add_pd(acc, _mm512_mul_pd(w, bv));
-            match np_prev.take() {
-                None => {
-                    let mut first = [0.0f64; LANES];
-                    store(&mut first, left);
-                    left0 = first[0];
-                }
-                Some(prev) => store(prev, shift_down(prev_left, left)),
-            }
-            store(nm, _mm512_and_pd(shift_up(prev_right, right), load(kp)));
-            np_prev = Some(np);
-            prev_left = left;
-            prev_right = right;
-        }
-        if let Some(prev) = np_prev {
-            // Grain `stride` does not exist: its slot gets 0.
-            store(prev, shift_down(prev_left, zero));
-        }
-        let mut a = [0.0f64; LANES];
-        store(&mut a, acc);
-        *lanes = a;
-        (super::lane_sum(a), left0)
-    }
-
-    /// The kernel for AVX2: the baseline's operations, four grains per instruction,
-    /// with the one-grain shift of the outputs done by a blend and a permute in
-    /// registers.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    pub(crate) fn avx2(
-        row: &RowIn<'_>,
-        next_plus: &mut [f64],
-        next_minus: &mut [f64],
-        lanes: &mut [f64; LANES],
-    ) -> (f64, f64) {
-        use core::arch::x86_64::{
-            __m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_LT_OQ, _mm256_add_pd, _mm256_and_pd,
-            _mm256_andnot_pd, _mm256_blend_pd, _mm256_cmp_pd, _mm256_loadu_pd, _mm256_mul_pd,
-            _mm256_or_pd, _mm256_permute4x64_pd, _mm256_set1_pd, _mm256_setzero_pd,
-            _mm256_storeu_pd, _mm256_sub_pd, _mm256_xor_pd,
-        };
-        const V: usize = 4;
-        check_lengths(row, next_plus, next_minus);
-        // The only memory accesses: 4 f64 from or to a slice checked to hold exactly 4
-        // (the checks are on lengths the compiler knows, and vanish).
-        let load = |c: &[f64]| {
-            assert_eq!(c.len(), V);
-            // SAFETY: `c` holds 4 f64, so the 32 bytes read are in bounds; the
-            // unaligned load needs no alignment.
-            unsafe { _mm256_loadu_pd(c.as_ptr()) }
-        };
-        let store = |c: &mut [f64], v: __m256d| {
-            assert_eq!(c.len(), V);
-            // SAFETY: `c` holds 4 f64, so the 32 bytes written are in bounds; the
-            // unaligned store needs no alignment.
-            unsafe { _mm256_storeu_pd(c.as_mut_ptr(), v) }
-        };
-        let rcv = _mm256_set1_pd(row.rc);
-        let positive = row.rc > 0.0;
-        let cv = _mm256_set1_pd(rule_constant(row.rc));
-        let one = _mm256_set1_pd(1.0);
-        let zero = _mm256_setzero_pd();
-        let sign = _mm256_set1_pd(-0.0);
-        let (wall_left, wall_right) =
-            (_mm256_set1_pd(row.wall_q[0]), _mm256_set1_pd(row.wall_q[1]));
-        // `mask ? a : b` for all-ones/zero masks.
-        let select = |mask: __m256d, a: __m256d, b: __m256d| {
-            _mm256_or_pd(_mm256_and_pd(mask, a), _mm256_andnot_pd(mask, b))
-        };
-        // One grain's rule on four grains: (upper-left, upper-right, w * bulk).
-        let rule = |p: __m256d, m: __m256d, qv: __m256d, bv: __m256d, sv: __m256d| {
-            let w = _mm256_add_pd(p, m);
-            let (right_all, left_all) = if positive {
-                // `m >= c p` and `p >= c m` (see `rule_constant`).
-                (
-                    _mm256_cmp_pd::<_CMP_GE_OQ>(m, _mm256_mul_pd(cv, p)),
-                    _mm256_cmp_pd::<_CMP_GE_OQ>(p, _mm256_mul_pd(cv, m)),
-                )
-            } else {
-                let d = _mm256_sub_pd(m, p);
-                let t = _mm256_mul_pd(rcv, w);
-                (
-                    _mm256_cmp_pd::<_CMP_GE_OQ>(d, t),
-                    _mm256_cmp_pd::<_CMP_GE_OQ>(_mm256_xor_pd(d, sign), t),
-                )
-            };
-            let one_only = _mm256_xor_pd(right_all, left_all);
-            let qe = _mm256_or_pd(
-                _mm256_andnot_pd(one_only, qv),
-                _mm256_and_pd(_mm256_andnot_pd(right_all, left_all), one),
-            );
-            let is_wall = _mm256_cmp_pd::<_CMP_EQ_OQ>(bv, zero);
-            let is_left = _mm256_cmp_pd::<_CMP_LT_OQ>(sv, zero);
-            let qe = select(is_wall, select(is_left, wall_left, wall_right), qe);
-            let left = _mm256_mul_pd(w, qe);
-            (left, _mm256_sub_pd(w, left), _mm256_mul_pd(w, bv))
-        };
-        // [a1, a2, a3, b0] and [a3, b0, b1, b2].
-        let shift_down = |a: __m256d, b: __m256d| {
-            _mm256_permute4x64_pd::<0b00_11_10_01>(_mm256_blend_pd::<0b0001>(a, b))
-        };
-        let shift_up = |a: __m256d, b: __m256d| {
-            _mm256_permute4x64_pd::<0b10_01_00_11>(_mm256_blend_pd::<0b1000>(b, a))
-        };
-        let (mut acc0, mut acc1) = (_mm256_setzero_pd(), _mm256_setzero_pd());
-        let mut prev_left: __m256d = _mm256_setzero_pd();
-        let mut prev_right: __m256d = _mm256_setzero_pd();
-        let mut left0 = 0.0;
-        let mut np_prev: Option<&mut [f64]> = None;
-        for (((((((p, m), qc), b), sd), kp), np), nm) in row
-            .plus
-            .chunks_exact(LANES)
-            .zip(row.minus.chunks_exact(LANES))
-            .zip(row.q.chunks_exact(LANES))
-            .zip(row.bulk.chunks_exact(LANES))
-            .zip(row.side.chunks_exact(LANES))
-            .zip(row.keep.chunks_exact(LANES))
-            .zip(next_plus.chunks_exact_mut(LANES))
-            .zip(next_minus.chunks_exact_mut(LANES))
-        {
-            let (l_lo, r_lo, x_lo) = rule(
-                load(&p[..V]),
-                load(&m[..V]),
-                load(&qc[..V]),
-                load(&b[..V]),
-                load(&sd[..V]),
-            );
-            let (l_hi, r_hi, x_hi) = rule(
-                load(&p[V..]),
-                load(&m[V..]),
-                load(&qc[V..]),
-                load(&b[V..]),
-                load(&sd[V..]),
-            );
-            acc0 = _mm256_add_pd(acc0, x_lo);
-            acc1 = _mm256_add_pd(acc1, x_hi);
-            match np_prev.take() {
-                None => {
-                    let mut first = [0.0f64; V];
-                    store(&mut first, l_lo);
-                    left0 = first[0];
-                }
-                // The upper half of the previous chunk.
-                Some(prev) => store(prev, shift_down(prev_left, l_lo)),
-            }
-            let (np_lo, np_hi) = np.split_at_mut(V);
-            let (nm_lo, nm_hi) = nm.split_at_mut(V);
-            store(np_lo, shift_down(l_lo, l_hi));
-            store(
-                nm_lo,
-                _mm256_and_pd(shift_up(prev_right, r_lo), load(&kp[..V])),
-            );
-            store(nm_hi, _mm256_and_pd(shift_up(r_lo, r_hi), load(&kp[V..])));
-            np_prev = Some(np_hi);
-            prev_left = l_hi;
-            prev_right = r_hi;
-        }
-        if let Some(prev) = np_prev {
-            // Grain `stride` does not exist: its slot gets 0.
-            store(prev, shift_down(prev_left, _mm256_setzero_pd()));
-        }
-        let mut a = [0.0f64; LANES];
-        let (lo, hi) = a.split_at_mut(V);
-        store(lo, acc0);
-        store(hi, acc1);
-        *lanes = a;
-        (super::lane_sum(a), left0)
-    }
-
-    /// The kernel, compiled for the baseline target: the reference for the other
-    /// copies.
-    pub(crate) fn baseline(
-        row: &RowIn<'_>,
-        next_plus: &mut [f64],
-        next_minus: &mut [f64],
-        lanes: &mut [f64; LANES],
-    ) -> (f64, f64) {
-        let stride = check_lengths(row, next_plus, next_minus);
-        let c = rule_constant(row.rc);
-        let mut acc = [0.0f64; LANES];
-        let mut left0 = 0.0;
-        for j in 0..stride {
-            let (p, m, b) = (row.plus[j], row.minus[j], row.bulk[j]);
-            let qwall = if row.side[j] < 0.0 {
-                row.wall_q[0]
-            } else {
-                row.wall_q[1]
-            };
-            let (left, right, w) = grain(p, m, row.q[j], row.rc, c, b == 0.0, qwall);
-            acc[j % LANES] += w * b;
-            if j == 0 {
-                left0 = left;
-            } else {
-                next_plus[j - 1] = left;
-            }
-            if j + 1 < stride {
-                next_minus[j + 1] = f64::from_bits(right.to_bits() & row.keep[j + 1].to_bits());
-            }
-        }
-        next_minus[0] = 0.0;
-        next_plus[stride - 1] = 0.0;
-        *lanes = acc;
-        (super::lane_sum(acc), left0)
-    }
-
-    /// The bit pattern of `1.0`.
-    const ONE_BITS: u64 = 0x3ff0_0000_0000_0000;
-
-    /// One grain: `(upper-left, upper-right, load)` from its inputs `p = w_plus`,
-    /// `m = w_minus`, its `q`, the threshold and the rule's constant
-    /// `c = rule_constant(rc)`; a wall grain splits with `qwall`.
-    #[inline(always)]
-    fn grain(p: f64, m: f64, q: f64, rc: f64, c: f64, wall: bool, qwall: f64) -> (f64, f64, f64) {
-        let w = p + m;
-        let (right, left) = if rc > 0.0 {
-            // `(m - p) / w >= R_c` as `m >= c p` (see `rule_constant`); false for NaN.
-            (m >= c * p, p >= c * m)
-        } else {
-            let d = m - p;
-            let t = rc * w;
-            (d >= t, -d >= t)
-        };
-        // All-ones masks of the two conditions.
-        let right_all = 0u64.wrapping_sub(u64::from(right));
-        let left_all = 0u64.wrapping_sub(u64::from(left));
-        // Split with q unless exactly one condition holds (MODEL.md 3); then q = 1
-        // (left only) or q = 0 (right only, the all-zero bit pattern).
-        let split = !(right_all ^ left_all);
-        let qe = f64::from_bits((q.to_bits() & split) | (ONE_BITS & left_all & !right_all));
-        let qe = if wall { qwall } else { qe };
-        let l = w * qe;
-        (l, w - l, w)
-    }
-
-    /// The AVX2 kernel behind a check, for the tests.
-    #[cfg(all(test, target_arch = "x86_64"))]
-    fn avx2_checked(
-        row: &RowIn<'_>,
-        next_plus: &mut [f64],
-        next_minus: &mut [f64],
-        lanes: &mut [f64; LANES],
-    ) -> (f64, f64) {
-        assert!(std::arch::is_x86_feature_detected!("avx2"));
-        // SAFETY: the CPU has AVX2 (asserted just above).
-        unsafe { avx2(row, next_plus, next_minus, lanes) }
-    }
-
-    /// The AVX-512 kernel behind a check, for the tests.
-    #[cfg(all(test, target_arch = "x86_64"))]
-    fn avx512_checked(
-        row: &RowIn<'_>,
-        next_plus: &mut [f64],
-        next_minus: &mut [f64],
-        lanes: &mut [f64; LANES],
-    ) -> (f64, f64) {
-        assert!(
-            std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("avx512dq")
-        );
-        // SAFETY: the CPU has AVX-512F and DQ (asserted just above).
-        unsafe { avx512(row, next_plus, next_minus, lanes) }
-    }
-
-    #[cfg(test)]
-    pub(crate) mod tests {
-        use super::*;
-        use rand::{RngExt, SeedableRng};
-
-        std::thread_local! {
-            /// Makes [`select`] return the baseline kernel and [`select_rows`] nothing,
-            /// on this thread: the pass then runs the reference path.
-            pub(crate) static BASELINE_ONLY: core::cell::Cell<bool> =
-                const { core::cell::Cell::new(false) };
-        }
-
-        /// `2^-54` is the last threshold whose constant rounds to 1, and for it and
-        /// every smaller one the tests with `c = 1` are the exact rule.
-        #[test]
-        fn tiny_thresholds_have_the_constant_one() {
-            assert_eq!(TINY_THRESHOLD, 2f64.powi(-54));
-            assert_eq!(rule_constant(TINY_THRESHOLD), 1.0);
-            assert_eq!(rule_constant(f64::from_bits(1)), 1.0);
-            let above = f64::from_bits(TINY_THRESHOLD.to_bits() + 1);
-            assert!(rule_constant(above) > 1.0);
-            // The smallest ratio (m - p) / (m + p) of two distinct doubles, at
-            // m = 1, p = 1 - 2^-53, exceeds 2^-54: 2^54 (m - p) > m + p, all exact.
-            let (m, p) = (1.0f64, 1.0 - f64::EPSILON / 2.0);
-            assert_eq!((m - p) * 2f64.powi(54), 2.0);
-            assert!(2.0 - m > p);
-        }
-
-        /// Rows with zeros, equal inputs, one-sided inputs and random loads, for every
-        /// threshold regime.
-        #[test]
-        fn every_copy_gives_the_same_bits() {
-            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
-            let stride = 64;
-            for trial in 0..2000 {
-                let mut plus = vec![0.0; stride];
-                let mut minus = vec![0.0; stride];
-                let mut q = vec![0.5; stride];
-                let mut bulk = vec![0.0; stride];
-                let mut side = vec![0.0; stride];
-                let mut keep = vec![0.0; stride];
-                for j in 0..stride {
-                    side[j] = [-1.0, 0.0, 1.0][rng.random_range(0..3usize)];
-                    if rng.random::<bool>() {
-                        keep[j] = f64::from_bits(u64::MAX);
-                    }
-                    let kind: u32 = rng.random_range(0..5);
-                    let x: f64 = rng.random::<f64>() * 2f64.powi(-rng.random_range(0..1100));
-                    let y: f64 = rng.random();
-                    (plus[j], minus[j]) = match kind {
-                        0 => (0.0, 0.0),
-                        1 => (x, 0.0),
-                        2 => (0.0, x),
-                        3 => (x, x),
-                        _ => (x, y),
-                    };
-                    q[j] = rng.random();
-                    bulk[j] = f64::from(u8::from(rng.random::<bool>()));
-                }
-                let rc = [
-                    0.0,
-                    0.25,
-                    0.5,
-                    1.0,
-                    2.0,
-                    1e-300,
-                    TINY_THRESHOLD,
-                    TINY_THRESHOLD * (1.0 + f64::EPSILON),
-                    2f64.powi(-40),
-                    f64::from_bits(1),
-                ][trial % 10];
-                let (mut p1, mut m1) = (vec![0.0; stride], vec![0.0; stride]);
-                let row = RowIn {
-                    plus: &plus,
-                    minus: &minus,
-                    q: &q,
-                    bulk: &bulk,
-                    side: &side,
-                    keep: &keep,
-                    rc,
-                    wall_q: [rng.random(), rng.random()],
-                };
-                let mut lanes1 = [0.0; LANES];
-                let r1 = baseline(&row, &mut p1, &mut m1, &mut lanes1);
-                // The shifted layout: next_plus[j] is grain j + 1's left output.
-                for j in 0..stride - 1 {
-                    let w = plus[j + 1] + minus[j + 1];
-                    assert!(p1[j] <= w && p1[j] >= 0.0);
-                }
-                #[cfg(target_arch = "x86_64")]
-                for (name, kernel, present) in [
-                    ("selected", select(), true),
-                    (
-                        "avx2",
-                        avx2_checked as Kernel,
-                        std::arch::is_x86_feature_detected!("avx2"),
-                    ),
-                    (
-                        "avx512",
-                        avx512_checked as Kernel,
-                        std::arch::is_x86_feature_detected!("avx512f")
-                            && std::arch::is_x86_feature_detected!("avx512dq"),
-                    ),
-                ] {
-                    if !present {
-                        continue;
-                    }
-                    let (mut p2, mut m2) = (vec![0.0; stride], vec![0.0; stride]);
-                    let mut lanes2 = [0.0; LANES];
-                    let r2 = kernel(&row, &mut p2, &mut m2, &mut lanes2);
-                    for l in 0..LANES {
-                        assert_eq!(lanes1[l].to_bits(), lanes2[l].to_bits(), "{name} lane {l}");
-                    }
-                    assert_eq!(r1.0.to_bits(), r2.0.to_bits(), "{name} total");
-                    assert_eq!(r1.1.to_bits(), r2.1.to_bits(), "{name} left0");
-                    for j in 0..stride {
-                        assert_eq!(p1[j].to_bits(), p2[j].to_bits(), "{name} plus {j}");
-                        assert_eq!(m1[j].to_bits(), m2[j].to_bits(), "{name} minus {j}");
-                    }
-                }
-            }
-        }
-    }
-}
+pub(crate) mod kernel;
 
 #[cfg(test)]
 mod tests {
@@ -1946,29 +990,30 @@ mod tests {
     }
 
     fn check<W: WallRule + Clone>(params: &Params, wall: W, lattice: &Lattice, force: f64) {
-        let mut fast = Propagator::with_wall(params, wall.clone());
-        let got = fast.propagate(lattice, force).map(|b| bits(&b));
-        let slips = fast.transmits(lattice).ok();
-        kernel::tests::BASELINE_ONLY.set(true);
-        let mut slow = Propagator::with_wall(params, wall);
-        let want = slow.propagate(lattice, force).map(|b| bits(&b));
-        let want_slips = slow.transmits(lattice).ok();
-        kernel::tests::BASELINE_ONLY.set(false);
-        assert_eq!(
-            got,
-            want,
-            "L = {}, H = {}",
-            lattice.half_width(),
-            lattice.height()
-        );
-        assert_eq!(slips, want_slips);
+        let run = |kernel: Kernel| {
+            let mut on = Propagator::with_wall(params, wall.clone())
+                .with_kernel(kernel)
+                .expect("available");
+            let balance = on.propagate(lattice, force).map(|b| bits(&b));
+            (balance, on.transmits(lattice).ok())
+        };
+        let want = run(Kernel::Scalar);
+        for kernel in Kernel::available() {
+            assert_eq!(
+                run(kernel),
+                want,
+                "{kernel}, L = {}, H = {}",
+                lattice.half_width(),
+                lattice.height()
+            );
+        }
     }
 
-    /// The dispatched pass (the register kernel where the CPU and width allow it) gives
-    /// the baseline path's bits, on random lattices of many widths, with ties, one-sided
+    /// Every path (the register kernel where the CPU and width allow it) gives the
+    /// scalar path's bits, on random lattices of many widths, with ties, one-sided
     /// inputs, early exits, rescaled deep lattices and every side rule.
     #[test]
-    fn dispatched_pass_gives_the_baseline_bits() {
+    fn every_path_gives_the_scalar_bits() {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
         for trial in 0..800 {
             let deep = trial % 8 == 2;

@@ -27,9 +27,9 @@
 //!
 //! # Speed, and the same bits on every CPU
 //!
-//! On x86-64 the bulk fill runs on AVX-512F or AVX2 when the CPU has them (detected at
-//! run time), and on plain Rust elsewhere. The three copies do the same 64-bit integer
-//! operations, so they give bit-identical numbers, identical to eight jumped
+//! The bulk fill runs on AVX-512 or AVX2 when an x86-64 CPU has them (detected once, at
+//! run time), on NEON on aarch64, and on plain Rust elsewhere. Every copy does the same
+//! 64-bit integer operations, so they give bit-identical numbers, identical to eight jumped
 //! Xoshiro256++ generators (tested): a seed reproduces its numbers on any machine.
 
 use core::convert::Infallible;
@@ -44,7 +44,7 @@ use crate::error::Error;
 const LANES: usize = 8;
 
 /// The lanes' states, structure of arrays: word `k` of lane `l` at `[k][l]`.
-type State = [[u64; LANES]; 4];
+pub(crate) type State = [[u64; LANES]; 4];
 
 /// Xoshiro256++'s `jump` polynomial: `2^128` steps.
 const JUMP: [u64; 4] = [
@@ -137,11 +137,11 @@ impl Xoshiro256PlusPlusX8 {
     /// [`next_u64`](rand::Rng::next_u64) would, but whole steps at a time, written
     /// straight into `out`, on the CPU's vector unit where it has one.
     pub fn fill_u64(&mut self, out: &mut [u64]) {
-        self.fill_u64_with(simd::select(), out);
+        self.fill_u64_with(simd::Fill::detected(), out);
     }
 
     /// [`fill_u64`](Self::fill_u64) with a given copy of the step loop.
-    fn fill_u64_with(&mut self, fill: simd::Fill<[u64; LANES]>, out: &mut [u64]) {
+    fn fill_u64_with(&mut self, fill: simd::Fill, out: &mut [u64]) {
         // The rest of the current block first.
         let served = out.len().min(LANES - self.pos);
         let (head, rest) = out.split_at_mut(served);
@@ -153,13 +153,13 @@ impl Xoshiro256PlusPlusX8 {
         // Whole steps straight into `out`, the last partial one through the block.
         let whole = rest.len() - rest.len() % LANES;
         let (steps, tail) = rest.split_at_mut(whole);
-        fill(&mut self.s, simd::steps(steps));
+        fill.run(&mut self.s, simd::steps(steps));
         if tail.is_empty() {
             // Keep the block the last step's outputs (all of them served).
             let last = &steps[whole - LANES..];
             self.block.copy_from_slice(last);
         } else {
-            fill(&mut self.s, core::slice::from_mut(&mut self.block));
+            fill.run(&mut self.s, core::slice::from_mut(&mut self.block));
             tail.copy_from_slice(&self.block[..tail.len()]);
             self.pos = tail.len();
         }
@@ -168,7 +168,7 @@ impl Xoshiro256PlusPlusX8 {
     /// One step of all lanes into the block.
     #[inline]
     fn refill(&mut self) {
-        simd::select()(&mut self.s, core::slice::from_mut(&mut self.block));
+        simd::Fill::detected().run(&mut self.s, core::slice::from_mut(&mut self.block));
         self.pos = 0;
     }
 
@@ -283,7 +283,7 @@ impl TryRng for Xoshiro256PlusPlusX8 {
         // Whole steps straight into `dst` (64 little-endian bytes each).
         let (steps, tail) = dst.as_chunks_mut::<64>();
         if !steps.is_empty() {
-            simd::select()(&mut self.s, steps);
+            simd::Fill::detected().run(&mut self.s, steps);
             // The block is kept the last step's outputs (all of them served).
             let last = steps.last().expect("at least one step");
             for (b, bytes) in self.block.iter_mut().zip(last.as_chunks::<8>().0) {
@@ -327,200 +327,7 @@ fn fill_baseline<O: simd::Block>(s: &mut State, out: &mut [O]) {
     *s = [s0, s1, s2, s3];
 }
 
-/// The vector copies of the step loop and their run-time dispatch: this module's only
-/// `unsafe`, audited here.
-///
-/// Each copy does [`fill_baseline`]'s 64-bit additions, xors, shifts and rotations, one
-/// lane per vector element, so all copies give bit-identical outputs (tested). The
-/// `unsafe` is of two kinds: calling a `#[target_feature]` function, done only after
-/// `is_x86_feature_detected!` has confirmed at run time that the CPU has the feature
-/// (the whole safety condition of the call); and unaligned vector loads and stores, each
-/// of exactly the bytes of a slice whose length is checked just before.
-#[allow(unsafe_code)]
-mod simd {
-    use super::{LANES, State};
-
-    /// A copy of the step loop: `out.len()` steps, into blocks of eight `u64` or of their
-    /// 64 little-endian bytes.
-    pub(super) type Fill<O> = fn(&mut State, &mut [O]);
-
-    /// 64 bytes that receive one step's eight outputs: eight `u64`, or their
-    /// little-endian bytes.
-    ///
-    /// # Safety
-    ///
-    /// `as_mut_bytes_ptr` must point to 64 bytes of `self`, writable, that make up the
-    /// whole block (the vector copies store to them).
-    pub(super) unsafe trait Block {
-        /// The first of the block's 64 bytes.
-        fn as_mut_bytes_ptr(&mut self) -> *mut u8;
-        /// Stores the eight outputs.
-        fn set(&mut self, lanes: &[u64; LANES]);
-    }
-
-    // SAFETY: `[u64; 8]` is 64 bytes, all of them the array's.
-    unsafe impl Block for [u64; LANES] {
-        fn as_mut_bytes_ptr(&mut self) -> *mut u8 {
-            self.as_mut_ptr().cast()
-        }
-        fn set(&mut self, lanes: &[u64; LANES]) {
-            *self = *lanes;
-        }
-    }
-
-    // SAFETY: `[u8; 64]` is 64 bytes, all of them the array's.
-    unsafe impl Block for [u8; 64] {
-        fn as_mut_bytes_ptr(&mut self) -> *mut u8 {
-            self.as_mut_ptr()
-        }
-        fn set(&mut self, lanes: &[u64; LANES]) {
-            for (b, x) in self.as_chunks_mut::<8>().0.iter_mut().zip(lanes) {
-                *b = x.to_le_bytes();
-            }
-        }
-    }
-
-    /// `out` as whole steps.
-    pub(super) fn steps(out: &mut [u64]) -> &mut [[u64; LANES]] {
-        let (steps, rest) = out.as_chunks_mut::<LANES>();
-        assert!(rest.is_empty(), "whole steps of {LANES} lanes");
-        steps
-    }
-
-    /// The fastest copy for this CPU: AVX-512F, AVX2 or the baseline.
-    #[inline]
-    pub(super) fn select<O: Block>() -> Fill<O> {
-        avx512().or_else(avx2).unwrap_or(super::fill_baseline)
-    }
-
-    /// The AVX-512F copy, if this CPU has AVX-512F.
-    pub(super) fn avx512<O: Block>() -> Option<Fill<O>> {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            return Some(|s, out| {
-                // SAFETY: the CPU has AVX-512F (checked just above), the only
-                // precondition of calling a function compiled with it enabled.
-                unsafe { fill_avx512(s, out) }
-            });
-        }
-        None
-    }
-
-    /// The AVX2 copy, if this CPU has AVX2.
-    pub(super) fn avx2<O: Block>() -> Option<Fill<O>> {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            return Some(|s, out| {
-                // SAFETY: the CPU has AVX2 (checked just above), the only precondition
-                // of calling a function compiled with it enabled.
-                unsafe { fill_avx2(s, out) }
-            });
-        }
-        None
-    }
-
-    /// AVX-512F: one 512-bit register per state word (all eight lanes).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    fn fill_avx512<O: Block>(s: &mut State, out: &mut [O]) {
-        use core::arch::x86_64::{
-            __m512i, _mm512_add_epi64, _mm512_loadu_epi64, _mm512_rol_epi64, _mm512_slli_epi64,
-            _mm512_storeu_epi64, _mm512_xor_si512,
-        };
-        // The only memory accesses: 8 u64 from or to a slice checked to hold exactly 8,
-        // and 64 bytes to a block.
-        let load = |c: &[u64]| {
-            assert_eq!(c.len(), LANES);
-            // SAFETY: `c` holds 8 u64, so the 64 bytes read are in bounds; the
-            // unaligned load needs no alignment.
-            unsafe { _mm512_loadu_epi64(c.as_ptr().cast::<i64>()) }
-        };
-        let store = |c: &mut [u64], v: __m512i| {
-            assert_eq!(c.len(), LANES);
-            // SAFETY: `c` holds 8 u64, so the 64 bytes written are in bounds; the
-            // unaligned store needs no alignment.
-            unsafe { _mm512_storeu_epi64(c.as_mut_ptr().cast::<i64>(), v) }
-        };
-        let put = |b: &mut O, v: __m512i| {
-            // SAFETY: a block is 64 writable bytes; the unaligned store needs no
-            // alignment, and x86 stores the lanes little-endian, as `Block` asks.
-            unsafe { _mm512_storeu_epi64(b.as_mut_bytes_ptr().cast::<i64>(), v) }
-        };
-        let (mut s0, mut s1, mut s2, mut s3) = (load(&s[0]), load(&s[1]), load(&s[2]), load(&s[3]));
-        for chunk in out {
-            let r = _mm512_add_epi64(_mm512_rol_epi64::<23>(_mm512_add_epi64(s0, s3)), s0);
-            put(chunk, r);
-            let t = _mm512_slli_epi64::<17>(s1);
-            s2 = _mm512_xor_si512(s2, s0);
-            s3 = _mm512_xor_si512(s3, s1);
-            s1 = _mm512_xor_si512(s1, s2);
-            s0 = _mm512_xor_si512(s0, s3);
-            s2 = _mm512_xor_si512(s2, t);
-            s3 = _mm512_rol_epi64::<45>(s3);
-        }
-        for (word, v) in s.iter_mut().zip([s0, s1, s2, s3]) {
-            store(word, v);
-        }
-    }
-
-    /// AVX2: two 256-bit registers per state word (lanes 0-3 and 4-7), rotations by two
-    /// shifts and an or.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn fill_avx2<O: Block>(s: &mut State, out: &mut [O]) {
-        use core::arch::x86_64::{
-            __m256i, _mm256_add_epi64, _mm256_loadu_si256, _mm256_or_si256, _mm256_slli_epi64,
-            _mm256_srli_epi64, _mm256_storeu_si256, _mm256_xor_si256,
-        };
-        const V: usize = 4;
-        // The only memory accesses: 4 u64 from or to a slice checked to hold exactly 4,
-        // and 2 x 32 bytes to a block.
-        let load = |c: &[u64]| {
-            assert_eq!(c.len(), V);
-            // SAFETY: `c` holds 4 u64, so the 32 bytes read are in bounds; the
-            // unaligned load needs no alignment.
-            unsafe { _mm256_loadu_si256(c.as_ptr().cast::<__m256i>()) }
-        };
-        let store = |c: &mut [u64], v: __m256i| {
-            assert_eq!(c.len(), V);
-            // SAFETY: `c` holds 4 u64, so the 32 bytes written are in bounds; the
-            // unaligned store needs no alignment.
-            unsafe { _mm256_storeu_si256(c.as_mut_ptr().cast::<__m256i>(), v) }
-        };
-        // Lanes 0-3 and 4-7 of a state word.
-        let load2 = |w: &[u64; LANES]| [load(&w[..V]), load(&w[V..])];
-        let [mut s0, mut s1, mut s2, mut s3] =
-            [load2(&s[0]), load2(&s[1]), load2(&s[2]), load2(&s[3])];
-        let put = |b: &mut O, h: usize, v: __m256i| {
-            // SAFETY: a block is 64 writable bytes and `h` is 0 or 1, so bytes
-            // `32 h..32 h + 32` are in bounds; the unaligned store needs no alignment,
-            // and x86 stores the lanes little-endian, as `Block` asks.
-            unsafe { _mm256_storeu_si256(b.as_mut_bytes_ptr().add(32 * h).cast::<__m256i>(), v) }
-        };
-        for chunk in out {
-            for h in 0..2 {
-                let x = _mm256_add_epi64(s0[h], s3[h]);
-                let x = _mm256_or_si256(_mm256_slli_epi64::<23>(x), _mm256_srli_epi64::<41>(x));
-                put(chunk, h, _mm256_add_epi64(x, s0[h]));
-                let t = _mm256_slli_epi64::<17>(s1[h]);
-                s2[h] = _mm256_xor_si256(s2[h], s0[h]);
-                s3[h] = _mm256_xor_si256(s3[h], s1[h]);
-                s1[h] = _mm256_xor_si256(s1[h], s2[h]);
-                s0[h] = _mm256_xor_si256(s0[h], s3[h]);
-                s2[h] = _mm256_xor_si256(s2[h], t);
-                s3[h] = _mm256_or_si256(
-                    _mm256_slli_epi64::<45>(s3[h]),
-                    _mm256_srli_epi64::<19>(s3[h]),
-                );
-            }
-        }
-        for (word, v) in s.iter_mut().zip([s0, s1, s2, s3]) {
-            let (lo, hi) = word.split_at_mut(V);
-            store(lo, v[0]);
-            store(hi, v[1]);
-        }
-    }
-}
+pub(crate) mod simd;
 
 #[cfg(feature = "serde")]
 mod serde_repr {
@@ -586,17 +393,13 @@ mod tests {
     }
 
     /// Every copy of the step loop this CPU can run, with its name.
-    fn copies<O: simd::Block>() -> Vec<(&'static str, simd::Fill<O>)> {
-        let mut all: Vec<(&'static str, simd::Fill<O>)> = vec![("baseline", fill_baseline)];
-        match simd::avx2() {
-            Some(f) => all.push(("avx2", f)),
-            None => eprintln!("no AVX2 on this CPU: its copy is not tested"),
-        }
-        match simd::avx512() {
-            Some(f) => all.push(("avx512", f)),
-            None => eprintln!("no AVX-512F on this CPU: its copy is not tested"),
-        }
-        all
+    fn copies() -> Vec<(&'static str, simd::Fill)> {
+        crate::simd::Kernel::available()
+            .map(|k| {
+                let simd = crate::simd::Simd::new(k).expect("available");
+                (k.name(), simd::Fill(simd))
+            })
+            .collect()
     }
 
     #[test]
@@ -640,7 +443,7 @@ mod tests {
 
     #[test]
     fn all_copies_give_the_same_bits() {
-        let copies = copies::<[u64; LANES]>();
+        let copies = copies();
         let seed = 77;
         let reference = model_stream(seed, 100_000 + 200);
         for (name, fill) in &copies {
@@ -663,7 +466,7 @@ mod tests {
                 let mut b = a;
                 let (mut x, mut y) = (vec![0; 8 * steps], vec![0; 8 * steps]);
                 fill_baseline(&mut a, simd::steps(&mut x));
-                fill(&mut b, simd::steps(&mut y));
+                fill.run(&mut b, simd::steps(&mut y));
                 assert_eq!((a, &x), (b, &y), "{name}, {steps} steps");
             }
             // A long run.
@@ -685,11 +488,11 @@ mod tests {
     fn byte_copies_write_the_stream_little_endian() {
         let reference = model_stream(7, 8 * 40 + 64);
         let bytes: Vec<u8> = reference.iter().flat_map(|x| x.to_le_bytes()).collect();
-        for (name, fill) in copies::<[u8; 64]>() {
+        for (name, fill) in copies() {
             for steps in [0usize, 1, 2, 39] {
                 let mut s = Xoshiro256PlusPlusX8::seed_from_u64(7).s;
                 let mut out = vec![[0u8; 64]; steps];
-                fill(&mut s, &mut out);
+                fill.run(&mut s, &mut out);
                 assert_eq!(
                     out.as_flattened(),
                     &bytes[..64 * steps],

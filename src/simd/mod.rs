@@ -1,0 +1,244 @@
+//! The instruction sets the crate has fast copies for, detected once: the crate's only
+//! `unsafe`.
+//!
+//! Three hot loops have copies for several instruction sets: propagation
+//! (`propagator::kernel`), the generator's bulk fill (`rng::simd`) and the conversion
+//! of random words to coefficients (`coefficients::simd`). Every copy gives the bits of
+//! the plain-Rust one, which is the definition (tested on every path the CPU has).
+//!
+//! # Design
+//!
+//! - The CPU is asked once per process ([`Kernel::detected`], cached in an atomic);
+//!   no call re-runs a feature ladder.
+//! - An instruction set is handed to a copy as a *token* ([`Simd`]): a value that can
+//!   only be made after the check that the CPU has the instruction set (the model is
+//!   pulp's `Arch`, and multiversion's cached dispatcher). A copy compiled with
+//!   `#[target_feature]` is safe Rust inside (its arithmetic intrinsics are safe there);
+//!   calling it needs `unsafe`, done here, once per copy, by a method of the token,
+//!   whose existence is the whole safety argument.
+//! - Vector loads and stores take fixed-size arrays (`&[f64; 4]`, `&mut [u64; 8]`,
+//!   ...), so the bounds are in the types: these helpers are the only other `unsafe`.
+//! - [`Kernel`] names a path for users: [`Propagator::with_kernel`] runs propagation on
+//!   the one chosen (for benches, tests, and checking a result on another path), and
+//!   refuses one the CPU does not have with [`Error::Kernel`].
+//!
+//! [`Propagator::with_kernel`]: crate::Propagator::with_kernel
+//! [`Error::Kernel`]: crate::Error::Kernel
+
+// Only this module and its children may use `unsafe` (see the crate root).
+#![allow(unsafe_code)]
+
+use core::sync::atomic::{AtomicU8, Ordering};
+
+use crate::error::{Error, Result};
+
+#[cfg(target_arch = "aarch64")]
+pub(crate) mod aarch64;
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod x86;
+
+/// A path the crate's hot loops can run on.
+///
+/// Every path gives the same bits as [`Kernel::Scalar`], the definition; they differ
+/// only in speed. [`Kernel::detected`] is the fastest this CPU has, and the default of
+/// every [`Propagator`](crate::Propagator).
+///
+/// # Example
+///
+/// ```
+/// use arching::{Kernel, Lattice, Params, Propagator};
+/// use rand::SeedableRng;
+///
+/// let params = Params::builder().with_alpha(0.85).build()?;
+/// let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+/// let lattice = Lattice::uniform(&params, &mut rng)?;
+/// let default = Propagator::new(&params).propagate(&lattice, 1.0)?;
+/// for kernel in Kernel::available() {
+///     let mut on = Propagator::new(&params).with_kernel(kernel)?;
+///     assert_eq!(on.propagate(&lattice, 1.0)?, default, "{kernel}");
+/// }
+/// # Ok::<(), arching::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Kernel {
+    /// Plain Rust, compiled for the target's baseline (any CPU): the definition every
+    /// other path matches.
+    Scalar,
+    /// x86-64 with AVX2 (most x86-64 CPUs since 2013).
+    Avx2,
+    /// x86-64 with AVX-512 F, DQ and VL (Intel since Skylake-SP, AMD since Zen 4).
+    Avx512,
+    /// aarch64 with NEON (every aarch64 CPU: Apple Silicon, Graviton, ...).
+    Neon,
+}
+
+impl Kernel {
+    /// Every path the crate has, the fastest last.
+    pub const ALL: [Kernel; 4] = [Kernel::Scalar, Kernel::Neon, Kernel::Avx2, Kernel::Avx512];
+
+    /// The fastest path this CPU has (asked once per process, then cached).
+    #[must_use]
+    pub fn detected() -> Kernel {
+        Simd::detected().kernel()
+    }
+
+    /// Whether this CPU can run the path.
+    #[must_use]
+    pub fn is_available(self) -> bool {
+        Simd::new(self).is_some()
+    }
+
+    /// The paths this CPU can run, [`Kernel::Scalar`] first, the detected one last.
+    pub fn available() -> impl Iterator<Item = Kernel> {
+        Kernel::ALL.into_iter().filter(|k| k.is_available())
+    }
+
+    /// A short name: `"scalar"`, `"avx2"`, `"avx512"` or `"neon"`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Scalar => "scalar",
+            Kernel::Avx2 => "avx2",
+            Kernel::Avx512 => "avx512",
+            Kernel::Neon => "neon",
+        }
+    }
+}
+
+impl core::fmt::Display for Kernel {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A path as a token: each variant but `Scalar` holds the proof that the CPU has its
+/// instruction set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Simd {
+    /// No instruction set beyond the target's baseline.
+    Scalar,
+    /// AVX2.
+    #[cfg(target_arch = "x86_64")]
+    Avx2(x86::Avx2),
+    /// AVX-512 F, DQ and VL.
+    #[cfg(target_arch = "x86_64")]
+    Avx512(x86::Avx512),
+    /// NEON.
+    #[cfg(target_arch = "aarch64")]
+    Neon(aarch64::Neon),
+}
+
+/// The detected path as [`Kernel::ALL`]'s index plus one; 0 before the first ask.
+static DETECTED: AtomicU8 = AtomicU8::new(0);
+
+impl Simd {
+    /// The token of `kernel`, if this CPU has its instruction set.
+    pub(crate) fn new(kernel: Kernel) -> Option<Simd> {
+        match kernel {
+            Kernel::Scalar => Some(Simd::Scalar),
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => x86::Avx2::new().map(Simd::Avx2),
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx512 => x86::Avx512::new().map(Simd::Avx512),
+            #[cfg(target_arch = "aarch64")]
+            Kernel::Neon => aarch64::Neon::new().map(Simd::Neon),
+            #[allow(unreachable_patterns)]
+            _ => None,
+        }
+    }
+
+    /// The token of `kernel`.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Kernel`] if this CPU does not have its instruction set.
+    pub(crate) fn try_new(kernel: Kernel) -> Result<Simd> {
+        Simd::new(kernel).ok_or(Error::Kernel {
+            kernel,
+            detected: Kernel::detected(),
+        })
+    }
+
+    /// The fastest path this CPU has, detected on the first call and cached.
+    #[inline]
+    pub(crate) fn detected() -> Simd {
+        let index = match DETECTED.load(Ordering::Relaxed) {
+            0 => {
+                let fastest = Kernel::ALL
+                    .iter()
+                    .rposition(|k| k.is_available())
+                    .expect("the scalar path is always available");
+                // Any thread storing this stores the same value.
+                DETECTED.store(fastest as u8 + 1, Ordering::Relaxed);
+                fastest
+            }
+            i => usize::from(i - 1),
+        };
+        Simd::new(Kernel::ALL[index]).expect("detected on this CPU")
+    }
+
+    /// The path's name for users.
+    pub(crate) fn kernel(self) -> Kernel {
+        match self {
+            Simd::Scalar => Kernel::Scalar,
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx2(_) => Kernel::Avx2,
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx512(_) => Kernel::Avx512,
+            #[cfg(target_arch = "aarch64")]
+            Simd::Neon(_) => Kernel::Neon,
+        }
+    }
+}
+
+impl Default for Simd {
+    fn default() -> Self {
+        Simd::detected()
+    }
+}
+
+/// The 64 bytes of eight `u64`, in memory order (the vector copies of the generator
+/// store their outputs through it).
+#[inline]
+pub(crate) fn u64s_as_bytes_mut(a: &mut [u64; 8]) -> &mut [u8; 64] {
+    // SAFETY: `[u64; 8]` and `[u8; 64]` have the same size, every bit pattern is a
+    // valid `u8`, and `u8`'s alignment (1) divides `u64`'s; the borrow of `a` is moved
+    // into the result, so the bytes are not aliased.
+    unsafe { &mut *a.as_mut_ptr().cast::<[u8; 64]>() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn detection_is_cached_and_available() {
+        let first = Kernel::detected();
+        assert!(first.is_available());
+        assert_eq!(Kernel::detected(), first);
+        assert_eq!(Kernel::available().last(), Some(first));
+        assert_eq!(Kernel::available().next(), Some(Kernel::Scalar));
+        for k in Kernel::ALL {
+            assert_eq!(
+                Simd::new(k).map(Simd::kernel),
+                k.is_available().then_some(k)
+            );
+        }
+        #[cfg(target_arch = "aarch64")]
+        assert_eq!(first, Kernel::Neon);
+        #[cfg(not(target_arch = "x86_64"))]
+        assert!(!Kernel::Avx2.is_available() && !Kernel::Avx512.is_available());
+        #[cfg(not(target_arch = "aarch64"))]
+        assert!(!Kernel::Neon.is_available());
+    }
+
+    #[test]
+    fn an_unavailable_path_is_a_typed_error() {
+        for k in Kernel::ALL.into_iter().filter(|k| !k.is_available()) {
+            let err = Simd::try_new(k).unwrap_err();
+            assert!(matches!(err, Error::Kernel { kernel, .. } if kernel == k));
+            assert!(err.to_string().contains(k.name()));
+        }
+    }
+}
