@@ -227,19 +227,21 @@ impl LoadField {
 /// `w_minus - w_plus >= 0`. The kernel runs over every grain of the row, wall grains
 /// included, with the wall rule's fraction in place of `q` there.
 ///
-/// The kernel is plain, safe Rust that LLVM vectorises for the baseline target; on
-/// x86-64 a copy compiled for AVX2 is chosen at run time when the CPU has it. Both
-/// copies do the same IEEE operations in the same order (no fast-math, no FMA
-/// contraction: Rust never fuses `a * b + c` on its own; the row sums use eight
-/// fixed accumulators, combined in a fixed order), so results are bit-identical
-/// whichever copy runs; a test checks this. With AVX-512 and rows of up to 64 padded
-/// grains, a register copy keeps the whole row in registers from row to row, with the
-/// pass's per-row bookkeeping (the lane totals that decide the early exit and the
-/// rescaling, the walls' sums) in registers too (bit-identical; tested).
+/// The kernel has one copy per instruction set (`propagator::kernel`): plain Rust for
+/// any target, which is *the* definition of the arithmetic, and copies for AVX2,
+/// AVX-512 and NEON, chosen once per process from what the CPU has ([`Kernel`]; pick
+/// one with [`with_kernel`](Self::with_kernel)). Every copy does the same IEEE
+/// operations in the same order (no fast-math, no FMA contraction: Rust never fuses
+/// `a * b + c` on its own; the row sums use eight fixed accumulators, combined in a
+/// fixed order), so results are bit-identical whichever copy runs (tested on every
+/// path the CPU has). With AVX-512 and rows of up to 64 padded grains, a register copy
+/// keeps the whole row in registers from row to row, with the pass's per-row
+/// bookkeeping (the lane totals that decide the early exit and the rescaling, the
+/// walls' sums) in registers too.
 ///
 /// The propagation is done at unit injection and scaled by `F / W` at the end, so
-/// `F_fs` is exactly linear in `F` up to one rounding. A row whose total drops below
-/// `2^-600` is rescaled by `2^600` (exact) and its exponent kept, so deep lattices
+/// `F_fs` is exactly linear in `F` up to one rounding. A row whose lane totals all drop
+/// below `2^-256` is rescaled by `2^256` (exact) and its exponent kept, so deep lattices
 /// neither underflow nor lose the support of the load. Propagation stops at the first
 /// row that carries no load, and that row's numbers are not read, which is what makes
 /// lazy drawing ([`transmits_drawing`](Self::transmits_drawing)) possible. Scratch
@@ -270,7 +272,8 @@ impl LoadField {
 ///
 /// # Errors
 ///
-/// [`Error::Force`] for a negative, infinite or NaN force; [`Error::WallFraction`] if
+/// [`Error::Force`] for a negative, infinite or NaN force; [`Error::Kernel`] from
+/// [`with_kernel`](Self::with_kernel) for a path this CPU lacks; [`Error::WallFraction`] if
 /// the wall rule returns a fraction outside `[0, 1]`; [`Error::Setting`] if the load
 /// reaches a row of the lattice that is not drawn yet (only after
 /// [`Lattice::redraw_all_lazy`]; the `_drawing` methods draw such rows instead).
@@ -309,6 +312,8 @@ struct Scratch {
     /// elsewhere: the kernel clears, in registers, what the right wall grain aims
     /// outside the lattice.
     keep: Vec<f64>,
+    /// [`kernel::plain_grains`] of `bulk` and `keep`.
+    plain: core::ops::Range<usize>,
 }
 
 impl Scratch {
@@ -334,6 +339,7 @@ impl Scratch {
                 self.keep.resize(stride, 0.0);
                 self.keep[..width].fill(ones);
             }
+            self.plain = kernel::plain_grains(&self.bulk, &self.keep);
         }
         for b in [
             &mut self.plus,
@@ -763,6 +769,7 @@ impl<W: WallRule> Propagator<W> {
                 keep: &s.keep,
                 rc,
                 wall_q: [fl, 1.0 - fr],
+                plain: s.plain.clone(),
             };
             let (bulk_total, left0) =
                 kernel.run(&row_in, &mut s.next_plus, &mut s.next_minus, &mut lanes);

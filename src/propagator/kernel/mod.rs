@@ -88,6 +88,18 @@ pub(crate) struct RowIn<'a> {
     pub(crate) rc: f64,
     /// The fraction sent upper-left by a non-bulk grain: `[left side, right side]`.
     pub(crate) wall_q: [f64; 2],
+    /// Grains `j` that are bulk grains with `keep[j + 1]` all ones ([`plain_grains`]):
+    /// a copy may skip the wall and mask operations there, which change nothing.
+    pub(crate) plain: core::ops::Range<usize>,
+}
+
+/// The first run of grains `j` with `bulk[j] = 1` and `keep[j + 1]` all ones (so
+/// `j + 1 < stride`), for [`RowIn::plain`].
+pub(crate) fn plain_grains(bulk: &[f64], keep: &[f64]) -> core::ops::Range<usize> {
+    let ok = |j: usize| bulk[j] == 1.0 && keep.get(j + 1).is_some_and(|k| k.to_bits() == u64::MAX);
+    let start = (0..bulk.len()).find(|&j| ok(j)).unwrap_or(0);
+    let end = (start..bulk.len()).find(|&j| !ok(j)).unwrap_or(bulk.len());
+    start..end.max(start)
 }
 
 /// The row kernel of a path: [`scalar::row`]'s contract, on the path's copy.

@@ -20,18 +20,11 @@ struct Consts {
     wall_right: float64x2_t,
 }
 
-/// The arching rule on two grains, `scalar::grain`'s operations bit for bit: returns
-/// (upper-left, upper-right, `w * bulk`).
+/// The arching rule on two bulk grains, `scalar::grain`'s operations bit for bit: their
+/// loads `w` and the fraction `qe` each sends upper-left.
 #[target_feature(enable = "neon")]
 #[inline]
-fn rule(
-    k: &Consts,
-    p: float64x2_t,
-    m: float64x2_t,
-    q: float64x2_t,
-    bulk: float64x2_t,
-    side: float64x2_t,
-) -> (float64x2_t, float64x2_t, float64x2_t) {
+fn decide(k: &Consts, p: float64x2_t, m: float64x2_t, q: float64x2_t) -> (float64x2_t, uint64x2_t) {
     let w = vaddq_f64(p, m);
     let (right, left): (uint64x2_t, uint64x2_t) = if k.positive {
         // `m >= c p` and `p >= c m` (see `rule_constant`); false for NaN.
@@ -52,16 +45,12 @@ fn rule(
         vbicq_u64(vreinterpretq_u64_f64(q), one_only),
         vandq_u64(vbicq_u64(left, right), one),
     );
-    let is_wall = vceqq_f64(bulk, vdupq_n_f64(0.0));
-    let is_left = vcltq_f64(side, vdupq_n_f64(0.0));
-    let qwall = vbslq_f64(is_left, k.wall_left, k.wall_right);
-    let qe = vbslq_f64(is_wall, qwall, vreinterpretq_f64_u64(qe));
-    let l = vmulq_f64(w, qe);
-    (l, vsubq_f64(w, l), vmulq_f64(w, bulk))
+    (w, qe)
 }
 
 /// The row kernel (see [`RowKernel`](super::RowKernel) for the layout): vector `v`
-/// holds grains `2v` and `2v + 1`, and the lane totals are four vectors of two lanes
+/// holds grains `2v` and `2v + 1` (the vectors inside `row.plain` skip the wall
+/// operations, which change nothing there), and the lane totals are four vectors of two lanes
 /// (lane `j mod 8` in vector `(j / 2) mod 4`), added in the scalar kernel's order.
 #[target_feature(enable = "neon")]
 pub(crate) fn row(
@@ -90,15 +79,22 @@ pub(crate) fn row(
     let mut prev_left = zero;
     let mut prev_right = zero;
     let mut left0 = 0.0;
+    let plain = row.plain.start.div_ceil(2)..row.plain.end / 2;
     for v in 0..plus.len() {
-        let (l, r, x) = rule(
-            &k,
-            load_pd2(&plus[v]),
-            load_pd2(&minus[v]),
-            load_pd2(&q[v]),
-            load_pd2(&bulk[v]),
-            load_pd2(&side[v]),
-        );
+        let (w, qe) = decide(&k, load_pd2(&plus[v]), load_pd2(&minus[v]), load_pd2(&q[v]));
+        let is_plain = plain.contains(&v);
+        let (l, x) = if is_plain {
+            // Bulk grains: `w * 1` is `w`.
+            (vmulq_f64(w, vreinterpretq_f64_u64(qe)), w)
+        } else {
+            let b = load_pd2(&bulk[v]);
+            let is_wall = vceqq_f64(b, vdupq_n_f64(0.0));
+            let is_left = vcltq_f64(load_pd2(&side[v]), vdupq_n_f64(0.0));
+            let qwall = vbslq_f64(is_left, k.wall_left, k.wall_right);
+            let qe = vbslq_f64(is_wall, qwall, vreinterpretq_f64_u64(qe));
+            (vmulq_f64(w, qe), vmulq_f64(w, b))
+        };
+        let r = vsubq_f64(w, l);
         acc[v % 4] = vaddq_f64(acc[v % 4], x);
         if v == 0 {
             left0 = vgetq_lane_f64::<0>(l);
@@ -107,8 +103,11 @@ pub(crate) fn row(
             store_pd2(&mut np[v - 1], vextq_f64::<1>(prev_left, l));
         }
         // [right of grain 2v - 1, right of grain 2v] into slots 2v, 2v + 1.
-        let up = vreinterpretq_u64_f64(vextq_f64::<1>(prev_right, r));
-        let kept = vandq_u64(up, vreinterpretq_u64_f64(load_pd2(&keep[v])));
+        let up = vextq_f64::<1>(prev_right, r);
+        let kept = vandq_u64(
+            vreinterpretq_u64_f64(up),
+            vreinterpretq_u64_f64(load_pd2(&keep[v])),
+        );
         store_pd2(&mut nm[v], vreinterpretq_f64_u64(kept));
         prev_left = l;
         prev_right = r;

@@ -51,6 +51,17 @@ fn every_copy_gives_the_same_bits() {
             q[j] = rng.random();
             bulk[j] = f64::from(u8::from(rng.random::<bool>()));
         }
+        if trial % 3 == 0 {
+            // A pass's layout: bulk grains between two wall grains, then padding, so
+            // that copies take their plain path on the inner vectors.
+            let width = rng.random_range(1..=stride);
+            bulk.fill(0.0);
+            keep.fill(0.0);
+            if width > 2 {
+                bulk[1..width - 1].fill(1.0);
+            }
+            keep[..width].fill(f64::from_bits(u64::MAX));
+        }
         let rc = [
             0.0,
             0.25,
@@ -73,6 +84,7 @@ fn every_copy_gives_the_same_bits() {
             keep: &keep,
             rc,
             wall_q: [rng.random(), rng.random()],
+            plain: plain_grains(&bulk, &keep),
         };
         let mut lanes1 = [0.0; LANES];
         let r1 = scalar::row(&row, &mut p1, &mut m1, &mut lanes1);
