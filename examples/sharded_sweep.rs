@@ -15,17 +15,21 @@
 //!
 //! Options: `--points N` (default 24), `--steps S` chain steps per point (default
 //! 200,000), `--seed B` base seed (default 1998). Use the same values for every shard
-//! and for the merge. `docs/sharded_sweep.sh` is a sample SLURM array job.
+//! and for the merge: every results file starts with the sweep's fingerprint (points,
+//! parameters, run settings, base seed, random stream), and a file of another sweep is
+//! refused with a message saying what differs. The merge prints the sweep's parameters
+//! above its table. `docs/sharded_sweep.sh` is a sample SLURM array job.
 
 use std::error::Error as StdError;
 use std::path::PathBuf;
 
-use arching::Params;
 use arching::analysis::critical::{ChainRun, stick_fraction};
-use arching::analysis::shard::{self, Shard};
+use arching::analysis::shard::{self, SavedSweep, Shard};
+use arching::{Estimate, Params};
 
-/// One saved point: `(alpha, pi_J, standard error, steps)`.
-type Saved = (f64, f64, f64, u64);
+/// One saved point: `(alpha, pi_J with its standard error, steps)`. (`Estimate` saves
+/// an undefined standard error as "NaN" and reads it back.)
+type Saved = (f64, Estimate, u64);
 
 struct Args {
     shard: Shard,
@@ -80,12 +84,20 @@ fn alphas(points: usize) -> Vec<f64> {
 fn main() -> Result<(), Box<dyn StdError>> {
     let args = parse_args()?;
     let points = alphas(args.points);
+    let base = Params::default();
+    let run = ChainRun::for_noise(base.noise(), args.steps);
+    // Everything the numbers depend on goes into the results files' fingerprint.
+    let sweep = SavedSweep::new(&points, args.seed, &(base, run))?;
     if !args.merge.is_empty() {
         let paths: Vec<&std::path::Path> = args.merge.iter().map(PathBuf::as_path).collect();
-        let merged: Vec<Saved> = shard::merge(&paths, args.seed, points.len() as u64)?;
+        let merged: Vec<Saved> = shard::merge(sweep.fingerprint(), &paths)?;
+        println!(
+            "# {}",
+            sweep.fingerprint().to_string().replace('\n', "\n# ")
+        );
         println!("alpha,pi_J,std_error,steps");
-        for (alpha, pi, se, steps) in merged {
-            println!("{alpha:.4},{pi:.6},{se:.6},{steps}");
+        for (alpha, pi, steps) in merged {
+            println!("{alpha:.4},{:.6},{:.6},{steps}", pi.value, pi.std_error);
         }
         return Ok(());
     }
@@ -95,16 +107,10 @@ fn main() -> Result<(), Box<dyn StdError>> {
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir)?;
     }
-    let run = ChainRun::for_noise(0.01, args.steps);
-    let results = shard::run_resumable(&points, args.seed, args.shard, &out, |_, &alpha, seed| {
-        let params = Params::builder().with_alpha(alpha).build()?;
+    let results = shard::run_resumable(&sweep, args.shard, &out, |_, &alpha, seed| {
+        let params = base.to_builder().with_alpha(alpha).build()?;
         let point = stick_fraction(&params, &run, seed)?;
-        Ok::<Saved, arching::Error>((
-            alpha,
-            point.stick_fraction.value,
-            point.stick_fraction.std_error,
-            point.steps,
-        ))
+        Ok::<Saved, arching::Error>((alpha, point.stick_fraction, point.steps))
     })?;
     println!(
         "shard {}: {} points done, saved in {}",

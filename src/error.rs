@@ -4,7 +4,12 @@
 //! [`Error`](enum@Error) whose message names the parameter, the offending value and the allowed
 //! range. No user input makes the library panic.
 
+use std::path::PathBuf;
+use std::sync::Arc;
+
 use thiserror::Error;
+
+use crate::lattice::Side;
 
 /// Everything that can go wrong in `arching`.
 ///
@@ -57,24 +62,32 @@ pub enum Error {
         /// The value given.
         value: f64,
     },
-    /// The force step `dF` is not a positive finite number.
-    #[error("force step dF = {value} is out of range: allowed finite dF > 0")]
+    /// The force step `dF` is outside `[1e-150, 1e150]` (or NaN).
+    #[error("force step dF = {value} is out of range: allowed 1e-150 <= dF <= 1e150")]
     ForceStep {
         /// The value given.
         value: f64,
     },
-    /// The time step `dt` is not a positive finite number.
-    #[error("time step dt = {value} is out of range: allowed finite dt > 0")]
+    /// The time step `dt` is outside `[1e-150, 1e150]` (or NaN).
+    #[error("time step dt = {value} is out of range: allowed 1e-150 <= dt <= 1e150")]
     TimeStep {
         /// The value given.
         value: f64,
     },
-    /// The lattice would hold more grains than the crate allows itself to allocate.
-    #[error("lattice of (2L + 1)(H + 1) = {grains} grains is too large: allowed at most {max}")]
+    /// The lattice and its propagator would take more memory than the crate allows
+    /// itself ([`MAX_BYTES`](crate::params::MAX_BYTES)).
+    #[error(
+        "lattice of L = {half_width}, H = {height} would take {bytes} bytes with its propagator: allowed at most {max}"
+    )]
     LatticeTooLarge {
-        /// The number of grains asked for (saturated at `usize::MAX`).
-        grains: usize,
-        /// The largest allowed number of grains.
+        /// The half-width asked for.
+        half_width: usize,
+        /// The height asked for.
+        height: usize,
+        /// The bytes it would take (saturated at `usize::MAX`; see
+        /// [`memory_bytes`](crate::params::memory_bytes)).
+        bytes: usize,
+        /// The largest allowed number of bytes.
         max: usize,
     },
     /// A q law produced a value outside [0, 1] (or NaN).
@@ -90,13 +103,19 @@ pub enum Error {
         value: f64,
     },
     /// A user-written wall rule returned a wall fraction outside [0, 1] (or NaN).
-    #[error("wall rule returned wall fraction {value}: allowed 0 <= fraction <= 1")]
+    #[error(
+        "wall rule returned wall fraction {value} at the {side:?} wall grain of row n = {row}: allowed 0 <= fraction <= 1"
+    )]
     WallFraction {
         /// The value the rule returned.
         value: f64,
+        /// The wall of the grain.
+        side: Side,
+        /// The row of the grain.
+        row: usize,
     },
-    /// The applied force is negative, NaN or above `1e300`.
-    #[error("applied force F = {value} is out of range: allowed 0 <= F <= 1e300")]
+    /// The applied force is negative, NaN, above `1e300` or positive below `1e-300`.
+    #[error("applied force F = {value} is out of range: allowed F = 0 or 1e-300 <= F <= 1e300")]
     Force {
         /// The value given.
         value: f64,
@@ -109,13 +128,15 @@ pub enum Error {
         /// Its current value.
         value: u64,
     },
-    /// Reading or writing a sweep's results file failed.
-    #[error("I/O error on {path}: {message}")]
+    /// Reading or writing a sweep's results file failed; the operating system's error is
+    /// the [`source`](std::error::Error::source).
+    #[error("I/O error on {}: {source}", path.display())]
     Io {
         /// The file.
-        path: String,
+        path: PathBuf,
         /// What the operating system said.
-        message: String,
+        #[source]
+        source: IoSource,
     },
     /// A saved results file does not belong to this sweep or is corrupt.
     #[error("results file {path}, line {line}: {message}")]
@@ -126,6 +147,15 @@ pub enum Error {
         line: usize,
         /// What is wrong with it.
         message: String,
+    },
+    /// A saved results file was written by another sweep (other points, settings, base
+    /// seed or random stream) than the one reading it.
+    #[error("results file {path} belongs to another sweep: {differences}")]
+    OtherSweep {
+        /// The file.
+        path: String,
+        /// What differs, each as `what: file ..., this sweep ...`.
+        differences: String,
     },
     /// A shard specification `i/n` is out of range.
     #[error("shard {index}/{count} is out of range: allowed count >= 1 and 0 <= index < count")]
@@ -157,7 +187,7 @@ pub enum Error {
         allowed: &'static str,
     },
     /// An estimator was given too little usable data (too few points, or degenerate ones).
-    #[error("{estimator} needs at least {needed} usable {what}, got {got}")]
+    #[error("{estimator}: {got} usable {what}, at least {needed} needed")]
     InsufficientData {
         /// The estimator.
         estimator: &'static str,
@@ -168,15 +198,150 @@ pub enum Error {
         /// How many usable ones it got.
         got: usize,
     },
+    /// A wall number given to a lattice is outside [0, 1] (or NaN).
+    #[error("wall number a({side:?}, n = {row}) = {value} is out of range: allowed 0 <= a <= 1")]
+    WallNumber {
+        /// The wall.
+        side: Side,
+        /// The row.
+        row: usize,
+        /// The value given.
+        value: f64,
+    },
+    /// A coefficient given to a grain of a lattice is outside [0, 1] (or NaN).
+    #[error("coefficient q(i = {i}, n = {n}) = {value} is out of range: allowed 0 <= q <= 1")]
+    GrainCoefficient {
+        /// The grain's column.
+        i: isize,
+        /// The grain's row.
+        n: usize,
+        /// The value given.
+        value: f64,
+    },
+    /// A grain `(i, n)` outside the lattice.
+    #[error(
+        "grain (i, n) = ({i}, {n}) is outside the lattice: allowed -{half_width} <= i <= {half_width} and 0 <= n <= {height}"
+    )]
+    GrainOutside {
+        /// The column asked for.
+        i: isize,
+        /// The row asked for.
+        n: usize,
+        /// The lattice's half-width `L`.
+        half_width: usize,
+        /// The lattice's height `H`.
+        height: usize,
+    },
+    /// A row `n` outside the lattice.
+    #[error("row n = {row} is outside the lattice: allowed 0 <= n <= H = {height}")]
+    RowOutside {
+        /// The row asked for.
+        row: usize,
+        /// The lattice's height `H`.
+        height: usize,
+    },
+    /// A row of a lazily redrawn lattice that is not drawn yet was read or written.
+    #[error(
+        "row n = {row} is not drawn yet (rows 0..{drawn} are): draw it first (`Lattice::draw_rows`, or a `_drawing` method of the propagator)"
+    )]
+    RowNotDrawn {
+        /// The row asked for.
+        row: usize,
+        /// The number of rows drawn.
+        drawn: usize,
+    },
+    /// A configuration given in parts has the wrong number of values.
+    #[error("{what}: {len} given, the lattice's geometry needs exactly {expected}")]
+    PartsLength {
+        /// Which part: the `q` coefficients or the wall-number pairs.
+        what: &'static str,
+        /// The number given.
+        len: usize,
+        /// The number the geometry needs.
+        expected: usize,
+    },
+    /// Saved state (a checkpoint, saved observables, a lattice) breaks an invariant that
+    /// every state the crate produces keeps: it was edited, truncated or made by another
+    /// program.
+    #[error("saved {what} is inconsistent: {message}")]
+    Corrupt {
+        /// What was being read: `"process checkpoint"`, `"histogram"`, ...
+        what: &'static str,
+        /// Which invariant fails, with the values.
+        message: String,
+    },
+    /// A saved generator state is one no generator can be in.
+    #[error("generator state: {name} = {value} is impossible: allowed {allowed}")]
+    GeneratorState {
+        /// The part of the state.
+        name: &'static str,
+        /// The value found.
+        value: u64,
+        /// What is allowed, in words.
+        allowed: &'static str,
+    },
+}
+
+/// The operating system's error inside [`Error::Io`], shared so that [`Error`] stays
+/// `Clone`; two compare equal when their kind and message are the same.
+#[derive(Debug, Clone)]
+pub struct IoSource(Arc<std::io::Error>);
+
+impl IoSource {
+    /// The [`std::io::Error`] itself.
+    #[must_use]
+    pub fn get_ref(&self) -> &std::io::Error {
+        &self.0
+    }
+
+    /// Its kind.
+    #[must_use]
+    pub fn kind(&self) -> std::io::ErrorKind {
+        self.0.kind()
+    }
+}
+
+impl From<std::io::Error> for IoSource {
+    fn from(e: std::io::Error) -> Self {
+        Self(Arc::new(e))
+    }
+}
+
+impl PartialEq for IoSource {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+            || (self.0.kind() == other.0.kind() && self.0.to_string() == other.0.to_string())
+    }
+}
+
+impl core::fmt::Display for IoSource {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl std::error::Error for IoSource {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.0.source()
+    }
 }
 
 impl Error {
-    /// An [`Error::Io`] for `path`.
+    /// An [`Error::Io`] for `path`, keeping `err` as its source.
     #[must_use]
-    pub fn io(path: &std::path::Path, err: &std::io::Error) -> Self {
+    pub fn io(path: &std::path::Path, err: std::io::Error) -> Self {
         Error::Io {
-            path: path.display().to_string(),
-            message: err.to_string(),
+            path: path.to_path_buf(),
+            source: err.into(),
+        }
+    }
+
+    /// An [`Error::Corrupt`] for saved `what`.
+    #[must_use]
+    pub fn corrupt(what: &'static str, message: impl Into<String>) -> Self {
+        Error::Corrupt {
+            what,
+            message: message.into(),
         }
     }
 }

@@ -167,16 +167,36 @@ pub(crate) fn padded(width: usize) -> usize {
     width.div_ceil(LANES) * LANES
 }
 
-/// Checks a given configuration: every `q` in `[0, 1]` ([`Error::Coefficient`]) and every
-/// wall number in `[0, 1]` ([`Error::Alpha`]: it is compared with `alpha`).
-fn check_numbers(q: &[f64], walls: &[[f64; 2]]) -> Result<()> {
-    for &v in q {
-        coefficients::check(v)?;
+/// Checks a given configuration, `q` in rows of `stride` values of which the first
+/// `2 half_width + 1` are grains: every `q` in `[0, 1]` ([`Error::GrainCoefficient`],
+/// naming the grain) and every wall number in `[0, 1]` ([`Error::WallNumber`]).
+fn check_numbers(half_width: usize, stride: usize, q: &[f64], walls: &[[f64; 2]]) -> Result<()> {
+    let w = 2 * half_width + 1;
+    for (n, row) in q.chunks(stride).enumerate() {
+        for (j, &v) in row[..w.min(row.len())].iter().enumerate() {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(Error::GrainCoefficient {
+                    i: column_i(j, half_width),
+                    n,
+                    value: v,
+                });
+            }
+        }
     }
-    match walls.iter().flatten().find(|v| !(0.0..=1.0).contains(*v)) {
-        Some(&v) => Err(Error::Alpha { value: v }),
-        None => Ok(()),
+    for (row, pair) in walls.iter().enumerate() {
+        for (side, &value) in [Side::Left, Side::Right].into_iter().zip(pair) {
+            if !(0.0..=1.0).contains(&value) {
+                return Err(Error::WallNumber { side, row, value });
+            }
+        }
     }
+    Ok(())
+}
+
+/// The column `i = j - L` of index `j` (saturating: `j <= 2L` in every call).
+fn column_i(j: usize, half_width: usize) -> isize {
+    let j = isize::try_from(j).unwrap_or(isize::MAX);
+    j.saturating_sub_unsigned(half_width)
 }
 
 /// Copies rows of width `w` into rows of stride `stride`, padding with 0.5.
@@ -331,25 +351,25 @@ impl<D: Distribution<f64> + 'static> Lattice<D> {
     ///
     /// # Errors
     ///
-    /// [`Error::Setting`] if the lengths do not match the geometry of `params`;
-    /// [`Error::Coefficient`] for a `q` outside `[0, 1]`; [`Error::Alpha`] for a wall
-    /// number outside `[0, 1]` (it is compared with `alpha`).
+    /// [`Error::PartsLength`] if the lengths do not match the geometry of `params`;
+    /// [`Error::GrainCoefficient`] for a `q` outside `[0, 1]`; [`Error::WallNumber`] for
+    /// a wall number outside `[0, 1]`.
     pub fn from_parts(params: &Params, law: D, q: Vec<f64>, walls: Vec<[f64; 2]>) -> Result<Self> {
         if q.len() != params.grains() {
-            return Err(Error::Setting {
-                name: "number of q coefficients",
-                value: q.len() as u64,
-                allowed: "exactly (2L + 1)(H + 1)",
+            return Err(Error::PartsLength {
+                what: "q coefficients, (2L + 1)(H + 1)",
+                len: q.len(),
+                expected: params.grains(),
             });
         }
         if walls.len() != params.rows() {
-            return Err(Error::Setting {
-                name: "number of wall-number pairs",
-                value: walls.len() as u64,
-                allowed: "exactly H + 1",
+            return Err(Error::PartsLength {
+                what: "wall-number pairs, H + 1",
+                len: walls.len(),
+                expected: params.rows(),
             });
         }
-        check_numbers(&q, &walls)?;
+        check_numbers(params.half_width(), params.width(), &q, &walls)?;
         let stride = padded(params.width());
         Ok(Self {
             half_width: params.half_width(),
@@ -596,8 +616,10 @@ impl<D> Lattice<D> {
     /// `n` is not drawn yet (`n >= drawn_rows()`).
     #[must_use]
     pub fn q_row(&self, n: usize) -> Option<&[f64]> {
-        let start = n * self.stride;
-        (n < self.drawn).then(|| &self.q[start..start + self.width()])
+        (n < self.drawn).then(|| {
+            let start = n * self.stride;
+            &self.q[start..start + self.width()]
+        })
     }
 
     /// The wall number `a(side, n)`, or `None` if `n > H` or row `n` is not drawn yet.
@@ -610,18 +632,23 @@ impl<D> Lattice<D> {
     ///
     /// # Errors
     ///
-    /// [`Error::Setting`] outside the lattice or in a row not drawn yet,
-    /// [`Error::Coefficient`] for a value outside `[0, 1]`.
+    /// [`Error::GrainOutside`] outside the lattice, [`Error::RowNotDrawn`] in a row not
+    /// drawn yet, [`Error::GrainCoefficient`] for a value outside `[0, 1]`.
     pub fn set_q(&mut self, i: isize, n: usize, q: f64) -> Result<()> {
         let j = self
             .column(i)
-            .filter(|_| n < self.drawn)
-            .ok_or(Error::Setting {
-                name: "grain (i, n)",
-                value: n as u64,
-                allowed: "-L <= i <= L and 0 <= n <= H, in a drawn row",
+            .filter(|_| n <= self.height)
+            .ok_or(Error::GrainOutside {
+                i,
+                n,
+                half_width: self.half_width,
+                height: self.height,
             })?;
-        self.q[n * self.stride + j] = coefficients::check(q)?;
+        self.check_drawn(n)?;
+        if !(0.0..=1.0).contains(&q) {
+            return Err(Error::GrainCoefficient { i, n, value: q });
+        }
+        self.q[n * self.stride + j] = q;
         Ok(())
     }
 
@@ -629,26 +656,37 @@ impl<D> Lattice<D> {
     ///
     /// # Errors
     ///
-    /// [`Error::Height`] if `n > H`, [`Error::Setting`] in a row not drawn yet,
-    /// [`Error::Alpha`] for a value outside `[0, 1]`.
+    /// [`Error::RowOutside`] if `n > H`, [`Error::RowNotDrawn`] in a row not drawn yet,
+    /// [`Error::WallNumber`] for a value outside `[0, 1]`.
     pub fn set_wall_number(&mut self, side: Side, n: usize, a: f64) -> Result<()> {
-        if !(0.0..=1.0).contains(&a) {
-            return Err(Error::Alpha { value: a });
+        if n > self.height {
+            return Err(Error::RowOutside {
+                row: n,
+                height: self.height,
+            });
         }
-        let max = self.height;
-        if n >= self.drawn {
-            return Err(if n > max {
-                Error::Height { value: n, max }
-            } else {
-                Error::Setting {
-                    name: "row of the wall number",
-                    value: n as u64,
-                    allowed: "a drawn row (n < drawn_rows())",
-                }
+        self.check_drawn(n)?;
+        if !(0.0..=1.0).contains(&a) {
+            return Err(Error::WallNumber {
+                side,
+                row: n,
+                value: a,
             });
         }
         self.walls[n][side.index()] = a;
         Ok(())
+    }
+
+    /// [`Error::RowNotDrawn`] unless row `n` is drawn.
+    fn check_drawn(&self, n: usize) -> Result<()> {
+        if n < self.drawn {
+            Ok(())
+        } else {
+            Err(Error::RowNotDrawn {
+                row: n,
+                drawn: self.drawn,
+            })
+        }
     }
 
     /// The column index `j = i + L` of column `i`, if inside.
@@ -694,24 +732,48 @@ mod serde_repr {
                 .with_half_width(r.half_width)
                 .with_height(r.height)
                 .build()?;
-            let layout = |name, value: usize| Error::Setting {
-                name,
-                value: value as u64,
-                allowed: "the layout of the lattice's geometry",
-            };
-            if r.stride != padded(params.width()) {
-                return Err(layout("row stride", r.stride));
+            let corrupt = |message: String| Error::corrupt("lattice", message);
+            let stride = padded(params.width());
+            if r.stride != stride {
+                return Err(corrupt(format!(
+                    "row stride {} for W = {}: expected {stride}",
+                    r.stride,
+                    params.width()
+                )));
             }
-            if r.q.len() != r.stride * params.rows() {
-                return Err(layout("number of q coefficients", r.q.len()));
+            if r.q.len() != stride * params.rows() {
+                return Err(corrupt(format!(
+                    "{} q values: expected {} (H + 1 rows of {stride})",
+                    r.q.len(),
+                    stride * params.rows()
+                )));
             }
             if r.walls.len() != params.rows() {
-                return Err(layout("number of wall-number pairs", r.walls.len()));
+                return Err(corrupt(format!(
+                    "{} wall-number pairs: expected H + 1 = {}",
+                    r.walls.len(),
+                    params.rows()
+                )));
             }
             if r.drawn > params.rows() {
-                return Err(layout("number of drawn rows", r.drawn));
+                return Err(corrupt(format!(
+                    "{} rows drawn: at most H + 1 = {}",
+                    r.drawn,
+                    params.rows()
+                )));
             }
-            super::check_numbers(&r.q, &r.walls)?;
+            super::check_numbers(r.half_width, stride, &r.q, &r.walls)?;
+            // The padding of every row holds 0.5, as every constructor leaves it.
+            let w = params.width();
+            if let Some((n, v)) =
+                r.q.chunks(stride)
+                    .enumerate()
+                    .find_map(|(n, row)| row[w..].iter().find(|&&v| v != 0.5).map(|&v| (n, v)))
+            {
+                return Err(corrupt(format!(
+                    "padding of row {n} holds {v}: every constructor leaves 0.5 there"
+                )));
+            }
             Ok(Lattice {
                 half_width: r.half_width,
                 height: r.height,

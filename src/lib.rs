@@ -74,6 +74,8 @@ pub mod params;
 pub mod process;
 pub mod propagator;
 pub mod rng;
+#[cfg(feature = "serde")]
+pub mod serde_f64;
 pub mod wall;
 
 pub use coefficients::{ConstantQ, UniformQ};

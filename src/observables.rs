@@ -73,8 +73,10 @@ tuple_observer!(A 0, B 1, C 2, D 3, E 4, F 5, G 6);
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Estimate {
     /// The estimate.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub value: f64,
     /// Its standard error (NaN when it cannot be estimated from the data).
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub std_error: f64,
 }
 
@@ -88,12 +90,53 @@ impl fmt::Display for Estimate {
 }
 
 /// Streaming mean and variance (Welford's algorithm).
+///
+/// A saved `Moments` is checked on the way in: no values means mean and `m2` are 0, and
+/// `m2` (the sum of squared deviations) is not negative.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "MomentsRepr"))]
 pub struct Moments {
     count: u64,
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     mean: f64,
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     m2: f64,
+}
+
+/// The serialized form of [`Moments`], checked on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct MomentsRepr {
+    count: u64,
+    #[serde(with = "crate::serde_f64")]
+    mean: f64,
+    #[serde(with = "crate::serde_f64")]
+    m2: f64,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<MomentsRepr> for Moments {
+    type Error = Error;
+    fn try_from(r: MomentsRepr) -> Result<Self> {
+        if r.count == 0 && (r.mean != 0.0 || r.m2 != 0.0) {
+            return Err(Error::corrupt(
+                "moments",
+                format!("no values but mean {} and m2 {}", r.mean, r.m2),
+            ));
+        }
+        if r.m2 < 0.0 {
+            return Err(Error::corrupt(
+                "moments",
+                format!("negative sum of squared deviations m2 = {}", r.m2),
+            ));
+        }
+        Ok(Moments {
+            count: r.count,
+            mean: r.mean,
+            m2: r.m2,
+        })
+    }
 }
 
 impl Moments {
@@ -103,9 +146,9 @@ impl Moments {
         Self::default()
     }
 
-    /// Adds one value.
+    /// Adds one value. (The count saturates at `u64::MAX`, which no run reaches.)
     pub fn add(&mut self, x: f64) {
-        self.count += 1;
+        self.count = self.count.saturating_add(1);
         let delta = x - self.mean;
         self.mean += delta / self.count as f64;
         self.m2 += delta * (x - self.mean);
@@ -197,19 +240,27 @@ impl TryFrom<HistogramRepr> for Histogram {
     fn try_from(r: HistogramRepr) -> Result<Self> {
         let max = Histogram::bin_of(u64::MAX) + 1;
         if r.counts.len() > max {
-            return Err(Error::Setting {
-                name: "histogram bins",
-                value: r.counts.len() as u64,
-                allowed: "at most 4480",
-            });
+            return Err(Error::corrupt(
+                "histogram",
+                format!("{} bins: at most {max}", r.counts.len()),
+            ));
         }
         let sum = r.counts.iter().try_fold(0u64, |a, &c| a.checked_add(c));
         if sum != Some(r.total) {
-            return Err(Error::Setting {
-                name: "histogram total",
-                value: r.total,
-                allowed: "the sum of the bin counts",
-            });
+            return Err(Error::corrupt(
+                "histogram",
+                format!(
+                    "total {} is not the sum of the bin counts ({})",
+                    r.total,
+                    sum.map_or_else(|| "over u64::MAX".to_string(), |s| s.to_string())
+                ),
+            ));
+        }
+        if r.counts.last() == Some(&0) {
+            return Err(Error::corrupt(
+                "histogram",
+                "the last bin is empty (bins are kept only up to the last value added)",
+            ));
         }
         Ok(Histogram {
             counts: r.counts,
@@ -257,8 +308,12 @@ impl Histogram {
         }
     }
 
-    /// Adds one value.
+    /// Adds one value. (A histogram holding `u64::MAX` values, which no run reaches,
+    /// takes no more.)
     pub fn add(&mut self, v: u64) {
+        if self.total == u64::MAX {
+            return;
+        }
         let b = Self::bin_of(v);
         if b >= self.counts.len() {
             self.counts.resize(b + 1, 0);
@@ -348,7 +403,38 @@ struct ForceTraceRepr {
 impl TryFrom<ForceTraceRepr> for ForceTrace {
     type Error = Error;
     fn try_from(r: ForceTraceRepr) -> Result<Self> {
+        let corrupt = |m: String| Error::corrupt("force trace", m);
         let mut trace = ForceTrace::new(r.every)?.with_limit(r.limit);
+        if r.samples.len() > r.limit {
+            return Err(corrupt(format!(
+                "{} samples beyond its limit of {}",
+                r.samples.len(),
+                r.limit
+            )));
+        }
+        if r.truncated && r.samples.len() < r.limit {
+            return Err(corrupt(format!(
+                "truncated with {} samples, below its limit of {}",
+                r.samples.len(),
+                r.limit
+            )));
+        }
+        if let Some(&(t, k)) = r
+            .samples
+            .iter()
+            .find(|&&(t, k)| k > t || t == 0 || !t.is_multiple_of(r.every))
+        {
+            return Err(corrupt(format!(
+                "sample (t, k) = ({t}, {k}): every sample has 1 <= t, k <= t and t a multiple of {}",
+                r.every
+            )));
+        }
+        if let Some(w) = r.samples.windows(2).find(|w| w[1].0 <= w[0].0) {
+            return Err(corrupt(format!(
+                "sample times {} then {}: they increase",
+                w[0].0, w[1].0
+            )));
+        }
         trace.samples = r.samples;
         trace.truncated = r.truncated;
         Ok(trace)
@@ -415,9 +501,68 @@ impl Observer for ForceTrace {
 /// Return times `tau` of the force to zero: histogram, integrated histogram and mean.
 #[derive(Debug, Clone, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "ReturnTimesRepr"))]
 pub struct ReturnTimes {
     histogram: Histogram,
     moments: Moments,
+}
+
+/// Checks that a histogram and the moments of the same values agree: the same count,
+/// and the mean within the range of the histogram's bins.
+#[cfg(feature = "serde")]
+fn check_paired(hist: &Histogram, moments: &Moments, what: &'static str) -> Result<()> {
+    if hist.total() != moments.count() {
+        return Err(Error::corrupt(
+            what,
+            format!(
+                "the histogram holds {} values but the moments {}",
+                hist.total(),
+                moments.count()
+            ),
+        ));
+    }
+    let (Some(first), Some(last)) = (hist.bins().next(), hist.bins().last()) else {
+        return Ok(());
+    };
+    let mean = moments.mean();
+    // The running mean may round a little outside the values' range.
+    let slack = 1e-9 * (last.upper as f64).max(1.0);
+    if !(mean >= first.lower as f64 - slack && mean <= last.upper as f64 + slack) {
+        return Err(Error::corrupt(
+            what,
+            format!(
+                "mean {mean} outside the range {}..={} of the values",
+                first.lower, last.upper
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The serialized form of [`ReturnTimes`], checked on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct ReturnTimesRepr {
+    histogram: Histogram,
+    moments: Moments,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<ReturnTimesRepr> for ReturnTimes {
+    type Error = Error;
+    fn try_from(r: ReturnTimesRepr) -> Result<Self> {
+        check_paired(&r.histogram, &r.moments, "return times")?;
+        if r.histogram.count_at_least(1) != r.histogram.total() {
+            return Err(Error::corrupt(
+                "return times",
+                "a return time of 0 (every return takes at least one step)",
+            ));
+        }
+        Ok(ReturnTimes {
+            histogram: r.histogram,
+            moments: r.moments,
+        })
+    }
 }
 
 impl ReturnTimes {
@@ -463,9 +608,43 @@ impl Observer for ReturnTimes {
 /// The slope `s = F(t) / t` at the last step seen.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "SlopeRepr"))]
 pub struct Slope {
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     force: f64,
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     time: f64,
+}
+
+/// The serialized form of [`Slope`], checked on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct SlopeRepr {
+    #[serde(with = "crate::serde_f64")]
+    force: f64,
+    #[serde(with = "crate::serde_f64")]
+    time: f64,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<SlopeRepr> for Slope {
+    type Error = Error;
+    fn try_from(r: SlopeRepr) -> Result<Self> {
+        let ok = |x: f64| x.is_finite() && x >= 0.0;
+        if !(ok(r.force) && ok(r.time)) || (r.time == 0.0 && r.force != 0.0) {
+            return Err(Error::corrupt(
+                "slope",
+                format!(
+                    "force {} at time {}: both finite and >= 0, the force 0 at time 0",
+                    r.force, r.time
+                ),
+            ));
+        }
+        Ok(Slope {
+            force: r.force,
+            time: r.time,
+        })
+    }
 }
 
 impl Slope {
@@ -507,14 +686,75 @@ impl Observer for Slope {
 }
 
 /// Slip events: heights (in `dF`) and the intervals of time between consecutive events.
+///
+/// Fed by one process, events come in time order; an event earlier than the last one
+/// seen (from another process) records its height but no interval.
 #[derive(Debug, Clone, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "SlipStatsRepr"))]
 pub struct SlipStats {
     heights: Histogram,
     height_moments: Moments,
     intervals: Histogram,
     interval_moments: Moments,
     last: Option<u64>,
+}
+
+/// The serialized form of [`SlipStats`], checked on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct SlipStatsRepr {
+    heights: Histogram,
+    height_moments: Moments,
+    intervals: Histogram,
+    interval_moments: Moments,
+    last: Option<u64>,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<SlipStatsRepr> for SlipStats {
+    type Error = Error;
+    fn try_from(r: SlipStatsRepr) -> Result<Self> {
+        check_paired(&r.heights, &r.height_moments, "slip statistics (heights)")?;
+        check_paired(
+            &r.intervals,
+            &r.interval_moments,
+            "slip statistics (intervals)",
+        )?;
+        let events = r.height_moments.count();
+        let corrupt = |m: String| Error::corrupt("slip statistics", m);
+        if r.last.is_some() != (events > 0) {
+            return Err(corrupt(format!(
+                "{events} events but the last event's time is {:?}",
+                r.last
+            )));
+        }
+        if r.interval_moments.count() > events.saturating_sub(1) {
+            return Err(corrupt(format!(
+                "{} intervals between {events} events",
+                r.interval_moments.count()
+            )));
+        }
+        if r.heights.total() > 0 && r.heights.count_at_least(1) != r.heights.total() {
+            return Err(corrupt("a slip event of height 0".to_string()));
+        }
+        // The intervals add up to at most the time of the last event.
+        let count = r.interval_moments.count() as f64;
+        let span = r.interval_moments.mean() * count;
+        if count > 0.0 && span > r.last.unwrap_or(0) as f64 * (1.0 + 1e-9) + 1.0 {
+            return Err(corrupt(format!(
+                "intervals adding up to {span}, beyond the last event's time {:?}",
+                r.last
+            )));
+        }
+        Ok(SlipStats {
+            heights: r.heights,
+            height_moments: r.height_moments,
+            intervals: r.intervals,
+            interval_moments: r.interval_moments,
+            last: r.last,
+        })
+    }
 }
 
 impl SlipStats {
@@ -559,8 +799,7 @@ impl Observer for SlipStats {
     fn on_slip_event_end(&mut self, event: &SlipEvent) {
         self.heights.add(event.height);
         self.height_moments.add(event.height as f64);
-        if let Some(last) = self.last {
-            let dt = event.t - last;
+        if let Some(dt) = self.last.and_then(|last| event.t.checked_sub(last)) {
             self.intervals.add(dt);
             self.interval_moments.add(dt as f64);
         }
@@ -575,6 +814,7 @@ impl Observer for SlipStats {
 /// `p` is redrawn: the fraction of slips after a stick estimates `q_s(p)`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "TransitionsRepr"))]
 pub struct Transitions {
     /// `counts[from][to]`, index 0 = stick, 1 = slip.
     counts: [[u64; 2]; 2],
@@ -584,6 +824,33 @@ fn phase_index(p: Phase) -> usize {
     match p {
         Phase::Stick => 0,
         Phase::Slip => 1,
+    }
+}
+
+/// The serialized form of [`Transitions`], checked on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct TransitionsRepr {
+    counts: [[u64; 2]; 2],
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<TransitionsRepr> for Transitions {
+    type Error = Error;
+    fn try_from(r: TransitionsRepr) -> Result<Self> {
+        // One transition per step: they add up to at most the time index, a u64.
+        if r.counts
+            .iter()
+            .flatten()
+            .try_fold(0u64, |a, &c| a.checked_add(c))
+            .is_none()
+        {
+            return Err(Error::corrupt(
+                "transitions",
+                format!("counts {:?} add up to more than u64::MAX", r.counts),
+            ));
+        }
+        Ok(Transitions { counts: r.counts })
     }
 }
 
@@ -602,7 +869,7 @@ impl Transitions {
 
     fn fraction_of_slips_after(&self, from: Phase) -> Estimate {
         let row = self.counts[phase_index(from)];
-        let n = (row[0] + row[1]) as f64;
+        let n = row[0] as f64 + row[1] as f64;
         let f = row[1] as f64 / n;
         Estimate {
             value: f,
@@ -628,12 +895,14 @@ impl Transitions {
 impl Observer for Transitions {
     fn on_stick(&mut self, step: &Step) {
         if let Some(prev) = step.previous {
-            self.counts[phase_index(prev)][0] += 1;
+            let c = &mut self.counts[phase_index(prev)][0];
+            *c = c.saturating_add(1);
         }
     }
     fn on_slip(&mut self, step: &Step) {
         if let Some(prev) = step.previous {
-            self.counts[phase_index(prev)][1] += 1;
+            let c = &mut self.counts[phase_index(prev)][1];
+            *c = c.saturating_add(1);
         }
     }
 }
@@ -646,6 +915,7 @@ impl Observer for Transitions {
 /// correlation time (about `1/p` steps).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "StickFractionRepr"))]
 pub struct StickFraction {
     batch: u64,
     steps: u64,
@@ -653,6 +923,53 @@ pub struct StickFraction {
     in_batch: u64,
     batch_sticks: u64,
     batch_means: Moments,
+}
+
+/// The serialized form of [`StickFraction`], checked on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct StickFractionRepr {
+    batch: u64,
+    steps: u64,
+    sticks: u64,
+    in_batch: u64,
+    batch_sticks: u64,
+    batch_means: Moments,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<StickFractionRepr> for StickFraction {
+    type Error = Error;
+    fn try_from(r: StickFractionRepr) -> Result<Self> {
+        let mut s = StickFraction::new(r.batch)?;
+        let corrupt = |m: String| Error::corrupt("stick fraction", m);
+        let batches = r.batch_means.count();
+        let expected = batches
+            .checked_mul(r.batch)
+            .and_then(|b| b.checked_add(r.in_batch));
+        if r.in_batch >= r.batch || expected != Some(r.steps) {
+            return Err(corrupt(format!(
+                "{} steps are not {batches} batches of {} plus {} steps (fewer than a batch)",
+                r.steps, r.batch, r.in_batch
+            )));
+        }
+        if r.sticks > r.steps || r.batch_sticks > r.in_batch || r.batch_sticks > r.sticks {
+            return Err(corrupt(format!(
+                "{} sticks in {} steps, {} of them in the open batch of {}",
+                r.sticks, r.steps, r.batch_sticks, r.in_batch
+            )));
+        }
+        let mean = r.batch_means.mean();
+        if batches > 0 && !(0.0..=1.0).contains(&mean) {
+            return Err(corrupt(format!("mean batch stick fraction {mean}")));
+        }
+        s.steps = r.steps;
+        s.sticks = r.sticks;
+        s.in_batch = r.in_batch;
+        s.batch_sticks = r.batch_sticks;
+        s.batch_means = r.batch_means;
+        Ok(s)
+    }
 }
 
 impl StickFraction {
@@ -681,6 +998,9 @@ impl StickFraction {
 
     /// Records one tested step (for [`ConfigurationChain`](crate::ConfigurationChain)).
     pub fn record(&mut self, phase: Phase) {
+        if self.steps == u64::MAX {
+            return; // no run gets here; the counts stay consistent
+        }
         let stick = u64::from(phase == Phase::Stick);
         self.steps += 1;
         self.sticks += stick;

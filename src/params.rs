@@ -2,17 +2,103 @@
 
 use crate::error::{Error, Result};
 
-/// The largest lattice, in grains `(2L + 1)(H + 1)`, that the crate will allocate:
-/// 2^27 grains, about 1 GiB of `q` coefficients. Larger requests are refused with
-/// [`Error::LatticeTooLarge`] instead of exhausting memory.
-pub const MAX_GRAINS: usize = 1 << 27;
+/// The most memory, in bytes, that a lattice and the propagator working on it may take
+/// together: 1 GiB. [`ParamsBuilder::build`] refuses a geometry that would need more
+/// ([`Error::LatticeTooLarge`]); [`memory_bytes`] says what a geometry needs.
+pub const MAX_BYTES: usize = 1 << 30;
 
-/// The largest half-width `L` (so that `2L + 1` grains fit in one row of a lattice of
-/// at most [`MAX_GRAINS`] grains with at least two rows).
-pub const MAX_HALF_WIDTH: usize = (MAX_GRAINS / 2 - 1) / 2;
+/// Rows of the lattice's `q` and of the propagator's buffers are padded to a multiple of
+/// this many `f64` (the propagator's vector width).
+const ROW_ALIGN: usize = 8;
+/// Bytes per row of a lattice besides its `q`: the two wall numbers.
+const WALL_BYTES_PER_ROW: usize = 2 * 8;
+/// Row buffers of the propagator's scratch, `padded(W)` `f64` each: the four load
+/// buffers (`plus`, `minus` and their next-row copies) and the three masks (`bulk`,
+/// `side`, `keep`).
+const SCRATCH_ROWS: usize = 7;
 
-/// The largest height `H` (so that `H + 1` rows of three grains fit in [`MAX_GRAINS`]).
-pub const MAX_HEIGHT: usize = MAX_GRAINS / 3 - 1;
+/// `W` rounded up to a multiple of [`ROW_ALIGN`].
+const fn padded_width(width: usize) -> usize {
+    width.div_ceil(ROW_ALIGN) * ROW_ALIGN
+}
+
+/// The bytes that a lattice of half-width `half_width` and height `height` and a
+/// propagator working on it take: the lattice's padded `q` rows and wall numbers,
+/// `(H + 1) (8 padded(W) + 16)`, plus the propagator's seven padded row buffers,
+/// `56 padded(W)`, where `padded(W)` is `W = 2L + 1` rounded up to a multiple of 8.
+/// Saturates at `usize::MAX`.
+///
+/// A [`LoadField`](crate::LoadField) asked for with
+/// [`Propagator::field`](crate::Propagator::field) takes another
+/// `8 (2L + 1)(H + 1) + 24 (H + 1)` bytes, at most as much again.
+///
+/// ```
+/// use arching::params::{MAX_BYTES, memory_bytes};
+///
+/// // L = 1: three grains per row, padded to eight.
+/// assert_eq!(memory_bytes(1, 3), 4 * (8 * 8 + 16) + 56 * 8);
+/// assert!(memory_bytes(1 << 21, 30) > MAX_BYTES);
+/// ```
+#[must_use]
+pub const fn memory_bytes(half_width: usize, height: usize) -> usize {
+    let Some(width) = half_width.checked_mul(2) else {
+        return usize::MAX;
+    };
+    let Some(width) = width.checked_add(1) else {
+        return usize::MAX;
+    };
+    if width > usize::MAX - ROW_ALIGN {
+        return usize::MAX;
+    }
+    let stride = padded_width(width);
+    let Some(row) = stride.checked_mul(8) else {
+        return usize::MAX;
+    };
+    let Some(rows) = height.checked_add(1) else {
+        return usize::MAX;
+    };
+    let Some(lattice) = rows.checked_mul(row + WALL_BYTES_PER_ROW) else {
+        return usize::MAX;
+    };
+    let Some(scratch) = row.checked_mul(SCRATCH_ROWS) else {
+        return usize::MAX;
+    };
+    lattice.saturating_add(scratch)
+}
+
+/// An upper bound on the grains `(2L + 1)(H + 1)` of any allowed lattice, 2^27: every
+/// grain takes at least 8 bytes of [`MAX_BYTES`].
+pub const MAX_GRAINS: usize = MAX_BYTES / 8;
+
+/// The largest half-width `L`: the widest lattice of two rows (`H = 1`) that fits in
+/// [`MAX_BYTES`] (7,456,539).
+pub const MAX_HALF_WIDTH: usize = {
+    // 2 (8 s + 16) + 56 s <= MAX_BYTES for the padded width s.
+    let stride =
+        (MAX_BYTES - 2 * WALL_BYTES_PER_ROW) / (8 * (2 + SCRATCH_ROWS)) / ROW_ALIGN * ROW_ALIGN;
+    (stride - 2) / 2
+};
+
+/// The largest height `H`: the tallest lattice of three columns (`L = 1`) that fits in
+/// [`MAX_BYTES`] (13,421,765).
+pub const MAX_HEIGHT: usize = {
+    let row = 8 * ROW_ALIGN;
+    (MAX_BYTES - SCRATCH_ROWS * row) / (row + WALL_BYTES_PER_ROW) - 1
+};
+
+const _: () = assert!(memory_bytes(MAX_HALF_WIDTH, 1) <= MAX_BYTES);
+const _: () = assert!(memory_bytes(MAX_HALF_WIDTH + 1, 1) > MAX_BYTES);
+const _: () = assert!(memory_bytes(1, MAX_HEIGHT) <= MAX_BYTES);
+const _: () = assert!(memory_bytes(1, MAX_HEIGHT + 1) > MAX_BYTES);
+
+/// The smallest force step `dF` and time step `dt`: with `1e-150 <= dF, dt <= 1e150`
+/// every reachable force `k dF` and time `t dt` (`k <= t < 2^64`) is finite and a valid
+/// applied force (between `1e-300` and `1e300`, [`MAX_FORCE`](crate::propagator::MAX_FORCE)),
+/// and so is every slope `F / (t dt)`.
+pub const MIN_STEP: f64 = 1e-150;
+
+/// The largest force step `dF` and time step `dt` (see [`MIN_STEP`]).
+pub const MAX_STEP: f64 = 1e150;
 
 /// Validated parameters of the stick-slip Scalar Arching Model.
 ///
@@ -44,7 +130,7 @@ pub const MAX_HEIGHT: usize = MAX_GRAINS / 3 - 1;
 /// # Errors
 ///
 /// [`ParamsBuilder::build`] returns the [`Error`] variant of the first invalid value, in
-/// the order: `L`, `H` or `b`, lattice size, `R_c`, `alpha`, `p`, `dF`, `dt`.
+/// the order: `L`, `H` or `b`, memory ([`MAX_BYTES`]), `R_c`, `alpha`, `p`, `dF`, `dt`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(try_from = "ParamsRepr", into = "ParamsRepr"))]
@@ -306,13 +392,13 @@ impl ParamsBuilder {
         self
     }
 
-    /// Force step `dF > 0`, finite (default 1).
+    /// Force step `1e-150 <= dF <= 1e150` (default 1; see [`MIN_STEP`]).
     pub fn with_force_step(mut self, force_step: f64) -> Self {
         self.force_step = force_step;
         self
     }
 
-    /// Time step `dt > 0`, finite (default 1).
+    /// Time step `1e-150 <= dt <= 1e150` (default 1; see [`MIN_STEP`]).
     pub fn with_time_step(mut self, time_step: f64) -> Self {
         self.time_step = time_step;
         self
@@ -355,11 +441,13 @@ impl ParamsBuilder {
                 max: MAX_HEIGHT,
             });
         }
-        let grains = (2 * half_width + 1).saturating_mul(height + 1);
-        if grains > MAX_GRAINS {
+        let bytes = memory_bytes(half_width, height);
+        if bytes > MAX_BYTES {
             return Err(Error::LatticeTooLarge {
-                grains,
-                max: MAX_GRAINS,
+                half_width,
+                height,
+                bytes,
+                max: MAX_BYTES,
             });
         }
         if self.threshold.is_nan() || self.threshold < 0.0 {
@@ -373,12 +461,12 @@ impl ParamsBuilder {
         if !(0.0..=1.0).contains(&self.noise) {
             return Err(Error::Noise { value: self.noise });
         }
-        if !(self.force_step.is_finite() && self.force_step > 0.0) {
+        if !(MIN_STEP..=MAX_STEP).contains(&self.force_step) {
             return Err(Error::ForceStep {
                 value: self.force_step,
             });
         }
-        if !(self.time_step.is_finite() && self.time_step > 0.0) {
+        if !(MIN_STEP..=MAX_STEP).contains(&self.time_step) {
             return Err(Error::TimeStep {
                 value: self.time_step,
             });
@@ -419,6 +507,19 @@ mod tests {
             .build()
             .unwrap();
         assert_eq!(p.height(), 2);
+    }
+
+    #[test]
+    fn memory_bound_matches_the_lattice_layout() {
+        for w in 1..40 {
+            assert_eq!(padded_width(w), crate::lattice::padded(w), "W = {w}");
+        }
+        // The numbers of the issue: L = 1, H = 3e6 takes 240 MB, not the 72 MB of its q.
+        assert_eq!(memory_bytes(1, 3_000_000), 3_000_001 * 80 + 448);
+        assert_eq!(memory_bytes(usize::MAX, 1), usize::MAX);
+        assert_eq!(memory_bytes(1, usize::MAX), usize::MAX);
+        assert_eq!(MAX_HALF_WIDTH, 7_456_539);
+        assert_eq!(MAX_HEIGHT, 13_421_765);
     }
 
     #[test]

@@ -22,6 +22,13 @@ use crate::wall::{AnchoringWall, WallRule};
 /// Xoshiro256++ would (BENCHMARKS.md).
 pub type DefaultRng = crate::rng::Xoshiro256PlusPlusX8;
 
+/// The version of the crate's random stream: which numbers a seed gives. It goes up by
+/// one with every change that makes a seed give other numbers (the pins of the
+/// value-stability tests move; announced in the changelog). Saved sweep results carry
+/// it in their fingerprint ([`analysis::shard::Fingerprint`](crate::analysis::shard::Fingerprint)),
+/// so results of another stream are never mixed with new ones.
+pub const STREAM_VERSION: u32 = 1;
+
 /// Whether a step stuck or slipped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -49,8 +56,10 @@ pub struct Step {
     /// The time index `t` after the step.
     pub t: u64,
     /// The force `k dF` after the step.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub force: f64,
     /// The time `t dt` after the step.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub time: f64,
     /// Whether this step was a slip that brought the force back to exactly zero.
     pub returned_to_zero: bool,
@@ -424,6 +433,74 @@ mod checkpoint {
         drawing: Drawing,
     }
 
+    /// Every invariant of the state that the steps keep (the type's `# Model`): the
+    /// lattice has the parameters' geometry; `k <= t` (a stick raises both, a slip
+    /// lowers `k`); the last return is at most `t`, and is `t` when `k = 0` (only a slip
+    /// to zero brings `k` there); inside a slip event (`slip_height > 0`) the force index
+    /// before it is `k + slip_height`, `k > 0` and the last tested step slipped; outside
+    /// one, a last tested stick leaves `k >= 2`; an untested last step (`None`) leaves
+    /// `k = 1`, or nothing has happened (`k = t = 0`); `k dF` and `t dt` are finite.
+    fn check_counters<R, D, W>(r: &ProcessRepr<R, D, W>) -> Result<(), Error> {
+        let corrupt = |message: String| Error::corrupt("process checkpoint", message);
+        let (lp, hp) = (r.params.half_width(), r.params.height());
+        let (ll, hl) = (r.lattice.half_width(), r.lattice.height());
+        if (ll, hl) != (lp, hp) {
+            return Err(corrupt(format!(
+                "the lattice is L = {ll}, H = {hl} but the parameters say L = {lp}, H = {hp}"
+            )));
+        }
+        let (k, t) = (r.k, r.t);
+        if k > t {
+            return Err(corrupt(format!(
+                "force index k = {k} above the time index t = {t} (every run has k <= t)"
+            )));
+        }
+        if r.last_return > t {
+            return Err(corrupt(format!(
+                "last return at t = {} after the time index t = {t}",
+                r.last_return
+            )));
+        }
+        if k == 0 && t > 0 && r.last_return != t {
+            return Err(corrupt(format!(
+                "k = 0 at t = {t} but the last return is at t = {} (k reaches 0 only by a return)",
+                r.last_return
+            )));
+        }
+        if r.slip_k_before > t {
+            return Err(corrupt(format!(
+                "force index before the slip event {} above t = {t}",
+                r.slip_k_before
+            )));
+        }
+        if r.slip_height > 0 {
+            if k == 0 || r.slip_k_before != k.saturating_add(r.slip_height) {
+                return Err(corrupt(format!(
+                    "slip event of height {} from k = {} does not end at the current k = {k} > 0",
+                    r.slip_height, r.slip_k_before
+                )));
+            }
+            if r.last_tested != Some(Phase::Slip) {
+                return Err(corrupt(format!(
+                    "inside a slip event of height {} but the last tested step is {:?}",
+                    r.slip_height, r.last_tested
+                )));
+            }
+        }
+        let consistent = match r.last_tested {
+            None => (k == 0 && t == 0) || (k == 1 && r.slip_height == 0),
+            Some(Phase::Stick) => k >= 2 && r.slip_height == 0,
+            Some(Phase::Slip) => r.slip_height > 0 || k == 0,
+        };
+        if !consistent {
+            return Err(corrupt(format!(
+                "last tested step {:?} with k = {k}, t = {t} and a slip event of height {}: no run reaches this",
+                r.last_tested, r.slip_height
+            )));
+        }
+        Ok(())
+    }
+
     impl<R: Serialize, D: Serialize, W: WallRule + Serialize> Serialize for StickSlipProcess<R, D, W> {
         fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
             let chain = &self.chain;
@@ -453,22 +530,7 @@ mod checkpoint {
         fn deserialize<De: Deserializer<'de>>(deserializer: De) -> Result<Self, De::Error> {
             let r = ProcessRepr::<R, D, W>::deserialize(deserializer)?;
             let bad = |e: Error| serde::de::Error::custom(e);
-            if r.lattice.half_width() != r.params.half_width()
-                || r.lattice.height() != r.params.height()
-            {
-                return Err(bad(Error::Setting {
-                    name: "checkpoint lattice height",
-                    value: r.lattice.height() as u64,
-                    allowed: "the geometry of the checkpoint's parameters",
-                }));
-            }
-            if r.last_return > r.t || r.slip_height > r.slip_k_before {
-                return Err(bad(Error::Setting {
-                    name: "checkpoint counters",
-                    value: r.slip_height,
-                    allowed: "last return <= t and slip height <= force index before the slip",
-                }));
-            }
+            check_counters(&r).map_err(bad)?;
             let propagator = Propagator::with_wall(&r.params, r.wall);
             Ok(StickSlipProcess {
                 chain: ConfigurationChain {

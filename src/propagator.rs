@@ -141,7 +141,8 @@ impl LoadField {
     fn index(&self, i: isize, n: usize) -> Option<usize> {
         let j = usize::try_from(i.checked_add_unsigned(self.half_width)?).ok()?;
         let w = 2 * self.half_width + 1;
-        (j < w && n <= self.height).then_some(n * w + j)
+        // Lazily: `n * w` may overflow for an `n` far outside.
+        (j < w && n <= self.height).then(|| n * w + j)
     }
 
     /// The load `w(i, n)` carried by grain `(i, n)`, or `None` outside the lattice.
@@ -269,8 +270,8 @@ impl LoadField {
 ///
 /// # Errors
 ///
-/// [`Error::Force`] for a negative, infinite or NaN force; [`Error::WallFraction`] if
-/// the wall rule returns a fraction outside `[0, 1]`; [`Error::Setting`] if the load
+/// [`Error::Force`] for a force that is neither 0 nor in `[1e-300, 1e300]`; [`Error::WallFraction`] if
+/// the wall rule returns a fraction outside `[0, 1]`; [`Error::RowNotDrawn`] if the load
 /// reaches a row of the lattice that is not drawn yet (only after
 /// [`Lattice::redraw_all_lazy`]; the `_drawing` methods draw such rows instead).
 #[derive(Debug, Clone)]
@@ -372,12 +373,9 @@ impl<D> RowSource for AsDrawn<'_, D> {
     #[inline]
     fn row(&mut self, n: usize) -> Result<(&[f64], [f64; 2])> {
         let drawn = self.0.drawn_rows();
-        self.0.padded_row(n).ok_or(Error::Setting {
-            name: "drawn rows of the lattice",
-            value: drawn as u64,
-            allowed: "every row the load reaches drawn (use a `_drawing` method or \
-                      `Lattice::draw_rows` after `redraw_all_lazy`)",
-        })
+        self.0
+            .padded_row(n)
+            .ok_or(Error::RowNotDrawn { row: n, drawn })
     }
 }
 
@@ -411,9 +409,9 @@ impl<D: Distribution<f64> + 'static, R: Rng + ?Sized> RowSource for DrawingRows<
             self.draw_from(n)?;
         }
         // Drawn just above; `padded_row` only fails for n > H, which a pass never asks.
-        self.lattice.padded_row(n).ok_or(Error::Height {
-            value: n,
-            max: self.lattice.height(),
+        self.lattice.padded_row(n).ok_or(Error::RowOutside {
+            row: n,
+            height: self.lattice.height(),
         })
     }
 }
@@ -462,8 +460,8 @@ impl<W: WallRule> Propagator<W> {
     ///
     /// # Errors
     ///
-    /// [`Error::Force`] if `force` is negative, infinite or NaN; [`Error::WallFraction`]
-    /// for a misbehaving wall rule; [`Error::Setting`] if the load reaches a row not
+    /// [`Error::Force`] if `force` is not 0 or in `[1e-300, 1e300]`; [`Error::WallFraction`]
+    /// for a misbehaving wall rule; [`Error::RowNotDrawn`] if the load reaches a row not
     /// drawn yet.
     pub fn propagate<D>(&mut self, lattice: &Lattice<D>, force: f64) -> Result<ForceBalance> {
         check_force(force)?;
@@ -502,8 +500,8 @@ impl<W: WallRule> Propagator<W> {
     ///
     /// # Errors
     ///
-    /// [`Error::WallFraction`] for a misbehaving wall rule; [`Error::Setting`] if the
-    /// load reaches a row not drawn yet.
+    /// [`Error::WallFraction`] for a misbehaving wall rule; [`Error::RowNotDrawn`] if
+    /// the load reaches a row not drawn yet.
     pub fn transmits<D>(&mut self, lattice: &Lattice<D>) -> Result<bool> {
         let width = lattice.width();
         Ok(self
@@ -937,8 +935,19 @@ impl<W: WallRule> WallSplitter<'_, W> {
 /// could otherwise overflow to infinity just below `f64::MAX`.
 pub const MAX_FORCE: f64 = 1e300;
 
+/// The smallest positive applied force. From `1e-300` up the injection per bottom grain
+/// `F / W` is a normal double for every allowed width, so the walls' load and the
+/// free-surface load keep full precision and `F = F_w + F_fs` holds to rounding; below
+/// it (subnormal forces) they would lose bits until both rounded to zero while the
+/// configuration still transmits. `F = 0` is allowed (nothing is applied).
+pub const MIN_FORCE: f64 = 1e-300;
+
+// F / W stays normal for the widest lattice.
+const _: () =
+    assert!(MIN_FORCE / (2 * crate::params::MAX_HALF_WIDTH + 1) as f64 >= f64::MIN_POSITIVE);
+
 fn check_force(force: f64) -> Result<()> {
-    if (0.0..=MAX_FORCE).contains(&force) {
+    if force == 0.0 || (MIN_FORCE..=MAX_FORCE).contains(&force) {
         Ok(())
     } else {
         Err(Error::Force { value: force })

@@ -236,7 +236,11 @@ pub(crate) fn checked_fraction<W: WallRule + ?Sized>(rule: &W, grain: &WallGrain
     if (0.0..=1.0).contains(&f) {
         Ok(f)
     } else {
-        Err(Error::WallFraction { value: f })
+        Err(Error::WallFraction {
+            value: f,
+            side: grain.side,
+            row: grain.row,
+        })
     }
 }
 

@@ -199,12 +199,14 @@ proptest! {
         let lattice = Lattice::uniform(&params, &mut rng).unwrap();
         let mut good = Propagator::new(&params);
         let r = good.propagate(&lattice, force);
-        prop_assert_eq!(r.is_ok(), (0.0..=1e300).contains(&force));
+        // 0 or 1e-300 ..= 1e300 (positive subnormal forces are refused).
+        let valid = force == 0.0 || (1e-300..=1e300).contains(&force);
+        prop_assert_eq!(r.is_ok(), valid);
         if let Ok(b) = r {
             prop_assert!(b.walls().is_finite() && b.free_surface().is_finite());
             prop_assert!(b.conservation_error() <= 1e-12);
         }
-        prop_assert_eq!(good.field(&lattice, force).is_ok(), (0.0..=1e300).contains(&force));
+        prop_assert_eq!(good.field(&lattice, force).is_ok(), valid);
         let mut bad = Propagator::with_wall(&params, Arbitrary(fraction));
         let r = bad.propagate(&lattice, 1.0);
         prop_assert_eq!(r.is_ok(), valid_unit(fraction));

@@ -122,7 +122,8 @@ fn invalid_checkpoints_are_refused() {
     let err = serde_json::from_value::<Lattice>(v)
         .unwrap_err()
         .to_string();
-    assert!(err.contains("q law produced q = 2"), "{err}");
+    // The grain is named (not "q law produced q = 2", as before).
+    assert!(err.contains("q(i = -1, n = 0) = 2"), "{err}");
     // A lattice whose geometry and configuration disagree.
     let mut v = serde_json::to_value(&lattice).unwrap();
     v["height"] = serde_json::json!(5);

@@ -5,7 +5,9 @@
 
 use std::cell::Cell;
 
-use arching::params::{MAX_GRAINS, MAX_HALF_WIDTH, MAX_HEIGHT};
+use arching::params::{
+    MAX_BYTES, MAX_GRAINS, MAX_HALF_WIDTH, MAX_HEIGHT, MAX_STEP, MIN_STEP, memory_bytes,
+};
 use arching::{
     ConstantQ, DefaultRng, Error, ForceTrace, FrictionWall, Lattice, Observables, Params,
     ParamsBuilder, Propagator, StickFraction, StickSlipProcess, UniformQ, WallGrain, WallRule,
@@ -91,14 +93,16 @@ fn aspect_ratio() {
 
 #[test]
 fn lattice_too_large() {
-    // 20,001 x 10,001 grains, above 2^27.
+    // 20,001 x 10,001 grains: over 1.6 GB with the padding and the propagator.
+    let bytes = memory_bytes(10_000, 10_000);
+    assert_eq!(bytes, 10_001 * (20_008 * 8 + 16) + 56 * 20_008);
     assert_error(
         builder()
             .with_half_width(10_000)
             .with_height(10_000)
             .build(),
-        |e| matches!(e, Error::LatticeTooLarge { grains, max } if *grains == 20_001 * 10_001 && *max == MAX_GRAINS),
-        &["too large", &format!("{}", 20_001 * 10_001)],
+        |e| matches!(e, Error::LatticeTooLarge { half_width: 10_000, height: 10_000, bytes: b, max } if *b == bytes && *max == MAX_BYTES),
+        &["L = 10000, H = 10000", &format!("{bytes} bytes")],
     );
 }
 
@@ -157,7 +161,18 @@ fn noise() {
 
 #[test]
 fn force_and_time_steps() {
-    for x in [0.0, -0.0, -1.0, f64::NAN, f64::INFINITY] {
+    // f64::MAX passed on main, and five steps later the force and time were infinite.
+    for x in [
+        0.0,
+        -0.0,
+        -1.0,
+        f64::NAN,
+        f64::INFINITY,
+        f64::MAX,
+        1.1e150,
+        9e-151,
+        5e-324,
+    ] {
         assert_error(
             builder().with_force_step(x).build(),
             |e| matches!(e, Error::ForceStep { value } if value.to_bits() == x.to_bits()),
@@ -258,8 +273,8 @@ fn coefficient() {
         let mut lattice = Lattice::uniform(&params, &mut rng).unwrap();
         assert_error(
             lattice.set_q(0, 0, bad),
-            |e| matches!(e, Error::Coefficient { .. }),
-            &[&word],
+            |e| matches!(e, Error::GrainCoefficient { i: 0, n: 0, .. }),
+            &[&format!("q(i = 0, n = 0) = {bad}")],
         );
     }
 }
@@ -295,7 +310,7 @@ fn wall_fraction() {
     for f in [1.5, -0.5, f64::NAN, f64::INFINITY] {
         let mut p = Propagator::with_wall(&params, Fixed(f));
         let word = format!("fraction {f}");
-        let is_it = |e: &Error| matches!(e, Error::WallFraction { value } if value.to_bits() == f.to_bits());
+        let is_it = |e: &Error| matches!(e, Error::WallFraction { value, .. } if value.to_bits() == f.to_bits());
         assert_error(p.propagate(&lattice, 1.0), is_it, &["wall rule", &word]);
         assert_error(p.field(&lattice, 1.0), is_it, &[&word]);
         assert_error(p.transmits(&lattice), is_it, &[&word]);
@@ -335,8 +350,15 @@ fn force() {
         assert_error(p.propagate(&lattice, f), is_it, &["force", &word]);
         assert_error(p.field(&lattice, f), is_it, &["force", &word]);
     }
-    for f in [0.0, 1.0, 1e300] {
+    for f in [0.0, -0.0, 1e-300, 1.0, 1e300] {
         assert!(p.propagate(&lattice, f).is_ok(), "F = {f}");
+    }
+    // Positive forces below 1e-300 (subnormal ones included) are refused.
+    for f in [9.9e-301, f64::MIN_POSITIVE, 1e-320, 5e-324] {
+        assert!(
+            matches!(p.propagate(&lattice, f), Err(Error::Force { .. })),
+            "F = {f}"
+        );
     }
     // Above 1e300 a finite force is either accepted or refused with Error::Force (the
     // upper end of the allowed range is being moved from f64::MAX to 1e300).
@@ -388,20 +410,24 @@ fn other_checked_setters() {
     assert!(p.set_alpha(0.25).is_ok());
     assert_error(
         lattice.set_wall_number(arching::Side::Left, 0, -0.5),
-        |e| matches!(e, Error::Alpha { .. }),
-        &["-0.5"],
+        |e| matches!(e, Error::WallNumber { row: 0, .. }),
+        &["wall number", "-0.5"],
     );
     assert!(matches!(
         lattice.set_wall_number(arching::Side::Left, 4, 0.5),
-        Err(Error::Height { .. })
+        Err(Error::RowOutside { row: 4, height: 3 })
     ));
     assert!(matches!(
         lattice.set_q(3, 0, 0.5),
-        Err(Error::Setting { .. })
+        Err(Error::GrainOutside { i: 3, n: 0, .. })
     ));
     assert!(matches!(
         Lattice::from_parts(&params, UniformQ, vec![0.5; 3], vec![[0.5; 2]; 4]),
-        Err(Error::Setting { .. })
+        Err(Error::PartsLength {
+            len: 3,
+            expected: 20,
+            ..
+        })
     ));
 }
 
@@ -499,10 +525,7 @@ fn first_invalid(
     if h == 0 || h > MAX_HEIGHT {
         return Err("H");
     }
-    if (2 * l + 1)
-        .checked_mul(h + 1)
-        .is_none_or(|g| g > MAX_GRAINS)
-    {
+    if memory_bytes(l, h) > MAX_BYTES {
         return Err("size");
     }
     if rc.is_nan() || rc < 0.0 {
@@ -514,10 +537,10 @@ fn first_invalid(
     if !(0.0..=1.0).contains(&p) {
         return Err("p");
     }
-    if !(df.is_finite() && df > 0.0) {
+    if !(MIN_STEP..=MAX_STEP).contains(&df) {
         return Err("dF");
     }
-    if !(dt.is_finite() && dt > 0.0) {
+    if !(MIN_STEP..=MAX_STEP).contains(&dt) {
         return Err("dt");
     }
     Ok(h)
@@ -612,10 +635,11 @@ proptest! {
         let mut rng = DefaultRng::seed_from_u64(k);
         let mut lattice = Lattice::uniform(&params, &mut rng).unwrap();
         let mut p = Propagator::new(&params);
-        // Forces: valid in [0, 1e300], invalid if negative, NaN or infinite; in between,
-        // either (see `force` above), but never another error.
-        let valid_force = (0.0..=1e300).contains(&x);
-        let invalid_force = !(x.is_finite() && x >= 0.0);
+        // Forces: valid at 0 and in [1e-300, 1e300], invalid if negative, NaN, infinite
+        // or positive below 1e-300; in between, either (see `force` above), but never
+        // another error.
+        let valid_force = x == 0.0 || (1e-300..=1e300).contains(&x);
+        let invalid_force = !(x.is_finite() && x >= 0.0) || (x > 0.0 && x < 1e-300);
         for ok in [p.propagate(&lattice, x).is_ok(), p.field(&lattice, x).is_ok()] {
             prop_assert!(!valid_force || ok, "F = {} refused", x);
             prop_assert!(!invalid_force || !ok, "F = {} accepted", x);

@@ -4,6 +4,8 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+#[cfg(feature = "serde")]
+use arching::analysis::shard::SavedSweep;
 use arching::analysis::shard::{self, Shard};
 use arching::analysis::sweep;
 use arching::{ConfigurationChain, Error, Params, Phase, Result};
@@ -94,11 +96,12 @@ mod saved {
         let points = alphas();
         let whole = sweep::run(&points, BASE_SEED, measure).unwrap();
         let shard = Shard::new(1, 2).unwrap();
+        let sweep = SavedSweep::new(&points, BASE_SEED, &"300 chain steps").unwrap();
         let path = temp("resume");
         // First attempt: point 13 fails (as if its process were killed).
         let calls = AtomicUsize::new(0);
         let first = in_pool(1, || {
-            shard::run_resumable(&points, BASE_SEED, shard, &path, |i, p, s| {
+            shard::run_resumable(&sweep, shard, &path, |i, p, s| {
                 calls.fetch_add(1, Ordering::Relaxed);
                 if i == 13 {
                     return Err(Error::Setting {
@@ -120,12 +123,12 @@ mod saved {
             .append(true)
             .open(&path)
             .unwrap()
-            .write_all(br#"{"base_seed":20261213,"index":15,"se"#)
+            .write_all(br#"{"index":15,"se"#)
             .unwrap();
         // Second attempt: finishes, measuring only what was missing.
         let calls = AtomicUsize::new(0);
         let resumed = in_pool(2, || {
-            shard::run_resumable(&points, BASE_SEED, shard, &path, |i, p, s| {
+            shard::run_resumable(&sweep, shard, &path, |i, p, s| {
                 calls.fetch_add(1, Ordering::Relaxed);
                 measure(i, p, s)
             })
@@ -142,13 +145,9 @@ mod saved {
             .collect();
         assert_eq!(resumed, expect);
         // Third attempt: nothing left to do.
-        let again = shard::run_resumable(
-            &points,
-            BASE_SEED,
-            shard,
-            &path,
-            |_, _, _| -> Result<(u64, f64)> { panic!("no point should be measured again") },
-        )
+        let again = shard::run_resumable(&sweep, shard, &path, |_, _, _| -> Result<(u64, f64)> {
+            panic!("no point should be measured again")
+        })
         .unwrap();
         assert_eq!(again, expect);
         fs::remove_file(&path).unwrap();
@@ -158,38 +157,30 @@ mod saved {
     fn merged_files_equal_one_run() {
         let points = alphas();
         let whole = sweep::run(&points, BASE_SEED, measure).unwrap();
+        let sweep = SavedSweep::new(&points, BASE_SEED, &"300 chain steps").unwrap();
         let paths: Vec<PathBuf> = (0..3).map(|i| temp(&format!("merge-{i}"))).collect();
         for (i, path) in paths.iter().enumerate() {
-            shard::run_resumable(
-                &points,
-                BASE_SEED,
-                Shard::new(i as u64, 3).unwrap(),
-                path,
-                measure,
-            )
-            .unwrap();
+            shard::run_resumable(&sweep, Shard::new(i as u64, 3).unwrap(), path, measure).unwrap();
         }
         let refs: Vec<&std::path::Path> = paths.iter().map(PathBuf::as_path).collect();
-        let merged: Vec<(u64, f64)> = shard::merge(&refs, BASE_SEED, points.len() as u64).unwrap();
+        let merged: Vec<(u64, f64)> = shard::merge(sweep.fingerprint(), &refs).unwrap();
         assert_eq!(merged, whole);
-        // A missing shard, a repeated shard, another sweep's seed: all refused.
-        assert!(shard::merge::<(u64, f64)>(&refs[..2], BASE_SEED, points.len() as u64).is_err());
+        // A missing shard and another sweep's seed are refused; a file given twice holds
+        // the same results twice, which is accepted.
+        assert!(shard::merge::<(u64, f64)>(sweep.fingerprint(), &refs[..2]).is_err());
         let twice = [refs[0], refs[1], refs[2], refs[0]];
-        assert!(shard::merge::<(u64, f64)>(&twice, BASE_SEED, points.len() as u64).is_err());
+        assert_eq!(
+            shard::merge::<(u64, f64)>(sweep.fingerprint(), &twice).unwrap(),
+            whole
+        );
+        let other = SavedSweep::new(&points, BASE_SEED + 1, &"300 chain steps").unwrap();
         assert!(matches!(
-            shard::merge::<(u64, f64)>(&refs, BASE_SEED + 1, points.len() as u64),
-            Err(Error::SavedResults { .. })
+            shard::merge::<(u64, f64)>(other.fingerprint(), &refs),
+            Err(Error::OtherSweep { .. })
         ));
         // Resuming shard 0 from shard 1's file is refused (points outside the shard).
         assert!(
-            shard::run_resumable(
-                &points,
-                BASE_SEED,
-                Shard::new(0, 3).unwrap(),
-                &paths[1],
-                measure
-            )
-            .is_err()
+            shard::run_resumable(&sweep, Shard::new(0, 3).unwrap(), &paths[1], measure).is_err()
         );
         for p in &paths {
             fs::remove_file(p).unwrap();
@@ -201,8 +192,8 @@ mod saved {
         let points = alphas();
         let path = temp("corrupt");
         fs::write(&path, "not json\n").unwrap();
-        let err =
-            shard::run_resumable(&points, BASE_SEED, Shard::WHOLE, &path, measure).unwrap_err();
+        let sweep = SavedSweep::new(&points, BASE_SEED, &()).unwrap();
+        let err = shard::run_resumable(&sweep, Shard::WHOLE, &path, measure).unwrap_err();
         assert!(matches!(err, Error::SavedResults { line: 1, .. }), "{err}");
         fs::remove_file(&path).unwrap();
     }

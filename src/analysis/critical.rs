@@ -30,6 +30,7 @@ use rand_distr::Distribution;
 
 /// How long to run the configuration chain at one `alpha`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ChainRun {
     /// Steps discarded first (relaxation from the fresh configuration).
     pub burn_in: u64,
@@ -56,13 +57,25 @@ impl ChainRun {
     }
 
     fn validate(&self) -> Result<()> {
-        if self.batch == 0 || self.steps < 2 * self.batch {
+        if self.batch == 0 {
+            return Err(Error::Setting {
+                name: "chain batch",
+                value: 0,
+                allowed: ">= 1",
+            });
+        }
+        // steps >= 2 batch, without overflow.
+        if self.steps / 2 < self.batch {
             return Err(Error::Setting {
                 name: "chain steps",
                 value: self.steps,
-                allowed: ">= 2 batches (and batch >= 1)",
+                allowed: ">= 2 batches",
             });
         }
+        super::check_steps(
+            "chain burn-in + steps",
+            self.burn_in.checked_add(self.steps),
+        )?;
         Ok(())
     }
 }
@@ -222,9 +235,9 @@ pub struct DriftZeroSearch {
     pub lower: f64,
     /// Upper end of the first bracket.
     pub upper: f64,
-    /// New `alpha` values per round (>= 2).
+    /// New `alpha` values per round (`2 ..= 4096`).
     pub points_per_round: usize,
-    /// The largest number of rounds (>= 1).
+    /// The largest number of rounds (>= 1; at most 2^20 points over all rounds).
     pub rounds: usize,
     /// Stop when the root's standard error is at most this.
     pub tolerance: f64,
@@ -233,6 +246,11 @@ pub struct DriftZeroSearch {
     /// The chain run at each point.
     pub run: ChainRun,
 }
+
+/// The most `alpha` values one round of [`find_drift_zero`] may measure.
+const MAX_POINTS_PER_ROUND: usize = 4096;
+/// The most `alpha` values a whole search may measure (each is one chain run).
+const MAX_SEARCH_POINTS: usize = 1 << 20;
 
 impl DriftZeroSearch {
     fn validate(&self) -> Result<()> {
@@ -251,11 +269,11 @@ impl DriftZeroSearch {
                 allowed: "0 <= lower < upper <= 1",
             });
         }
-        if self.points_per_round < 2 {
+        if !(2..=MAX_POINTS_PER_ROUND).contains(&self.points_per_round) {
             return Err(Error::Setting {
                 name: "points per round",
                 value: self.points_per_round as u64,
-                allowed: ">= 2",
+                allowed: "2 ..= 4096",
             });
         }
         if self.rounds == 0 {
@@ -263,6 +281,17 @@ impl DriftZeroSearch {
                 name: "rounds",
                 value: 0,
                 allowed: ">= 1",
+            });
+        }
+        if self
+            .rounds
+            .checked_mul(self.points_per_round)
+            .is_none_or(|n| n > MAX_SEARCH_POINTS)
+        {
+            return Err(Error::Setting {
+                name: "rounds",
+                value: self.rounds as u64,
+                allowed: "rounds * points per round <= 2^20",
             });
         }
         if self.tolerance.is_nan() || self.tolerance < 0.0 {
@@ -426,10 +455,12 @@ fn final_fit(
 
 /// How long to run the stick-slip process at one `alpha`, and how many times.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ProcessRun {
     /// Each replica runs until this time index.
     pub t_end: u64,
-    /// Independent replicas (their seeds are [`point_seed`]`(seed, r)`).
+    /// Independent replicas (their seeds are [`point_seed`]`(seed, r)`); `replicas *
+    /// t_end` may be at most [`MAX_STEPS`](super::MAX_STEPS).
     pub replicas: usize,
 }
 
@@ -458,7 +489,8 @@ impl ProcessPoint {
 ///
 /// # Errors
 ///
-/// [`Error::Setting`] if `t_end` or `replicas` is 0; the process's own errors.
+/// [`Error::Setting`] if `t_end` or `replicas` is 0, or `replicas * t_end` is above
+/// [`MAX_STEPS`](super::MAX_STEPS); the process's own errors.
 pub fn measure_process(params: &Params, run: &ProcessRun, seed: u64) -> Result<ProcessPoint> {
     if run.t_end == 0 {
         return Err(Error::Setting {
@@ -474,6 +506,10 @@ pub fn measure_process(params: &Params, run: &ProcessRun, seed: u64) -> Result<P
             allowed: ">= 1",
         });
     }
+    super::check_steps(
+        "replicas * t_end",
+        (run.replicas as u64).checked_mul(run.t_end),
+    )?;
     let mut returns = ReturnTimes::new();
     let mut slopes = Moments::new();
     for r in 0..run.replicas {

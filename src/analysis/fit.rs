@@ -181,12 +181,21 @@ pub fn fit_line(points: &[Point]) -> Result<LinearFit> {
     if usable.len() < 2 {
         return Err(insufficient);
     }
-    // Centre x for numerical stability, then shift back.
-    let xm = usable.iter().map(|p| p.x).sum::<f64>() / usable.len() as f64;
+    // Centre x and scale it to [-1, 1], and scale the weights so that the largest is 1,
+    // for numerical stability at any magnitude of x and sigma (1e-160 and 1e200 alike);
+    // the covariance is scaled back at the end.
+    let n = usable.len() as f64;
+    let xm = usable.iter().map(|p| p.x / n).sum::<f64>();
+    let xs = usable.iter().map(|p| (p.x - xm).abs()).fold(0.0, f64::max);
+    let smin = usable.iter().map(|p| p.sigma).fold(f64::INFINITY, f64::min);
+    if !(xs > 0.0 && xs.is_finite()) {
+        return Err(insufficient);
+    }
     let (mut s, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for p in &usable {
-        let w = 1.0 / (p.sigma * p.sigma);
-        let x = p.x - xm;
+        let r = smin / p.sigma;
+        let w = r * r;
+        let x = (p.x - xm) / xs;
         s += w;
         sx += w * x;
         sy += w * p.y;
@@ -195,12 +204,24 @@ pub fn fit_line(points: &[Point]) -> Result<LinearFit> {
     }
     let (v_a, v_b, c_ab) = solve(s, sx, sxx).ok_or(insufficient)?;
     let a_c = v_a * sy + c_ab * sxy;
-    let b = c_ab * sy + v_b * sxy;
+    let b_scaled = c_ab * sy + v_b * sxy;
     let chi2 = usable
         .iter()
-        .map(|p| ((p.y - a_c - b * (p.x - xm)) / p.sigma).powi(2))
+        .map(|p| ((p.y - a_c - b_scaled * ((p.x - xm) / xs)) / p.sigma).powi(2))
         .sum();
-    Ok(shift(a_c, b, v_a, v_b, c_ab, xm, chi2, usable.len() - 2))
+    // Back to the true weights 1 / sigma^2 (= w / smin^2) and to x: the inverse of the
+    // normal matrix scales by smin^2, the slope by 1 / xs.
+    let s2 = smin * smin;
+    Ok(shift(
+        a_c,
+        b_scaled / xs,
+        v_a * s2,
+        v_b * s2 / (xs * xs),
+        c_ab * s2 / xs,
+        xm,
+        chi2,
+        usable.len() - 2,
+    ))
 }
 
 /// Ordinary least-squares line through `(xs[j], ys[j])`, with errors estimated from the
@@ -227,10 +248,15 @@ pub fn fit_line_unweighted(xs: &[f64], ys: &[f64]) -> Result<LinearFit> {
         return Err(insufficient);
     }
     let n = pts.len() as f64;
-    let xm = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let xm = pts.iter().map(|p| p.0 / n).sum::<f64>();
+    // x centred and scaled to [-1, 1] (as in `fit_line`).
+    let xs = pts.iter().map(|p| (p.0 - xm).abs()).fold(0.0, f64::max);
+    if !(xs > 0.0 && xs.is_finite()) {
+        return Err(insufficient);
+    }
     let (mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0);
     for &(x, y) in &pts {
-        let x = x - xm;
+        let x = (x - xm) / xs;
         sx += x;
         sy += y;
         sxx += x * x;
@@ -238,25 +264,24 @@ pub fn fit_line_unweighted(xs: &[f64], ys: &[f64]) -> Result<LinearFit> {
     }
     let (v_a, v_b, c_ab) = solve(n, sx, sxx).ok_or(insufficient)?;
     let a_c = v_a * sy + c_ab * sxy;
-    let b = c_ab * sy + v_b * sxy;
+    let b_scaled = c_ab * sy + v_b * sxy;
     let rss: f64 = pts
         .iter()
-        .map(|&(x, y)| (y - a_c - b * (x - xm)).powi(2))
+        .map(|&(x, y)| (y - a_c - b_scaled * ((x - xm) / xs)).powi(2))
         .sum();
     let s2 = rss / (n - 2.0);
     Ok(shift(
         a_c,
-        b,
+        b_scaled / xs,
         v_a * s2,
-        v_b * s2,
-        c_ab * s2,
+        v_b * s2 / (xs * xs),
+        c_ab * s2 / xs,
         xm,
         rss,
         pts.len() - 2,
     ))
 }
 
-/// Turns the fit in the centred variable `x - xm` back into `y = a + b x`.
 #[allow(clippy::too_many_arguments)]
 fn shift(
     a_c: f64,

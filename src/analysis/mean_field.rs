@@ -46,8 +46,11 @@ fn check_samples(samples: u64) -> Result<()> {
             allowed: ">= 1",
         });
     }
-    Ok(())
+    super::check_steps("samples", Some(samples)).map(|_| ())
 }
+
+/// The most steps [`stick_autocorrelation`] keeps (one byte each): 2^28.
+const MAX_AUTOCORRELATION_STEPS: u64 = 1 << 28;
 
 /// `p_s`: the fraction of `samples` fresh configurations of `params` that slip, with its
 /// binomial standard error.
@@ -110,7 +113,7 @@ pub fn q_s_fresh(params: &Params, noise: f64, samples: u64, seed: u64) -> Result
             if !prop.transmits(&lattice)? {
                 break;
             }
-            if draws >= 1000 * samples {
+            if draws >= samples.saturating_mul(1000) {
                 return Err(Error::InsufficientData {
                     estimator: "q_s",
                     what: "stuck fresh configurations",
@@ -189,7 +192,8 @@ pub fn two_state_alpha_c(points: &[MeanFieldPoint]) -> Result<Estimate> {
 ///
 /// # Errors
 ///
-/// [`Error::Setting`] if `steps <= max_lag`; the chain's errors.
+/// [`Error::Setting`] if `steps <= max_lag`, `steps > 2^28` (the steps are kept in
+/// memory) or `burn_in >` [`MAX_STEPS`](super::MAX_STEPS); the chain's errors.
 pub fn stick_autocorrelation(
     params: &Params,
     burn_in: u64,
@@ -204,20 +208,29 @@ pub fn stick_autocorrelation(
             allowed: "> max_lag",
         });
     }
+    if steps > MAX_AUTOCORRELATION_STEPS {
+        return Err(Error::Setting {
+            name: "autocorrelation steps",
+            value: steps,
+            allowed: "<= 2^28 (they are kept in memory)",
+        });
+    }
+    super::check_steps("autocorrelation burn-in", Some(burn_in))?;
     let mut chain = ConfigurationChain::new(*params, seed)?;
     for _ in 0..burn_in {
         chain.step()?;
     }
-    let xs: Vec<f64> = (0..steps)
-        .map(|_| chain.step().map(|p| f64::from(u8::from(p == Phase::Stick))))
+    let sticks: Vec<u8> = (0..steps)
+        .map(|_| chain.step().map(|p| u8::from(p == Phase::Stick)))
         .collect::<Result<_>>()?;
-    let n = xs.len();
-    let mean = xs.iter().sum::<f64>() / n as f64;
-    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+    let x = |j: usize| f64::from(sticks[j]);
+    let n = sticks.len();
+    let mean = (0..n).map(x).sum::<f64>() / n as f64;
+    let var = (0..n).map(|j| (x(j) - mean).powi(2)).sum::<f64>() / n as f64;
     Ok((0..=max_lag)
         .map(|lag| {
             let c: f64 = (0..n - lag)
-                .map(|j| (xs[j] - mean) * (xs[j + lag] - mean))
+                .map(|j| (x(j) - mean) * (x(j + lag) - mean))
                 .sum::<f64>()
                 / (n - lag) as f64;
             if var > 0.0 { c / var } else { f64::NAN }

@@ -34,6 +34,26 @@
 //!
 //! [`Estimate`]: crate::Estimate
 
+/// The most steps, samples or process time one analysis setting may ask for, `2^53`:
+/// counts up to it are exact as `f64`, so every fraction and mean the estimators report
+/// is computed from exact counts. Larger settings are refused with [`Error::Setting`]
+/// (no run that long finishes anyway: 2^53 steps take centuries).
+///
+/// [`Error::Setting`]: crate::Error::Setting
+pub const MAX_STEPS: u64 = 1 << 53;
+
+/// Checks that `value <= MAX_STEPS`, naming the setting otherwise.
+pub(crate) fn check_steps(name: &'static str, value: Option<u64>) -> crate::Result<u64> {
+    match value {
+        Some(v) if v <= MAX_STEPS => Ok(v),
+        _ => Err(crate::Error::Setting {
+            name,
+            value: value.unwrap_or(u64::MAX),
+            allowed: "<= 2^53 (analysis::MAX_STEPS)",
+        }),
+    }
+}
+
 pub mod critical;
 pub mod fit;
 pub mod mean_field;

@@ -53,9 +53,26 @@ use crate::error::{Error, Result};
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "ShardRepr"))]
 pub struct Shard {
     index: u64,
     count: u64,
+}
+
+/// The serialized form of a [`Shard`], checked by [`Shard::new`] on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct ShardRepr {
+    index: u64,
+    count: u64,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<ShardRepr> for Shard {
+    type Error = Error;
+    fn try_from(r: ShardRepr) -> Result<Self> {
+        Shard::new(r.index, r.count)
+    }
 }
 
 impl Shard {
@@ -162,29 +179,245 @@ where
 }
 
 #[cfg(feature = "serde")]
-pub use saved::{merge, run_resumable};
+pub use saved::{Fingerprint, SavedSweep, merge, read_fingerprint, run_resumable};
 
 #[cfg(feature = "serde")]
 mod saved {
+    use core::fmt;
     use std::collections::BTreeMap;
     use std::fs::{File, OpenOptions};
-    use std::io::{BufRead, BufReader, Write};
+    use std::io::{Read, Seek, SeekFrom, Write};
     use std::path::Path;
     use std::sync::Mutex;
 
     use serde::de::DeserializeOwned;
     use serde::{Deserialize, Serialize};
+    use serde_json::Value;
 
-    use super::{Shard, run_indices};
+    use super::{Shard, point_seed, run_indices};
     use crate::error::{Error, Result};
+    use crate::process::STREAM_VERSION;
 
-    /// One line of a results file.
-    #[derive(Serialize, Deserialize)]
-    struct Line<T> {
+    /// The layout of a results file: one header line, then one line per point.
+    const FILE_FORMAT: u32 = 2;
+
+    /// What makes a sweep: its points, its run settings and parameters, its base seed
+    /// and the crate's random stream ([`STREAM_VERSION`]). The first line of every
+    /// results file holds it, so that the file says which sweep it belongs to; a file
+    /// whose fingerprint differs from the sweep reading it is refused with an error
+    /// that lists what differs.
+    ///
+    /// The points and settings are kept as they serialize (JSON), compared exactly
+    /// (every `f64` bit for bit) and printed by [`Display`](fmt::Display).
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    pub struct Fingerprint {
+        format: u32,
+        stream: u32,
         base_seed: u64,
+        points: u64,
+        settings: Value,
+        point_values: Value,
+    }
+
+    impl Fingerprint {
+        /// The fingerprint of the sweep of `points` with base seed `base_seed`, whose
+        /// measurement depends on `settings` (anything serializable: a struct of run
+        /// lengths, the [`Params`](crate::Params), a tuple of both).
+        ///
+        /// # Errors
+        ///
+        /// [`Error::SavedResults`] if the points or settings cannot be serialized.
+        pub fn new<P: Serialize, S: Serialize + ?Sized>(
+            points: &[P],
+            base_seed: u64,
+            settings: &S,
+        ) -> Result<Self> {
+            let json = |what: &str, e: serde_json::Error| Error::SavedResults {
+                path: String::new(),
+                line: 0,
+                message: format!("the sweep's {what} cannot be serialized: {e}"),
+            };
+            Ok(Self {
+                format: FILE_FORMAT,
+                stream: STREAM_VERSION,
+                base_seed,
+                points: points.len() as u64,
+                settings: serde_json::to_value(settings).map_err(|e| json("settings", e))?,
+                point_values: serde_json::to_value(points).map_err(|e| json("points", e))?,
+            })
+        }
+
+        /// The base seed.
+        #[must_use]
+        pub fn base_seed(&self) -> u64 {
+            self.base_seed
+        }
+
+        /// The number of points.
+        #[must_use]
+        pub fn points(&self) -> u64 {
+            self.points
+        }
+
+        /// The random stream's version ([`STREAM_VERSION`] when made by this crate).
+        #[must_use]
+        pub fn stream(&self) -> u32 {
+            self.stream
+        }
+
+        /// The settings, as JSON.
+        #[must_use]
+        pub fn settings(&self) -> &Value {
+            &self.settings
+        }
+
+        /// What differs between `self` (the sweep running) and `file` (a saved one),
+        /// each as `what: file ..., this sweep ...`; empty when they are the same.
+        #[must_use]
+        pub fn differences(&self, file: &Fingerprint) -> Vec<String> {
+            let mut out = Vec::new();
+            let mut put = |what: String, theirs: &dyn fmt::Display, ours: &dyn fmt::Display| {
+                out.push(format!("{what}: file {theirs}, this sweep {ours}"));
+            };
+            if file.format != self.format {
+                put("file format".into(), &file.format, &self.format);
+            }
+            if file.stream != self.stream {
+                put("random stream version".into(), &file.stream, &self.stream);
+            }
+            if file.base_seed != self.base_seed {
+                put("base seed".into(), &file.base_seed, &self.base_seed);
+            }
+            if file.points != self.points {
+                put("number of points".into(), &file.points, &self.points);
+            }
+            let mut diffs = Vec::new();
+            diff_values("settings", &file.settings, &self.settings, &mut diffs);
+            diff_values("points", &file.point_values, &self.point_values, &mut diffs);
+            for (what, theirs, ours) in diffs.into_iter().take(8) {
+                put(what, &theirs, &ours);
+            }
+            out
+        }
+    }
+
+    /// The places where `a` (file) and `b` (ours) differ, as `(path, a, b)`.
+    fn diff_values(path: &str, a: &Value, b: &Value, out: &mut Vec<(String, String, String)>) {
+        match (a, b) {
+            (Value::Object(x), Value::Object(y)) => {
+                let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
+                for k in keys {
+                    let none = Value::String("(absent)".into());
+                    let (va, vb) = (x.get(k).unwrap_or(&none), y.get(k).unwrap_or(&none));
+                    diff_values(&format!("{path}.{k}"), va, vb, out);
+                }
+            }
+            (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+                for (j, (va, vb)) in x.iter().zip(y).enumerate() {
+                    diff_values(&format!("{path}[{j}]"), va, vb, out);
+                }
+            }
+            _ if a != b => out.push((path.to_string(), a.to_string(), b.to_string())),
+            _ => {}
+        }
+    }
+
+    impl fmt::Display for Fingerprint {
+        /// The sweep in a few lines: points, base seed, stream, settings, point values.
+        fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            writeln!(
+                f,
+                "sweep of {} points, base seed {}, random stream version {}",
+                self.points, self.base_seed, self.stream
+            )?;
+            writeln!(f, "settings: {}", self.settings)?;
+            write!(f, "points: {}", self.point_values)
+        }
+    }
+
+    /// A sweep whose results are saved: its points and its [`Fingerprint`].
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use arching::analysis::shard::{self, SavedSweep, Shard};
+    ///
+    /// let dir = std::env::temp_dir().join(format!("arching-doc-{}", std::process::id()));
+    /// std::fs::create_dir_all(&dir).unwrap();
+    /// let path = dir.join("squares.jsonl");
+    /// let points = [1.0, 2.0, 3.0];
+    /// let steps = 10u64; // a run setting: part of the fingerprint
+    /// let sweep = SavedSweep::new(&points, 7, &steps)?;
+    /// let done = shard::run_resumable(&sweep, Shard::WHOLE, &path, |_, &x, _| Ok(x * x))?;
+    /// assert_eq!(done, vec![(0, 1.0), (1, 4.0), (2, 9.0)]);
+    /// // Other settings are refused, with what differs.
+    /// let other = SavedSweep::new(&points, 7, &20u64)?;
+    /// let err = shard::merge::<f64>(other.fingerprint(), &[&path]).unwrap_err();
+    /// assert!(err.to_string().contains("settings: file 10, this sweep 20"));
+    /// assert_eq!(shard::merge::<f64>(sweep.fingerprint(), &[&path])?, vec![1.0, 4.0, 9.0]);
+    /// # std::fs::remove_dir_all(&dir).unwrap();
+    /// # Ok::<(), arching::Error>(())
+    /// ```
+    #[derive(Debug, Clone)]
+    pub struct SavedSweep<'a, P> {
+        points: &'a [P],
+        fingerprint: Fingerprint,
+    }
+
+    impl<'a, P: Serialize> SavedSweep<'a, P> {
+        /// The sweep of `points` with base seed `base_seed` and the run settings and
+        /// parameters `settings` (see [`Fingerprint::new`]).
+        ///
+        /// # Errors
+        ///
+        /// As [`Fingerprint::new`].
+        pub fn new<S: Serialize + ?Sized>(
+            points: &'a [P],
+            base_seed: u64,
+            settings: &S,
+        ) -> Result<Self> {
+            Ok(Self {
+                points,
+                fingerprint: Fingerprint::new(points, base_seed, settings)?,
+            })
+        }
+    }
+
+    impl<P> SavedSweep<'_, P> {
+        /// The fingerprint.
+        #[must_use]
+        pub fn fingerprint(&self) -> &Fingerprint {
+            &self.fingerprint
+        }
+
+        /// The points.
+        #[must_use]
+        pub fn points(&self) -> &[P] {
+            self.points
+        }
+    }
+
+    /// The first line of a results file.
+    #[derive(Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Header {
+        sweep: Fingerprint,
+    }
+
+    /// One result line.
+    #[derive(Serialize)]
+    struct LineOut<'a, T> {
         index: u64,
         seed: u64,
-        result: T,
+        result: &'a T,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct LineIn {
+        index: u64,
+        seed: u64,
+        result: Value,
     }
 
     fn saved_error(path: &Path, line: usize, message: impl Into<String>) -> Error {
@@ -195,81 +428,204 @@ mod saved {
         }
     }
 
-    /// Reads the complete lines of a results file. A last line without its newline is
-    /// the trace of an interrupted write: it is ignored, and its byte offset returned so
-    /// that the file can be cut back before appending.
-    fn read<T: DeserializeOwned>(path: &Path, base_seed: u64) -> Result<(BTreeMap<u64, T>, u64)> {
-        let mut done = BTreeMap::new();
-        let file = match File::open(path) {
-            Ok(f) => f,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((done, 0)),
-            Err(e) => return Err(Error::io(path, &e)),
-        };
-        let mut reader = BufReader::new(file);
-        let mut buf = String::new();
-        let mut good_bytes = 0u64;
-        let mut number = 0;
-        loop {
-            buf.clear();
-            let n = reader
-                .read_line(&mut buf)
-                .map_err(|e| Error::io(path, &e))?;
-            if n == 0 {
-                break;
+    /// What a results file holds.
+    struct Contents {
+        sweep: Option<Fingerprint>,
+        /// Each point's result, as saved.
+        results: BTreeMap<u64, Value>,
+        /// Bytes up to the end of the last complete line.
+        complete: u64,
+    }
+
+    /// Takes the advisory lock of a results file for as long as it lives (where the
+    /// platform has file locks; elsewhere nothing).
+    struct Locked<'a>(&'a File);
+
+    impl<'a> Locked<'a> {
+        fn new(file: &'a File, path: &Path) -> Result<Self> {
+            match file.lock() {
+                Ok(()) => Ok(Self(file)),
+                Err(e) if e.kind() == std::io::ErrorKind::Unsupported => Ok(Self(file)),
+                Err(e) => Err(Error::io(path, e)),
             }
-            number += 1;
-            if !buf.ends_with('\n') {
+        }
+    }
+
+    impl Drop for Locked<'_> {
+        fn drop(&mut self) {
+            let _ = self.0.unlock();
+        }
+    }
+
+    /// Parses a results file's bytes. Blank lines are skipped; a repeated header or
+    /// point is accepted when identical and refused otherwise; a last line without its
+    /// newline is the trace of an interrupted write and ignored.
+    fn parse(path: &Path, bytes: &[u8]) -> Result<Contents> {
+        let mut contents = Contents {
+            sweep: None,
+            results: BTreeMap::new(),
+            complete: 0,
+        };
+        let mut offset = 0usize;
+        for (k, raw) in bytes.split_inclusive(|&b| b == b'\n').enumerate() {
+            let number = k + 1;
+            if raw.last() != Some(&b'\n') {
                 break; // interrupted mid-write
             }
-            let line: Line<T> = serde_json::from_str(buf.trim_end())
-                .map_err(|e| saved_error(path, number, e.to_string()))?;
-            if line.base_seed != base_seed {
+            offset += raw.len();
+            contents.complete = offset as u64;
+            let text = core::str::from_utf8(raw).map_err(|e| {
+                saved_error(
+                    path,
+                    number,
+                    format!("not UTF-8 text (at byte {} of the line)", e.valid_up_to()),
+                )
+            })?;
+            let text = text.trim();
+            if text.is_empty() {
+                continue;
+            }
+            let Some(sweep) = &contents.sweep else {
+                let header: Header = serde_json::from_str(text).map_err(|e| {
+                    saved_error(
+                        path,
+                        number,
+                        format!(
+                            "expected the header line {{\"sweep\": ...}} first (a file written \
+                             by an earlier version or another program?): {e}"
+                        ),
+                    )
+                })?;
+                contents.sweep = Some(header.sweep);
+                continue;
+            };
+            if text.starts_with(r#"{"sweep""#) {
+                let header: Header = serde_json::from_str(text)
+                    .map_err(|e| saved_error(path, number, e.to_string()))?;
+                if &header.sweep != sweep {
+                    return Err(saved_error(
+                        path,
+                        number,
+                        format!(
+                            "a second header of another sweep: {}",
+                            header.sweep.differences(sweep).join("; ")
+                        ),
+                    ));
+                }
+                continue;
+            }
+            let line: LineIn =
+                serde_json::from_str(text).map_err(|e| saved_error(path, number, e.to_string()))?;
+            if line.index >= sweep.points {
                 return Err(saved_error(
                     path,
                     number,
                     format!(
-                        "written by a sweep with base seed {}, not {base_seed}",
-                        line.base_seed
+                        "point {} is beyond the sweep's {} points",
+                        line.index, sweep.points
                     ),
                 ));
             }
-            if line.seed != super::point_seed(base_seed, line.index) {
+            if line.seed != point_seed(sweep.base_seed, line.index) {
                 return Err(saved_error(
                     path,
                     number,
-                    "the point's seed does not match its index",
+                    format!("the seed {} does not match point {}", line.seed, line.index),
                 ));
             }
-            if done.insert(line.index, line.result).is_some() {
-                return Err(saved_error(
-                    path,
-                    number,
-                    format!("point {} appears twice", line.index),
-                ));
+            match contents.results.get(&line.index) {
+                Some(earlier) if earlier != &line.result => {
+                    return Err(saved_error(
+                        path,
+                        number,
+                        format!(
+                            "point {} appears twice with different results: {earlier} and {}",
+                            line.index, line.result
+                        ),
+                    ));
+                }
+                Some(_) => {} // the same point saved twice (a shard run twice at once)
+                None => {
+                    contents.results.insert(line.index, line.result);
+                }
             }
-            good_bytes += n as u64;
         }
-        Ok((done, good_bytes))
+        Ok(contents)
     }
 
-    /// Runs the points of `shard` that `path` does not hold yet, appending each result
-    /// to `path` as soon as it is finished; returns all of the shard's results
-    /// (saved and new) as `(index, result)` in increasing index order.
-    ///
-    /// Each line of the file is `{"base_seed", "index", "seed", "result"}` in JSON. A
-    /// run that is interrupted loses only the points in flight; restarted with the same
-    /// arguments it skips what is done, and its results equal those of an uninterrupted
-    /// run (the seeds depend only on the indices).
+    fn read_all(mut file: &File, path: &Path) -> Result<Vec<u8>> {
+        let mut bytes = Vec::new();
+        file.seek(SeekFrom::Start(0))
+            .and_then(|_| file.read_to_end(&mut bytes))
+            .map_err(|e| Error::io(path, e))?;
+        Ok(bytes)
+    }
+
+    /// Checks that a file's fingerprint is the sweep's.
+    fn check_sweep(path: &Path, sweep: &Fingerprint, file: &Fingerprint) -> Result<()> {
+        let differences = sweep.differences(file);
+        if differences.is_empty() {
+            Ok(())
+        } else {
+            Err(Error::OtherSweep {
+                path: path.display().to_string(),
+                differences: differences.join("; "),
+            })
+        }
+    }
+
+    fn decode<T: DeserializeOwned>(path: &Path, index: u64, value: Value) -> Result<T> {
+        serde_json::from_value(value).map_err(|e| {
+            saved_error(
+                path,
+                0,
+                format!("the result of point {index} does not read back: {e}"),
+            )
+        })
+    }
+
+    /// The fingerprint of the sweep whose results `path` holds (to merge files without
+    /// knowing their settings, or to print them).
     ///
     /// # Errors
     ///
-    /// [`Error::Io`] if the file cannot be read or written; [`Error::SavedResults`] if it
-    /// holds a corrupt line, a line of another sweep (other base seed), a repeated point,
-    /// or a point outside this shard or this sweep; the first error of `measure` (the
-    /// points finished before it are saved).
+    /// [`Error::Io`] if the file cannot be read; [`Error::SavedResults`] if it is
+    /// corrupt or has no header line.
+    pub fn read_fingerprint(path: &Path) -> Result<Fingerprint> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        parse(path, &bytes)?
+            .sweep
+            .ok_or_else(|| saved_error(path, 0, "no header line: the file holds no sweep"))
+    }
+
+    /// Runs the points of `shard` that `path` does not hold yet, appending each result
+    /// to `path` as soon as it is finished; returns all of the shard's results (saved
+    /// and new) as `(index, result)` in increasing index order.
+    ///
+    /// # File
+    ///
+    /// JSON lines: first the header `{"sweep": fingerprint}`
+    /// ([`Fingerprint`]), then one `{"index", "seed", "result"}` per point. A run that
+    /// is interrupted loses only the points in flight; restarted with the same sweep
+    /// it skips what is done, and its results equal those of an uninterrupted run (the
+    /// seeds depend only on the indices). Each line is appended by one write to the
+    /// file opened for appending, under the file's advisory lock (where the platform
+    /// has one), so runs of the same shard at once (a requeued batch task) interleave
+    /// whole lines; the points they both measured appear twice, identically, which is
+    /// accepted. Blank lines are skipped. Every result is checked to read back before
+    /// it is written.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Io`] if the file cannot be read or written; [`Error::OtherSweep`] if it
+    /// belongs to another sweep (the message lists what differs);
+    /// [`Error::SavedResults`] if it holds a corrupt line (invalid UTF-8 or JSON), a
+    /// point saved twice with different results, a point outside this shard, or if a
+    /// result would not read back (an `f64` holding NaN or an infinity needs
+    /// [`serde_f64`](crate::serde_f64)); the first error of `measure` (the points
+    /// finished before it are saved).
     pub fn run_resumable<P, T, F>(
-        points: &[P],
-        base_seed: u64,
+        sweep: &SavedSweep<'_, P>,
         shard: Shard,
         path: &Path,
         measure: F,
@@ -279,98 +635,143 @@ mod saved {
         T: Serialize + DeserializeOwned + Send,
         F: Fn(u64, &P, u64) -> Result<T> + Sync + Send,
     {
-        let (mut done, good_bytes) = read::<T>(path, base_seed)?;
-        if let Some((&index, _)) = done
-            .iter()
-            .find(|&(&i, _)| !shard.contains(i) || i >= points.len() as u64)
-        {
-            return Err(saved_error(
-                path,
-                0,
-                format!(
-                    "point {index} is not in shard {shard} of a sweep of {} points",
-                    points.len()
-                ),
-            ));
-        }
-        let todo: Vec<u64> = shard
-            .indices(points.len() as u64)
-            .filter(|i| !done.contains_key(i))
-            .collect();
+        let fingerprint = &sweep.fingerprint;
         let file = OpenOptions::new()
             .create(true)
+            .read(true)
             .append(true)
             .open(path)
-            .map_err(|e| Error::io(path, &e))?;
-        // Cut an interrupted last line away before appending.
-        file.set_len(good_bytes).map_err(|e| Error::io(path, &e))?;
+            .map_err(|e| Error::io(path, e))?;
+        let contents = {
+            let _lock = Locked::new(&file, path)?;
+            let bytes = read_all(&file, path)?;
+            let contents = parse(path, &bytes)?;
+            if (contents.complete as usize) < bytes.len() {
+                // A write cut off by an interruption (every live writer holds the lock
+                // while it writes): cut it away before appending.
+                file.set_len(contents.complete)
+                    .map_err(|e| Error::io(path, e))?;
+            }
+            match &contents.sweep {
+                Some(saved) => check_sweep(path, fingerprint, saved)?,
+                None => {
+                    let header = serde_json::to_string(&Header {
+                        sweep: fingerprint.clone(),
+                    })
+                    .map_err(|e| saved_error(path, 0, e.to_string()))?;
+                    (&file)
+                        .write_all(format!("{header}\n").as_bytes())
+                        .map_err(|e| Error::io(path, e))?;
+                }
+            }
+            contents
+        };
+        let mut done = BTreeMap::new();
+        for (index, value) in contents.results {
+            if !shard.contains(index) {
+                return Err(saved_error(
+                    path,
+                    0,
+                    format!("point {index} is not in shard {shard}"),
+                ));
+            }
+            done.insert(index, decode::<T>(path, index, value)?);
+        }
+        let todo: Vec<u64> = shard
+            .indices(fingerprint.points)
+            .filter(|i| !done.contains_key(i))
+            .collect();
         let file = Mutex::new(file);
-        let fresh = run_indices(points, &todo, base_seed, |index, point, seed| {
-            let result = measure(index, point, seed)?;
-            let line = serde_json::to_string(&Line {
-                base_seed,
-                index,
-                seed,
-                result: &result,
-            })
-            .map_err(|e| saved_error(path, 0, e.to_string()))?;
-            // One whole line per write, flushed at once: an interruption loses at most
-            // the points in flight and leaves at worst one partial last line.
-            let mut f = file
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner);
-            writeln!(f, "{line}")
-                .and_then(|()| f.flush())
-                .map_err(|e| Error::io(path, &e))?;
-            Ok(result)
-        })?;
+        let fresh = run_indices(
+            sweep.points,
+            &todo,
+            fingerprint.base_seed,
+            |index, point, seed| {
+                let result = measure(index, point, seed)?;
+                let mut line = serde_json::to_string(&LineOut {
+                    index,
+                    seed,
+                    result: &result,
+                })
+                .map_err(|e| saved_error(path, 0, e.to_string()))?;
+                // Everything written must read back.
+                let back: LineIn =
+                    serde_json::from_str(&line).map_err(|e| saved_error(path, 0, e.to_string()))?;
+                serde_json::from_value::<T>(back.result).map_err(|e| {
+                    saved_error(
+                        path,
+                        0,
+                        format!(
+                            "the result of point {index} would not read back ({e}); an f64 that \
+                         may be NaN or infinite needs #[serde(with = \"arching::serde_f64\")]"
+                        ),
+                    )
+                })?;
+                line.push('\n');
+                // One whole line per write, under the lock: concurrent runs interleave
+                // whole lines, and an interruption leaves at worst one partial last line.
+                let f = file
+                    .lock()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner);
+                let _lock = Locked::new(&f, path)?;
+                (&*f)
+                    .write_all(line.as_bytes())
+                    .map_err(|e| Error::io(path, e))?;
+                Ok(result)
+            },
+        )?;
         done.extend(fresh);
         Ok(done.into_iter().collect())
     }
 
-    /// Reads the results files of the shards of one sweep (base seed `base_seed`,
-    /// `points` points) and returns every point's result in index order.
+    /// Reads the results files of the shards of the sweep `sweep` and returns every
+    /// point's result in index order.
     ///
     /// # Errors
     ///
-    /// [`Error::Io`] for an unreadable file; [`Error::SavedResults`] for a corrupt line, a
-    /// line of another sweep, a point present twice (in one file or in two), a point
-    /// index `>= points`, or a point missing from all files.
-    pub fn merge<T: DeserializeOwned>(
-        paths: &[&Path],
-        base_seed: u64,
-        points: u64,
-    ) -> Result<Vec<T>> {
-        let mut all = BTreeMap::new();
-        for path in paths {
-            let (done, _) = read::<T>(path, base_seed)?;
-            for (index, result) in done {
-                if index >= points {
-                    return Err(saved_error(
-                        path,
-                        0,
-                        format!("point {index} is beyond the sweep's {points} points"),
-                    ));
-                }
-                if all.insert(index, result).is_some() {
-                    return Err(saved_error(
-                        path,
-                        0,
-                        format!("point {index} is also in another file"),
-                    ));
+    /// [`Error::Io`] for an unreadable file; [`Error::OtherSweep`] for a file of another
+    /// sweep (the message lists what differs); [`Error::SavedResults`] for a corrupt
+    /// line, a file without a header, a point saved with different results (in one
+    /// file or in two), or a point missing from all files.
+    pub fn merge<T: DeserializeOwned>(sweep: &Fingerprint, paths: &[&Path]) -> Result<Vec<T>> {
+        let mut all: BTreeMap<u64, (Value, &Path)> = BTreeMap::new();
+        for &path in paths {
+            let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+            let contents = parse(path, &bytes)?;
+            match &contents.sweep {
+                Some(saved) => check_sweep(path, sweep, saved)?,
+                None if contents.results.is_empty() => continue,
+                None => return Err(saved_error(path, 1, "no header line")),
+            }
+            for (index, result) in contents.results {
+                match all.get(&index) {
+                    Some((earlier, other)) if earlier != &result => {
+                        return Err(saved_error(
+                            path,
+                            0,
+                            format!(
+                                "point {index} has another result in {}: {earlier} and {result}",
+                                other.display()
+                            ),
+                        ));
+                    }
+                    Some(_) => {}
+                    None => {
+                        all.insert(index, (result, path));
+                    }
                 }
             }
         }
-        if let Some(missing) = (0..points).find(|i| !all.contains_key(i)) {
-            let path = paths
-                .first()
-                .map_or_else(|| Path::new("").to_path_buf(), |p| p.to_path_buf());
+        if let Some(missing) = (0..sweep.points).find(|i| !all.contains_key(i)) {
+            let path = paths.first().copied().unwrap_or(Path::new(""));
             return Err(saved_error(
-                &path,
+                path,
                 0,
                 format!("point {missing} is in none of the files"),
             ));
         }
-        Ok(all.into_values().collect())
+        all.into_iter()
+            .map(|(index, (value, path))| decode(path, index, value))
+            .collect()
     }
 }

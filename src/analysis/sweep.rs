@@ -92,7 +92,9 @@ where
 ///
 /// # Errors
 ///
-/// The error of the first point (in point order) whose measurement failed.
+/// [`Error::Setting`](crate::Error::Setting) if the last index, `first_index +
+/// points.len() - 1`, would overflow `u64`; the error of the first point (in point
+/// order) whose measurement failed.
 pub fn run_range<P, T, F>(
     points: &[P],
     first_index: u64,
@@ -104,7 +106,21 @@ where
     T: Send,
     F: Fn(u64, &P, u64) -> Result<T> + Sync + Send,
 {
-    let indexed: Vec<(u64, &P)> = (first_index..).zip(points).collect();
+    if let Some(extra) = (points.len() as u64).checked_sub(1)
+        && first_index.checked_add(extra).is_none()
+    {
+        return Err(crate::Error::Setting {
+            name: "first point index",
+            value: first_index,
+            allowed: "first_index + number of points - 1 <= u64::MAX",
+        });
+    }
+    // Counted from 0 so that the index after the last is never formed.
+    let indexed: Vec<(u64, &P)> = points
+        .iter()
+        .enumerate()
+        .map(|(j, p)| (first_index + j as u64, p))
+        .collect();
     map_in_order(&indexed, |&(index, point)| {
         measure(index, point, point_seed(base_seed, index))
     })

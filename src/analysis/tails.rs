@@ -75,7 +75,7 @@ pub fn power_law_tail(hist: &Histogram, range: TailRange) -> Result<Estimate> {
         });
     }
     let vals = values(hist, range);
-    let n: u64 = vals.iter().map(|v| v.1).sum();
+    let n: u64 = vals.iter().fold(0u64, |a, v| a.saturating_add(v.1));
     if n < 10 {
         return Err(Error::InsufficientData {
             estimator: "power-law tail",
@@ -159,7 +159,7 @@ pub fn power_law_tail(hist: &Histogram, range: TailRange) -> Result<Estimate> {
 /// at `min`.
 pub fn exponential_tail(hist: &Histogram, range: TailRange) -> Result<Estimate> {
     let vals = values(hist, range);
-    let n: u64 = vals.iter().map(|v| v.1).sum();
+    let n: u64 = vals.iter().fold(0u64, |a, v| a.saturating_add(v.1));
     let nf = n as f64;
     let m = vals
         .iter()

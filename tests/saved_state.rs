@@ -1,0 +1,676 @@
+//! Everything the crate saves reads back, NaN and infinities included; a file of another
+//! sweep is refused with what differs; saved state that breaks an invariant is refused
+//! (`serde` feature). Regression tests of issue 10, items 2 and 5 to 7, and the
+//! adversarial round trip of every serialized type.
+#![cfg(feature = "serde")]
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use arching::analysis::critical::{ChainRun, ProcessRun};
+use arching::analysis::shard::{self, Fingerprint, SavedSweep, Shard};
+use arching::observables::Bin;
+use arching::{
+    AnchoringWall, ConstantQ, DefaultRng, Drawing, Error, Estimate, ForceTrace, FrictionWall,
+    Histogram, Lattice, Moments, Observables, Observer, Params, PeriodicSides, Phase,
+    ReflectingWall, Return, ReturnTimes, Side, SlipEvent, SlipStats, Slope, Step, StickFraction,
+    StickSlipProcess, Transitions, UniformQ,
+};
+use proptest::prelude::*;
+use rand::SeedableRng;
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use serde_json::{Value, json};
+
+fn temp(name: &str) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("arching-saved-{}-{name}.jsonl", std::process::id()));
+    let _ = fs::remove_file(&p);
+    p
+}
+
+/// A cheap measurement whose result has an undefined standard error (one sample).
+fn measure(_: u64, &x: &f64, seed: u64) -> arching::Result<(f64, Estimate)> {
+    let mut m = Moments::new();
+    m.add(x + (seed % 7) as f64);
+    Ok((x, m.estimate()))
+}
+
+const SEED: u64 = 99;
+
+// ------------------------------------------------------------------ item 2: fingerprints
+
+#[test]
+fn resume_with_other_points_settings_or_seed_is_refused_with_what_differs() {
+    let points = [0.5, 0.6, 0.7];
+    let path = temp("fingerprint");
+    let sweep = SavedSweep::new(&points, SEED, &json!({"steps": 100})).unwrap();
+    shard::run_resumable(&sweep, Shard::WHOLE, &path, measure).unwrap();
+
+    // On main these three came back with the old values.
+    let other_points = [0.5, 0.65, 0.7];
+    let cases: Vec<(SavedSweep<'_, f64>, &str)> = vec![
+        (
+            SavedSweep::new(&other_points, SEED, &json!({"steps": 100})).unwrap(),
+            "points[1]: file 0.6, this sweep 0.65",
+        ),
+        (
+            SavedSweep::new(&points, SEED, &json!({"steps": 200})).unwrap(),
+            "settings.steps: file 100, this sweep 200",
+        ),
+        (
+            SavedSweep::new(&points, SEED + 1, &json!({"steps": 100})).unwrap(),
+            "base seed: file 99, this sweep 100",
+        ),
+        (
+            SavedSweep::new(&points[..2], SEED, &json!({"steps": 100})).unwrap(),
+            "number of points: file 3, this sweep 2",
+        ),
+    ];
+    for (other, what) in &cases {
+        let err = shard::run_resumable(other, Shard::WHOLE, &path, measure).unwrap_err();
+        assert!(matches!(err, Error::OtherSweep { .. }), "{err:?}");
+        assert!(err.to_string().contains(what), "{err} should say {what}");
+        let err = shard::merge::<(f64, Estimate)>(other.fingerprint(), &[&path]).unwrap_err();
+        assert!(err.to_string().contains(what), "merge: {err}");
+    }
+    // The right sweep merges, and its fingerprint says what it was.
+    let merged: Vec<(f64, Estimate)> = shard::merge(sweep.fingerprint(), &[&path]).unwrap();
+    assert_eq!(merged.len(), 3);
+    let read = shard::read_fingerprint(&path).unwrap();
+    assert_eq!(&read, sweep.fingerprint());
+    let shown = read.to_string();
+    for word in [
+        "3 points",
+        "base seed 99",
+        r#"{"steps":100}"#,
+        "[0.5,0.6,0.7]",
+    ] {
+        assert!(shown.contains(word), "{shown} should show {word}");
+    }
+    assert_eq!(read.stream(), arching::process::STREAM_VERSION);
+    fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn merge_refuses_shards_of_different_settings() {
+    let points = [1.0, 2.0, 3.0, 4.0];
+    let (a, b) = (temp("merge-a"), temp("merge-b"));
+    let run = ChainRun {
+        burn_in: 1,
+        steps: 10,
+        batch: 2,
+    };
+    let other = ChainRun { steps: 20, ..run };
+    let s1 = SavedSweep::new(&points, SEED, &run).unwrap();
+    let s2 = SavedSweep::new(&points, SEED, &other).unwrap();
+    shard::run_resumable(&s1, Shard::new(0, 2).unwrap(), &a, measure).unwrap();
+    shard::run_resumable(&s2, Shard::new(1, 2).unwrap(), &b, measure).unwrap();
+    let err = shard::merge::<(f64, Estimate)>(s1.fingerprint(), &[&a, &b]).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("settings.steps: file 20, this sweep 10"),
+        "{err}"
+    );
+    fs::remove_file(&a).unwrap();
+    fs::remove_file(&b).unwrap();
+}
+
+// ------------------------------------------------------------- item 5: NaN and inf saved
+
+#[test]
+fn undefined_standard_errors_read_back_on_resume_and_merge() {
+    let points = [0.1, 0.2];
+    let path = temp("nan");
+    let sweep = SavedSweep::new(&points, SEED, &()).unwrap();
+    let first = shard::run_resumable(&sweep, Shard::WHOLE, &path, measure).unwrap();
+    assert!(first.iter().all(|(_, (_, e))| e.std_error.is_nan()));
+    assert!(
+        fs::read_to_string(&path)
+            .unwrap()
+            .contains(r#""std_error":"NaN""#)
+    );
+    // On main this line could not be read back and every point was lost.
+    let again: Vec<(u64, (f64, Estimate))> =
+        shard::run_resumable(&sweep, Shard::WHOLE, &path, |_, _, _| {
+            panic!("nothing left to measure")
+        })
+        .unwrap();
+    assert_eq!(again.len(), 2);
+    let merged: Vec<(f64, Estimate)> = shard::merge(sweep.fingerprint(), &[&path]).unwrap();
+    assert!(merged[1].1.std_error.is_nan() && merged[1].1.value.is_finite());
+    fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn a_result_that_would_not_read_back_is_refused_before_it_is_written() {
+    let points = [0.0, 1.0];
+    let path = temp("plain-nan");
+    let sweep = SavedSweep::new(&points, SEED, &()).unwrap();
+    // A plain f64 holding NaN becomes `null`, which does not read back as an f64.
+    let err = shard::run_resumable(&sweep, Shard::WHOLE, &path, |_, &x, _| Ok(x / x)).unwrap_err();
+    assert!(err.to_string().contains("serde_f64"), "{err}");
+    // Nothing unreadable was written: the file resumes, with point 1 (1 / 1) saved.
+    let done = shard::run_resumable(&sweep, Shard::WHOLE, &path, |_, &x, _| Ok(x + 1.0)).unwrap();
+    assert_eq!(done, vec![(0, 1.0), (1, 1.0)]);
+    fs::remove_file(&path).unwrap();
+}
+
+// ------------------------------------------------------------ item 6: fragile shard files
+
+fn results_file(path: &Path, lines: &[&str]) -> (Fingerprint, Vec<u8>) {
+    let points = [10.0, 20.0, 30.0];
+    let sweep = SavedSweep::new(&points, SEED, &"s").unwrap();
+    let header = serde_json::to_string(&json!({ "sweep": sweep.fingerprint() })).unwrap();
+    let mut text = format!("{header}\n");
+    for l in lines {
+        text.push_str(l);
+        text.push('\n');
+    }
+    fs::write(path, &text).unwrap();
+    (sweep.fingerprint().clone(), text.into_bytes())
+}
+
+fn line(index: u64, result: f64) -> String {
+    let seed = arching::analysis::sweep::point_seed(SEED, index);
+    format!(r#"{{"index":{index},"seed":{seed},"result":{result}}}"#)
+}
+
+#[test]
+fn blank_lines_and_identical_duplicates_are_accepted_conflicts_refused() {
+    let path = temp("blank");
+    let (l0, l1, l2) = (line(0, 1.5), line(1, 2.5), line(2, 3.5));
+    // Trailing blank line, a blank line in the middle, a duplicate of point 1.
+    let (fp, _) = results_file(&path, &[&l0, "", &l1, "   ", &l1, &l2, ""]);
+    let merged: Vec<f64> = shard::merge(&fp, &[&path]).unwrap();
+    assert_eq!(merged, vec![1.5, 2.5, 3.5]);
+    // The same point in two files, identically, is fine too.
+    let copy = temp("blank-copy");
+    fs::copy(&path, &copy).unwrap();
+    assert_eq!(shard::merge::<f64>(&fp, &[&path, &copy]).unwrap().len(), 3);
+    // A conflicting duplicate is refused, naming both results.
+    let conflicting = line(1, 9.5);
+    results_file(&path, &[&l0, &l1, &conflicting, &l2]);
+    let err = shard::merge::<f64>(&fp, &[&path]).unwrap_err();
+    assert!(
+        matches!(err, Error::SavedResults { line: 4, .. }),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("2.5") && err.to_string().contains("9.5"));
+    fs::remove_file(&path).unwrap();
+    fs::remove_file(&copy).unwrap();
+}
+
+#[test]
+fn invalid_utf8_is_a_saved_results_error_not_io() {
+    let path = temp("utf8");
+    let (fp, mut bytes) = results_file(&path, &[]);
+    bytes.extend_from_slice(b"{\"index\":0,\xff\xfe}\n");
+    fs::write(&path, &bytes).unwrap();
+    let err = shard::merge::<f64>(&fp, &[&path]).unwrap_err();
+    assert!(
+        matches!(err, Error::SavedResults { line: 2, ref message, .. } if message.contains("UTF-8")),
+        "{err:?}"
+    );
+    fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn concurrent_runs_of_one_shard_append_whole_lines() {
+    // A requeued batch task: the same shard runs four times at once on one file.
+    let points: Vec<f64> = (0..40).map(f64::from).collect();
+    let path = temp("concurrent");
+    let sweep = SavedSweep::new(&points, SEED, &"concurrent").unwrap();
+    let results: Vec<_> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..4)
+            .map(|_| {
+                s.spawn(|| {
+                    shard::run_resumable(&sweep, Shard::WHOLE, &path, |_, &x, seed| {
+                        // Long enough results that a torn write would show.
+                        Ok(vec![x; 50 + (seed % 50) as usize])
+                    })
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for r in &results {
+        assert_eq!(r.as_ref().unwrap().len(), 40);
+    }
+    let text = fs::read_to_string(&path).unwrap();
+    assert!(text.ends_with('\n'));
+    for l in text.lines() {
+        serde_json::from_str::<Value>(l).unwrap_or_else(|e| panic!("torn line {l:?}: {e}"));
+    }
+    // Every later resume and merge reads it (on main: "point 0 appears twice").
+    let merged: Vec<Vec<f64>> = shard::merge(sweep.fingerprint(), &[&path]).unwrap();
+    assert_eq!(merged.len(), 40);
+    assert!(merged.iter().enumerate().all(|(i, v)| v[0] == i as f64));
+    shard::run_resumable(
+        &sweep,
+        Shard::WHOLE,
+        &path,
+        |_, _, _| -> arching::Result<Vec<f64>> { panic!("all saved") },
+    )
+    .unwrap();
+    fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn an_interrupted_last_line_is_cut_away() {
+    let points = [1.0, 2.0];
+    let path = temp("cut");
+    let sweep = SavedSweep::new(&points, SEED, &()).unwrap();
+    shard::run_resumable(&sweep, Shard::new(0, 2).unwrap(), &path, |_, &x, _| Ok(x)).unwrap();
+    let mut bytes = fs::read(&path).unwrap();
+    bytes.extend_from_slice(br#"{"index":1,"se"#);
+    fs::write(&path, &bytes).unwrap();
+    let done = shard::run_resumable(&sweep, Shard::WHOLE, &path, |_, &x, _| Ok(x)).unwrap();
+    assert_eq!(done, vec![(0, 1.0), (1, 2.0)]);
+    assert_eq!(fs::read_to_string(&path).unwrap().lines().count(), 3);
+    fs::remove_file(&path).unwrap();
+}
+
+// --------------------------------------------- item 7: deserialization keeps invariants
+
+fn refused<T: DeserializeOwned + core::fmt::Debug>(v: Value, words: &[&str]) {
+    let r = serde_json::from_value::<T>(v.clone());
+    let err = r.expect_err(&format!("{v} should be refused"));
+    let text = err.to_string();
+    for w in words {
+        assert!(text.contains(w), "{text:?} should say {w:?} (input {v})");
+    }
+}
+
+#[test]
+fn shards_that_load_are_valid() {
+    // On main {0, 0} loaded and then `contains` panicked; {4, 3} ran another shard.
+    refused::<Shard>(json!({"index": 0, "count": 0}), &["0/0"]);
+    refused::<Shard>(json!({"index": 4, "count": 3}), &["4/3"]);
+    let s: Shard = serde_json::from_value(json!({"index": 2, "count": 3})).unwrap();
+    assert!(s.contains(5));
+}
+
+fn checkpoint() -> Value {
+    let params = Params::builder()
+        .with_half_width(4)
+        .with_height(6)
+        .with_alpha(0.85)
+        .build()
+        .unwrap();
+    let mut p = StickSlipProcess::new(params, 3).unwrap();
+    // Stop inside a slip event.
+    loop {
+        let s = p.step().unwrap();
+        if s.phase == Phase::Slip && s.k > 0 && s.t > 50 {
+            break;
+        }
+    }
+    serde_json::to_value(&p).unwrap()
+}
+
+fn with(mut v: Value, edits: &[(&str, Value)]) -> Value {
+    for (k, x) in edits {
+        v[*k] = x.clone();
+    }
+    v
+}
+
+#[test]
+fn process_checkpoints_that_no_run_reaches_are_refused() {
+    let good = checkpoint();
+    let back: StickSlipProcess = serde_json::from_value(good.clone()).unwrap();
+    assert!(back.k() <= back.t());
+    let (k, t) = (good["k"].as_u64().unwrap(), good["t"].as_u64().unwrap());
+    let h = good["slip_height"].as_u64().unwrap();
+    type P = StickSlipProcess;
+    // On main this loaded and run_until_time(1) needed 1e15 slips.
+    refused::<P>(
+        with(good.clone(), &[("k", json!(1e15 as u64)), ("t", json!(0))]),
+        &["k = 1000000000000000", "t = 0"],
+    );
+    refused::<P>(
+        with(good.clone(), &[("last_return", json!(t + 1))]),
+        &["last return"],
+    );
+    // An impossible slip event: its start does not match the current force.
+    refused::<P>(
+        with(good.clone(), &[("slip_k_before", json!(k + h + 1))]),
+        &["slip event"],
+    );
+    refused::<P>(
+        with(
+            good.clone(),
+            &[("slip_height", json!(0)), ("slip_k_before", json!(0))],
+        ),
+        &["last tested step"],
+    );
+    refused::<P>(
+        with(good.clone(), &[("last_tested", json!("Stick"))]),
+        &["slip event"],
+    );
+    refused::<P>(with(good.clone(), &[("k", json!(0))]), &["k = 0"]);
+    // A height mismatch names both heights (on main: only the lattice's).
+    let mut bad = good.clone();
+    bad["params"]["height"] = json!(7);
+    refused::<P>(bad, &["H = 6", "H = 7"]);
+    // A tampered q names the grain (on main: "q law produced q = 1.5").
+    let mut bad = good.clone();
+    bad["lattice"]["q"][17] = json!(1.5); // row 1 starts at 16 (W = 9, stride 16)
+    refused::<P>(bad, &["q(i = -3, n = 1) = 1.5"]);
+    let mut bad = good.clone();
+    bad["lattice"]["walls"][2][1] = json!(-0.5);
+    refused::<P>(bad, &["wall number a(Right, n = 2) = -0.5"]);
+    let mut bad = good;
+    bad["lattice"]["q"][9] = json!(0.25); // the padding of row 0
+    refused::<P>(bad, &["padding of row 0"]);
+}
+
+/// Observables after a real run, as JSON.
+fn observed() -> Value {
+    let params = Params::builder()
+        .with_half_width(5)
+        .with_alpha(0.6)
+        .build()
+        .unwrap();
+    let mut p = StickSlipProcess::new(params, 8).unwrap();
+    let mut obs = Observables::new()
+        .with_trace(2)
+        .unwrap()
+        .with_batch(7)
+        .unwrap();
+    p.run_until_time(500, &mut obs).unwrap();
+    assert!(obs.returns.count() > 2 && obs.slips.events() > 2);
+    serde_json::to_value(&obs).unwrap()
+}
+
+#[test]
+fn observables_that_no_run_produces_are_refused() {
+    let good = observed();
+    let _: Observables = serde_json::from_value(good.clone()).unwrap();
+    let sf = good["stick_fraction"].clone();
+    let steps = sf["steps"].as_u64().unwrap();
+    // On main: pi_J = 3.
+    refused::<StickFraction>(
+        with(sf.clone(), &[("sticks", json!(3 * steps))]),
+        &["sticks"],
+    );
+    refused::<StickFraction>(
+        with(sf.clone(), &[("steps", json!(steps + 7))]),
+        &["batches"],
+    );
+    refused::<StickFraction>(with(sf.clone(), &[("in_batch", json!(7))]), &["batches"]);
+    refused::<StickFraction>(with(sf.clone(), &[("batch", json!(0))]), &["batch"]);
+    refused::<StickFraction>(
+        with(
+            sf.clone(),
+            &[("batch_sticks", json!(sf["in_batch"].as_u64().unwrap() + 1))],
+        ),
+        &["sticks"],
+    );
+
+    let tr = good["trace"].clone();
+    let n = tr["samples"].as_array().unwrap().len();
+    // On main a trace could hold more than its limit.
+    refused::<ForceTrace>(
+        with(tr.clone(), &[("limit", json!(n - 1))]),
+        &["beyond its limit"],
+    );
+    refused::<ForceTrace>(
+        with(tr.clone(), &[("truncated", json!(true))]),
+        &["truncated"],
+    );
+    refused::<ForceTrace>(with(tr.clone(), &[("every", json!(3))]), &["multiple of 3"]);
+    refused::<ForceTrace>(with(tr.clone(), &[("every", json!(0))]), &["decimation"]);
+    let mut bad = tr.clone();
+    bad["samples"][0] = json!([2, 3]);
+    refused::<ForceTrace>(bad, &["k <= t"]);
+    let mut bad = tr;
+    bad["samples"][1] = bad["samples"][0].clone();
+    refused::<ForceTrace>(bad, &["increase"]);
+
+    let slips = good["slips"].clone();
+    let last = slips["last"].as_u64().unwrap();
+    // Intervals beyond the last event's time (on main: a mean interval of 3.8e15).
+    refused::<SlipStats>(
+        with(slips.clone(), &[("last", json!(last / 1000))]),
+        &["beyond"],
+    );
+    refused::<SlipStats>(
+        with(slips.clone(), &[("last", Value::Null)]),
+        &["last event"],
+    );
+    let mut bad = slips.clone();
+    bad["height_moments"]["count"] = json!(1);
+    refused::<SlipStats>(bad, &["holds"]);
+    let mut bad = slips;
+    bad["interval_moments"]["mean"] = json!(1e12);
+    refused::<SlipStats>(bad, &["outside the range"]);
+
+    let ret = good["returns"].clone();
+    let mut bad = ret.clone();
+    bad["moments"]["count"] = json!(u64::MAX);
+    refused::<ReturnTimes>(bad, &["holds"]);
+    refused::<ReturnTimes>(
+        json!({"histogram": {"counts": [1], "total": 1}, "moments": {"count": 1, "mean": 0.0, "m2": 0.0}}),
+        &["return time of 0"],
+    );
+    refused::<Transitions>(json!({"counts": [[u64::MAX, 1], [0, 0]]}), &["u64::MAX"]);
+    refused::<Slope>(json!({"force": -1.0, "time": 2.0}), &["force -1"]);
+    refused::<Slope>(json!({"force": 1.0, "time": 0.0}), &["time 0"]);
+    refused::<Slope>(json!({"force": "inf", "time": 2.0}), &["force inf"]);
+    refused::<Moments>(json!({"count": 0, "mean": 1.0, "m2": 0.0}), &["no values"]);
+    refused::<Moments>(json!({"count": 3, "mean": 1.0, "m2": -1.0}), &["negative"]);
+    refused::<Histogram>(
+        json!({"counts": [1, 0], "total": 1}),
+        &["last bin is empty"],
+    );
+    refused::<Histogram>(
+        json!({"counts": [u64::MAX, 2], "total": 1}),
+        &["over u64::MAX"],
+    );
+    refused::<Histogram>(
+        json!({"counts": vec![1; 5000], "total": 5000}),
+        &["5000 bins"],
+    );
+    refused::<Histogram>(json!({"counts": [1, 2], "total": 4}), &["not the sum"]);
+}
+
+#[test]
+fn loaded_accumulators_never_panic_or_wrap_when_fed() {
+    // Moments at count = u64::MAX wrapped on main (a panic with overflow checks).
+    let mut m: Moments =
+        serde_json::from_value(json!({"count": u64::MAX, "mean": 2.0, "m2": 1.0})).unwrap();
+    m.add(4.0);
+    assert_eq!(m.count(), u64::MAX);
+    assert!(m.mean().is_finite());
+    // A SlipStats whose last event lies beyond the process feeding it (on main: an
+    // overflow panic, or a huge interval).
+    let mut s: SlipStats = serde_json::from_value(json!({
+        "heights": {"counts": [0, 1], "total": 1},
+        "height_moments": {"count": 1, "mean": 1.0, "m2": 0.0},
+        "intervals": {"counts": [], "total": 0},
+        "interval_moments": {"count": 0, "mean": 0.0, "m2": 0.0},
+        "last": 1_000_000_000_000_000u64
+    }))
+    .unwrap();
+    s.on_slip_event_end(&SlipEvent {
+        height: 2,
+        t: 10,
+        k_before: 3,
+        reached_zero: false,
+    });
+    assert_eq!(s.events(), 2);
+    assert_eq!(s.intervals().total(), 0);
+    let mut t: Transitions =
+        serde_json::from_value(json!({"counts": [[u64::MAX - 1, 0], [0, 0]]})).unwrap();
+    let step = Step {
+        phase: Phase::Stick,
+        tested: true,
+        previous: Some(Phase::Stick),
+        k: 2,
+        t: 2,
+        force: 2.0,
+        time: 2.0,
+        returned_to_zero: false,
+        ended_slip_event: None,
+        return_time: None,
+    };
+    t.on_stick(&step);
+    t.on_stick(&step);
+    assert_eq!(t.count(Phase::Stick, Phase::Stick), u64::MAX);
+    assert!(t.q_s().value.is_finite());
+}
+
+// -------------------------------------- the round trip of every serialized type
+
+/// Serializes, reads back, serializes again: the same text (exact for every value,
+/// NaN included), and the value read back is returned.
+fn round_trip<T: Serialize + DeserializeOwned>(x: &T) -> T {
+    let a = serde_json::to_string(x).unwrap();
+    let back: T =
+        serde_json::from_str(&a).unwrap_or_else(|e| panic!("{a} does not read back: {e}"));
+    let b = serde_json::to_string(&back).unwrap();
+    assert_eq!(a, b);
+    back
+}
+
+fn same_f64(a: f64, b: f64) -> bool {
+    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+}
+
+fn any_f64() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        3 => any::<f64>(),
+        1 => Just(f64::NAN),
+        1 => Just(-f64::NAN),
+        1 => Just(f64::INFINITY),
+        1 => Just(f64::NEG_INFINITY),
+        1 => Just(0.0),
+        1 => Just(-0.0),
+        1 => Just(5e-324),
+        1 => Just(-5e-324),
+        1 => Just(f64::MIN_POSITIVE / 3.0),
+        1 => Just(f64::MAX),
+        1 => Just(f64::MIN),
+        1 => Just(f64::EPSILON),
+    ]
+}
+
+fn any_u64() -> impl Strategy<Value = u64> {
+    prop_oneof![
+        3 => any::<u64>(),
+        1 => Just(0),
+        1 => Just(1),
+        1 => Just(u64::MAX),
+        1 => Just(u64::MAX - 1),
+        1 => Just(1 << 53),
+        1 => Just((1 << 53) + 1),
+    ]
+}
+
+fn unit() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        3 => 0.0..=1.0f64,
+        1 => Just(0.0),
+        1 => Just(-0.0),
+        1 => Just(1.0),
+        1 => Just(5e-324),
+        1 => Just(1.0 - f64::EPSILON / 2.0),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 400,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x5a7e_0010),
+        ..ProptestConfig::default()
+    })]
+
+    #[test]
+    fn plain_values_round_trip(
+        a in any_f64(), b in any_f64(), xs in proptest::collection::vec(any_f64(), 0..6),
+        k in any_u64(), t in any_u64(), h in any_u64(), tested in any::<bool>(),
+    ) {
+        let e = round_trip(&Estimate { value: a, std_error: b });
+        prop_assert!(same_f64(e.value, a) && same_f64(e.std_error, b));
+        let mut m = Moments::new();
+        for &x in &xs { m.add(x); }
+        let back = round_trip(&m);
+        prop_assert_eq!(back.count(), m.count());
+        prop_assert!(same_f64(back.mean(), m.mean()) && same_f64(back.variance(), m.variance()));
+        let step = Step {
+            phase: if tested { Phase::Slip } else { Phase::Stick },
+            tested,
+            previous: tested.then_some(Phase::Stick),
+            k, t, force: a, time: b,
+            returned_to_zero: tested,
+            ended_slip_event: Some(SlipEvent { height: h, t, k_before: k, reached_zero: tested }),
+            return_time: Some(h),
+        };
+        let s = round_trip(&step);
+        prop_assert!(same_f64(s.force, a) && same_f64(s.time, b));
+        prop_assert_eq!((s.k, s.t, s.ended_slip_event, s.return_time), (k, t, step.ended_slip_event, Some(h)));
+        prop_assert_eq!(round_trip(&Return { t, tau: h }), Return { t, tau: h });
+        prop_assert_eq!(round_trip(&Bin { lower: k, upper: t, count: h }), Bin { lower: k, upper: t, count: h });
+        let mut hist = Histogram::new();
+        for v in [k, t, h, u64::MAX, 0] { hist.add(v); }
+        prop_assert_eq!(round_trip(&hist), hist);
+        if k < t {
+            let s = Shard::new(k, t).unwrap();
+            prop_assert_eq!(round_trip(&s), s);
+        }
+        for side in [Side::Left, Side::Right] { prop_assert_eq!(round_trip(&side), side); }
+        for d in [Drawing::Eager, Drawing::Lazy] { prop_assert_eq!(round_trip(&d), d); }
+        for run in [ChainRun { burn_in: k, steps: t, batch: h }] { prop_assert_eq!(round_trip(&run), run); }
+        let pr = ProcessRun { t_end: t, replicas: h as usize };
+        prop_assert_eq!(round_trip(&pr), pr);
+        // Fingerprints, with points that are not finite.
+        let fp = Fingerprint::new(&xs, k, &(t, h)).unwrap();
+        prop_assert_eq!(round_trip(&fp), fp);
+    }
+
+    #[test]
+    fn model_state_round_trips(
+        l in 1usize..12, hh in 1usize..12, rc in prop_oneof![Just(0.0), Just(5e-324), Just(1.0), Just(f64::INFINITY), 0.0..2.0f64],
+        alpha in unit(), p in unit(), q in unit(), mu in unit(),
+        df in prop_oneof![Just(arching::params::MIN_STEP), Just(arching::params::MAX_STEP), 0.5..2.0f64],
+        dt in prop_oneof![Just(arching::params::MIN_STEP), Just(arching::params::MAX_STEP), 0.5..2.0f64],
+        seed in any::<u64>(), steps in 0u64..300, lazy in any::<bool>(),
+    ) {
+        let params = Params::builder().with_half_width(l).with_height(hh).with_threshold(rc)
+            .with_alpha(alpha).with_noise(p).with_force_step(df).with_time_step(dt).build().unwrap();
+        let back = round_trip(&params);
+        prop_assert_eq!(back, params);
+        prop_assert_eq!(params.threshold().to_bits(), back.threshold().to_bits());
+        let c = ConstantQ::new(q).unwrap();
+        prop_assert_eq!(round_trip(&c).value().to_bits(), q.to_bits());
+        let f = FrictionWall::new(mu).unwrap();
+        prop_assert_eq!(round_trip(&f).mu().to_bits(), mu.to_bits());
+        prop_assert_eq!(round_trip(&UniformQ), UniformQ);
+        prop_assert_eq!(round_trip(&AnchoringWall), AnchoringWall);
+        prop_assert_eq!(round_trip(&ReflectingWall), ReflectingWall);
+        prop_assert_eq!(round_trip(&PeriodicSides), PeriodicSides);
+        // A process run for a while (lazily drawn rows included), and what it observed.
+        let drawing = if lazy { Drawing::Lazy } else { Drawing::Eager };
+        let mut process = StickSlipProcess::new(params, seed).unwrap().with_drawing(drawing);
+        let mut obs = Observables::new().with_trace(1 + seed % 3).unwrap().with_batch(1 + seed % 5).unwrap();
+        process.run_steps(steps, &mut obs).unwrap();
+        let mut resumed: StickSlipProcess = round_trip(&process);
+        prop_assert_eq!(resumed.lattice(), process.lattice());
+        prop_assert_eq!((resumed.k(), resumed.t()), (process.k(), process.t()));
+        prop_assert!(resumed.force().is_finite() && resumed.time().is_finite());
+        let obs_back: Observables = round_trip(&obs);
+        prop_assert_eq!(&obs_back.returns, &obs.returns);
+        prop_assert_eq!(&obs_back.slips, &obs.slips);
+        prop_assert_eq!(obs_back.transitions, obs.transitions);
+        prop_assert_eq!(obs_back.trace.as_ref(), obs.trace.as_ref());
+        for _ in 0..20 {
+            prop_assert_eq!(resumed.step().unwrap(), process.step().unwrap());
+        }
+        // A lattice with constant q (ties) and its law.
+        let mut rng = DefaultRng::seed_from_u64(seed);
+        let lattice = Lattice::new(&params, c, &mut rng).unwrap();
+        prop_assert_eq!(round_trip(&lattice), lattice);
+        prop_assert_eq!(round_trip(process.rng()), process.rng().clone());
+    }
+}
