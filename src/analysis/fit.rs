@@ -211,13 +211,14 @@ pub fn fit_line(points: &[Point]) -> Result<LinearFit> {
         .sum();
     // Back to the true weights 1 / sigma^2 (= w / smin^2) and to x: the inverse of the
     // normal matrix scales by smin^2, the slope by 1 / xs.
-    let s2 = smin * smin;
+    // (smin / xs first: each factor stays representable where the product does.)
+    let r = smin / xs;
     Ok(shift(
         a_c,
         b_scaled / xs,
-        v_a * s2,
-        v_b * s2 / (xs * xs),
-        c_ab * s2 / xs,
+        v_a * smin * smin,
+        v_b * r * r,
+        c_ab * r * smin,
         xm,
         chi2,
         usable.len() - 2,
