@@ -30,7 +30,7 @@ fn critical() -> Params {
         .expect("valid parameters")
 }
 
-/// MODEL.md 4 driven by the reference propagator: the baseline of the speed-up.
+/// docs/MODEL.md section 4 driven by the reference propagator: the baseline of the speed-up.
 struct ReferenceProcess {
     params: Params,
     lattice: Lattice,

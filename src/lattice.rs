@@ -73,7 +73,7 @@ pub enum Drawing {
 /// `i = +-L` (every row, top and bottom included) are wall grains. The configuration is
 /// one coefficient `q(i, n)` per grain, drawn from the q law `D` (uniform on (0, 1) by
 /// default), and one wall number `a(side, n)`, uniform on (0, 1), per wall grain:
-/// `N = (2L + 1)(H + 1) + 2(H + 1)` numbers in all (MODEL.md sections 1 and 2).
+/// `N = (2L + 1)(H + 1) + 2(H + 1)` numbers in all ([docs/MODEL.md sections 1 and 2](crate::model)).
 ///
 /// The numbers are indexed in a fixed order, which fixes the random stream: row by row
 /// from `n = 0` to `H`, and within row `n` the `q` from `i = -L` to `+L`, then
@@ -499,7 +499,7 @@ impl<D: Distribution<f64> + 'static> Lattice<D> {
         Ok(())
     }
 
-    /// The mirror image: `i -> -i`, `q -> 1 - q`, the two walls swapped (MODEL.md 7).
+    /// The mirror image: `i -> -i`, `q -> 1 - q`, the two walls swapped ([docs/MODEL.md section 7](crate::model)).
     /// Rows not drawn yet stay not drawn (and will be drawn from the law `D`).
     #[must_use]
     pub fn mirrored(&self) -> Self

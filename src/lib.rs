@@ -44,7 +44,9 @@
 //!
 //! # Conventions
 //!
-//! Every rule of the model, as pinned down in the project's `MODEL.md`, is stated in
+//! The specification, with every convention pinned down, the observables and
+//! estimators, and the exact results the tests check, is [docs/MODEL.md](model) (it
+//! ships with the crate as the [`model`] page). Every rule is also stated in
 //! the docs of the type that implements it: the geometry and the configuration in
 //! [`Lattice`], the propagation rules in [`Propagator`], the wall rules in [`wall`],
 //! the dynamics in [`StickSlipProcess`], the observables in [`observables`].
@@ -66,6 +68,10 @@
 pub struct ReadmeDoctests;
 
 pub mod analysis;
+/// docs/MODEL.md: the model's specification.
+pub mod model {
+    #![doc = include_str!("../docs/MODEL.md")]
+}
 pub mod coefficients;
 pub mod error;
 pub mod lattice;
@@ -75,6 +81,13 @@ pub mod process;
 pub mod propagator;
 pub mod rng;
 pub mod wall;
+
+/// The `rand` this crate is built against (0.10): use it for generators and seeds, so
+/// that your `Rng` and `SeedableRng` are the ones `arching` accepts.
+pub use rand;
+/// The `rand_distr` this crate is built against: its laws (`Beta`, ...) implement the
+/// `Distribution<f64>` that `arching`'s q laws take.
+pub use rand_distr;
 
 pub use coefficients::{ConstantQ, UniformQ};
 pub use error::{Error, Result};

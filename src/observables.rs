@@ -1,4 +1,4 @@
-//! Observers of the stick-slip process and streaming accumulators (MODEL.md 5).
+//! Observers of the stick-slip process and streaming accumulators ([docs/MODEL.md section 5](crate::model)).
 //!
 //! An [`Observer`] implements only the hooks it cares about; the others default to
 //! doing nothing. Observers combine in one pass as tuples `(a, b, ...)` or through the

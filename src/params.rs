@@ -219,6 +219,32 @@ impl Params {
     }
 }
 
+/// One line with every parameter, in the model's symbols:
+/// `L = 30, H = 60 (b = 1), R_c = 0.5, alpha = 0.838, p = 0.01, dF = 1, dt = 1`.
+///
+/// ```
+/// assert_eq!(
+///     arching::Params::default().to_string(),
+///     "L = 30, H = 60 (b = 1), R_c = 0.5, alpha = 0.838, p = 0.01, dF = 1, dt = 1"
+/// );
+/// ```
+impl core::fmt::Display for Params {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "L = {}, H = {} (b = {}), R_c = {}, alpha = {}, p = {}, dF = {}, dt = {}",
+            self.half_width,
+            self.height,
+            self.aspect_ratio(),
+            self.threshold,
+            self.alpha,
+            self.noise,
+            self.force_step,
+            self.time_step
+        )
+    }
+}
+
 impl Default for Params {
     /// The paper's reference point: `L = 30`, `b = 1`, `R_c = 0.5`, `alpha = 0.838`,
     /// `p = 0.01`, `dF = dt = 1`.

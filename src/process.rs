@@ -1,4 +1,4 @@
-//! The stick-slip process: the state machine over configurations (MODEL.md 4).
+//! The stick-slip process: the state machine over configurations ([docs/MODEL.md section 4](crate::model)).
 
 use rand::{Rng, SeedableRng};
 use rand_distr::Distribution;
@@ -89,7 +89,7 @@ pub struct Return {
 ///
 /// # Model
 ///
-/// MODEL.md section 4. The state is two integers, `k` (force `F = k dF`) and `t`
+/// [docs/MODEL.md section 4](crate::model). The state is two integers, `k` (force `F = k dF`) and `t`
 /// (time `t dt`), both starting at 0, and a fresh configuration. Each step:
 /// 1. the configuration **sticks** if no load reaches the free surface, which includes
 ///    every step with `k = 0`; otherwise it **slips**;
@@ -497,7 +497,7 @@ mod checkpoint {
 /// (`F_fs = 0`) and has each number redrawn with probability `p`, or slips and has all
 /// redrawn. The chain of configurations is a Markov chain on its own; its stationary
 /// fraction of sticks `pi_J` gives the drift `2 pi_J - 1` of the unreflected force, whose
-/// zero is the critical point `alpha_c` (MODEL.md 5).
+/// zero is the critical point `alpha_c` ([docs/MODEL.md section 5](crate::model)).
 ///
 /// # Example
 ///
@@ -580,7 +580,7 @@ impl<R: Rng, D: Distribution<f64> + 'static, W: WallRule> ConfigurationChain<R, 
         Ok(phase)
     }
 
-    /// Whether the current configuration transmits (MODEL.md 4, rule 1 at `F > 0`).
+    /// Whether the current configuration transmits ([docs/MODEL.md section 4](crate::model), rule 1 at `F > 0`).
     fn transmits(&mut self) -> Result<bool> {
         self.propagator
             .transmits_with(&mut self.lattice, self.drawing, &mut self.rng)

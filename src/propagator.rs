@@ -39,7 +39,7 @@ fn scale_by_pow2(mut x: f64, mut e: i64) -> f64 {
 ///
 /// # Model
 ///
-/// `applied = walls + free_surface` (MODEL.md 3), exact in exact arithmetic and to
+/// `applied = walls + free_surface` ([docs/MODEL.md section 3](crate::model)), exact in exact arithmetic and to
 /// rounding here. [`transmits`](Self::transmits) is exact structural information: it is
 /// `true` exactly when some grain of the top row sends a positive load upward, even if
 /// that load is too small for an `f64` once multiplied by the applied force.
@@ -202,7 +202,7 @@ impl LoadField {
 ///
 /// # Model
 ///
-/// MODEL.md section 3. The piston loads every bottom grain with `F / (2L + 1)`. Row by
+/// [docs/MODEL.md section 3](crate::model). The piston loads every bottom grain with `F / (2L + 1)`. Row by
 /// row, each grain with load `w` sends the fraction `q` upper-left and `1 - q`
 /// upper-right, except:
 /// - a **bulk grain above row 0** fed `w_plus` from its lower-right and `w_minus` from

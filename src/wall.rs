@@ -6,7 +6,7 @@
 //! top row, to the free surface). The arching rule does not act at wall grains.
 //!
 //! The rules shipped here:
-//! - [`AnchoringWall`], the paper's stochastic anchoring (MODEL.md 3);
+//! - [`AnchoringWall`], the paper's stochastic anchoring ([docs/MODEL.md section 3](crate::model));
 //! - [`FrictionWall`], a Janssen-like wall that always takes a fixed fraction `mu`;
 //! - [`ReflectingWall`], which sends everything back into the lattice;
 //! - [`PeriodicSides`], no walls at all: the row is a ring of `2L + 1` grains.
@@ -215,7 +215,7 @@ impl WallRule for ReflectingWall {
 /// Periodic side boundaries: no walls, each row a ring of `W = 2L + 1` grains in which
 /// column `-L` and column `+L` are neighbours. Every grain is a bulk grain (the arching
 /// rule acts everywhere above row 0) and the wall numbers are not used. This is the
-/// pure q-model geometry of the exact oracle (MODEL.md 7).
+/// pure q-model geometry of the exact oracle ([docs/MODEL.md section 7](crate::model)).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PeriodicSides;

@@ -484,7 +484,7 @@ fn first_invalid(
             if !(b.is_finite() && b > 0.0) {
                 return Err("b");
             }
-            // MODEL.md 1: H = round(2 b L).
+            // docs/MODEL.md section 1: H = round(2 b L).
             let h = (2.0 * b * l as f64).round();
             if h < 1.0 {
                 return Err("b");

@@ -1,4 +1,4 @@
-//! Exact results of MODEL.md section 7 used as oracles, and statistical checks of the
+//! Exact results of docs/MODEL.md section 7 used as oracles, and statistical checks of the
 //! configuration's random numbers.
 //!
 //! - (a) the pure q-model limit (periodic sides, slip rule off, uniform q): row totals
@@ -220,7 +220,7 @@ fn ring_law_raw_moments() -> [f64; 4] {
     m
 }
 
-/// MODEL.md 7: deep in the pile one grain's normalised load is `W * Beta(2, 2W - 2)`:
+/// docs/MODEL.md section 7: deep in the pile one grain's normalised load is `W * Beta(2, 2W - 2)`:
 /// mean 1, variance `(W - 1) / (2W + 1)` = 10/23 = 0.4348 for W = 11, and its
 /// distribution passes Kolmogorov-Smirnov and chi-square tests against that law.
 #[test]
@@ -339,7 +339,7 @@ impl Observer for Recorder {
     }
 }
 
-/// MODEL.md 7: with `alpha = 0` and `R_c > 1` every grain passes load to both upper
+/// docs/MODEL.md section 7: with `alpha = 0` and `R_c > 1` every grain passes load to both upper
 /// neighbours, every configuration transmits, the dynamics alternates stick, slip, ...
 /// and every return time is exactly 1.
 #[test]
@@ -408,7 +408,7 @@ fn alpha_zero_without_arching_returns_after_every_stick() {
 // ---------------------------------------------------------------------------------------
 // (c) alpha = 1: the slip rule is what makes jamming possible.
 
-/// MODEL.md 7: with the slip rule off, even walls that anchor every wall grain
+/// docs/MODEL.md section 7: with the slip rule off, even walls that anchor every wall grain
 /// (`alpha = 1`) let load through: the interior grains of every row carry load, so every
 /// configuration transmits.
 ///
@@ -464,7 +464,7 @@ fn without_arching_every_configuration_transmits_even_at_alpha_one() {
     }
 }
 
-/// MODEL.md 7: with the slip rule on (`R_c = 0.5`) and `alpha = 1`, arches carry the load
+/// docs/MODEL.md section 7: with the slip rule on (`R_c = 0.5`) and `alpha = 1`, arches carry the load
 /// into the walls and fresh configurations practically always stick (`L = 30, b = 1`).
 #[test]
 fn with_arching_and_alpha_one_configurations_stick() {

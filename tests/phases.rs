@@ -1,5 +1,5 @@
 //! The paper's two phases (Claudin & Bouchaud 1998, figure 2) and the stick-slip rules
-//! of MODEL.md section 4, checked step by step by an observer.
+//! of docs/MODEL.md section 4, checked step by step by an observer.
 //!
 //! `R_c = 0.5`, `p = 0.01`, `b = 1`, `L = 30`, 2e5 stick steps from a fixed seed:
 //! `alpha = 0.83` slides (the force keeps returning to zero) and `alpha = 0.85` jams
@@ -10,7 +10,7 @@ use arching::{
     Lattice, Observables, Observer, Params, Phase, Return, Side, SlipEvent, Step, StickSlipProcess,
 };
 
-/// Checks every step against MODEL.md 4 and records the returns to zero.
+/// Checks every step against docs/MODEL.md section 4 and records the returns to zero.
 ///
 /// - a stick: `k += 1`, `t += 1`; a slip: `k -= 1`, `t` unchanged, and only at `k > 0`;
 /// - a step at `k = 0` sticks without looking (`tested == false`), every other step is
@@ -207,7 +207,7 @@ fn paper_run(alpha: f64) -> (StickSlipProcess, Observables, Checker) {
     (process, obs, checker)
 }
 
-/// MODEL.md 6: `alpha = 0.83` slides: the force comes back to zero thousands of times.
+/// docs/MODEL.md section 6: `alpha = 0.83` slides: the force comes back to zero thousands of times.
 #[test]
 fn alpha_083_slides() {
     let (process, obs, checker) = paper_run(0.83);
@@ -227,7 +227,7 @@ fn alpha_083_slides() {
     assert!(process.k() < 10_000);
 }
 
-/// MODEL.md 6: `alpha = 0.85` jams: `s = F/t` above 0.15 and no return to zero in the
+/// docs/MODEL.md section 6: `alpha = 0.85` jams: `s = F/t` above 0.15 and no return to zero in the
 /// second half of the run.
 #[test]
 fn alpha_085_jams() {
@@ -290,7 +290,7 @@ fn snapshot<D>(lattice: &Lattice<D>) -> Vec<Option<f64>> {
     out
 }
 
-/// MODEL.md 4: a slip redraws all `N` numbers; a stick redraws each with probability
+/// docs/MODEL.md section 4: a slip redraws all `N` numbers; a stick redraws each with probability
 /// `p`. Checked on the lattice before and after each step: after a slip no number is
 /// left as it was (a number of a row not drawn yet counts as redrawn: it will be drawn
 /// fresh); after the sticks, the numbers that changed, among those that could be
@@ -348,7 +348,7 @@ fn slips_redraw_everything_and_sticks_a_fraction_p() {
     assert!(z.abs() < 4.0, "z = {z}");
 }
 
-/// MODEL.md 4 step by step, over many slip events, several parameter sets and
+/// docs/MODEL.md section 4 step by step, over many slip events, several parameter sets and
 /// non-unit force and time steps.
 #[test]
 fn force_and_time_follow_the_rules() {

@@ -1,4 +1,4 @@
-//! Properties of one configuration's force field (MODEL.md 3 and 7), checked with
+//! Properties of one configuration's force field (docs/MODEL.md section 3 and 7), checked with
 //! proptest on random lattices, q laws and wall rules:
 //!
 //! - conservation: `walls + free_surface = applied` to 1e-12 relative;
@@ -245,7 +245,7 @@ fn agrees_with_reference(case: &Case, f: &LoadField, r: &RefField) -> Result<(),
 proptest! {
     #![proptest_config(config())]
 
-    /// MODEL.md 3: `F = F_w + F_fs`, to rounding, through both entry points.
+    /// docs/MODEL.md section 3: `F = F_w + F_fs`, to rounding, through both entry points.
     #[test]
     fn walls_plus_free_surface_is_applied(case in case()) {
         let lattice = case.lattice();
@@ -281,7 +281,7 @@ proptest! {
         prop_assert!((0.0..=1.0 + TOL).contains(&b.transmitted_fraction()));
     }
 
-    /// MODEL.md 3: propagation is linear, `F_fs(c F) = c F_fs(F)`; so are the wall load
+    /// docs/MODEL.md section 3: propagation is linear, `F_fs(c F) = c F_fs(F)`; so are the wall load
     /// and every grain's load, and the support does not depend on `F > 0`.
     #[test]
     fn linear_in_the_applied_force(case in case(), c in prop_oneof![1e-3..1e3f64, Just(2.0), Just(1e-100)]) {
@@ -306,7 +306,7 @@ proptest! {
         prop_assert_eq!((b0.walls(), b0.free_surface(), b0.transmits()), (0.0, 0.0, false));
     }
 
-    /// MODEL.md 7: `i -> -i`, `q -> 1 - q`, walls swapped maps the field onto its mirror
+    /// docs/MODEL.md section 7: `i -> -i`, `q -> 1 - q`, walls swapped maps the field onto its mirror
     /// image. Every rule here is mirror-symmetric (the anchoring wall through the
     /// swapped wall numbers, the others trivially).
     #[test]

@@ -903,7 +903,7 @@ pub fn conventions(ctx: &Ctx) -> BoxResult<Vec<(String, Estimate)>> {
     let h = paper_params().height();
     let variants: Vec<(&str, usize, Vec<usize>)> = vec![
         (
-            "MODEL.md conventions (H = 60, every wall grain may anchor)",
+            "docs/MODEL.md conventions (H = 60, every wall grain may anchor)",
             h,
             vec![],
         ),

@@ -1,4 +1,4 @@
-//! The critical point `alpha_c(p, R_c, b)` by three estimators (MODEL.md 5).
+//! The critical point `alpha_c(p, R_c, b)` by three estimators ([docs/MODEL.md section 5](crate::model)).
 //!
 //! 1. **Drift zero** ([`find_drift_zero`], [`drift_zero_fit`]): the configuration chain
 //!    (the dynamics without the floor at `k = 0`, [`ConfigurationChain`]) has a
@@ -328,6 +328,26 @@ pub struct DriftZero {
 /// [`Error::InsufficientData`] if no crossing of 1/2 can be fitted (for instance when
 /// `pi_J` stays on one side of 1/2 over all of `[0, 1]`).
 pub fn find_drift_zero(params: &Params, search: &DriftZeroSearch, seed: u64) -> Result<DriftZero> {
+    find_drift_zero_with(params, UniformQ, AnchoringWall, search, seed)
+}
+
+/// [`find_drift_zero`] with any q law and wall rule (each point runs
+/// [`stick_fraction_with`] on a clone of them).
+///
+/// # Errors
+///
+/// As [`find_drift_zero`].
+pub fn find_drift_zero_with<D, W>(
+    params: &Params,
+    law: D,
+    wall: W,
+    search: &DriftZeroSearch,
+    seed: u64,
+) -> Result<DriftZero>
+where
+    D: Distribution<f64> + Clone + Send + Sync + 'static,
+    W: WallRule + Clone,
+{
     search.validate()?;
     let (mut lo, mut hi) = (search.lower, search.upper);
     let mut points: Vec<DriftPoint> = Vec::new();
@@ -350,7 +370,7 @@ pub fn find_drift_zero(params: &Params, search: &DriftZeroSearch, seed: u64) -> 
         let first = points.len() as u64;
         let new = sweep::run_range(&alphas, first, seed, |_, &alpha, s| {
             let p = params.to_builder().with_alpha(alpha).build()?;
-            stick_fraction(&p, &search.run, s)
+            stick_fraction_with(&p, law.clone(), wall.clone(), &search.run, s)
         })?;
         points.extend(new);
         points.sort_by(|a, b| a.alpha.total_cmp(&b.alpha));

@@ -1,4 +1,4 @@
-//! The mean-field two-state picture (MODEL.md 5): `p_s`, `q_s(p)`, the two-state
+//! The mean-field two-state picture ([docs/MODEL.md section 5](crate::model)): `p_s`, `q_s(p)`, the two-state
 //! prediction of `alpha_c`, and the temporal correlation of the stick/slip sequence.
 //!
 //! # Model
@@ -58,7 +58,7 @@ fn check_samples(samples: u64) -> Result<()> {
 /// use arching::Params;
 /// use arching::analysis::mean_field::p_s;
 ///
-/// // alpha = 0: practically every configuration slips (MODEL.md 6).
+/// // alpha = 0: practically every configuration slips (docs/MODEL.md section 6).
 /// let params = Params::builder().with_half_width(10).with_alpha(0.0).build()?;
 /// assert!(p_s(&params, 200, 1)?.value > 0.95);
 /// # Ok::<(), arching::Error>(())

@@ -34,9 +34,12 @@
 //!
 //! [`Estimate`]: crate::Estimate
 
+pub mod alpha_c;
 pub mod critical;
 pub mod fit;
 pub mod mean_field;
 pub mod shard;
 pub mod sweep;
 pub mod tails;
+
+pub use alpha_c::{AlphaC, AlphaCSearch, alpha_c, alpha_c_with};

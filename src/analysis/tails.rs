@@ -1,6 +1,6 @@
 //! Tail estimators for integer-valued samples held in a [`Histogram`]: the power-law
 //! exponent of return times and the exponential rate of slip heights and intervals;
-//! and the exact return-time law of the simple random walk (MODEL.md 7).
+//! and the exact return-time law of the simple random walk ([docs/MODEL.md section 7](crate::model)).
 
 use crate::error::{Error, Result};
 use crate::observables::{Estimate, Histogram};
@@ -181,7 +181,7 @@ pub fn exponential_tail(hist: &Histogram, range: TailRange) -> Result<Estimate> 
 }
 
 /// `P(tau >= x)` for the return time of the symmetric simple random walk reflected at
-/// 0, in units of up-steps (MODEL.md 7): `P(tau > m) = C(2m, m) / 4^m`, so
+/// 0, in units of up-steps ([docs/MODEL.md section 7](crate::model)): `P(tau > m) = C(2m, m) / 4^m`, so
 /// `P(tau >= x) = C(2x - 2, x - 1) / 4^(x - 1)` for `x >= 1` (and 1 for `x = 0`);
 /// asymptotically `(pi x)^(-1/2)`.
 ///

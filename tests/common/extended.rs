@@ -1,4 +1,4 @@
-//! An exact-support oracle: the literal propagation rules of MODEL.md 3 with every load
+//! An exact-support oracle: the literal propagation rules of docs/MODEL.md section 3 with every load
 //! held as its own extended float (an `f64` mantissa and an `i64` exponent per grain),
 //! so no load underflows on any lattice this crate can allocate. Anchoring walls only.
 

@@ -1,8 +1,8 @@
-//! A literal, slow reference propagator, written straight from MODEL.md section 3.
+//! A literal, slow reference propagator, written straight from docs/MODEL.md section 3.
 //!
 //! It shares nothing with `arching::Propagator` but the lattice's accessors: it walks
 //! grain by grain, keeps the two incoming loads of every grain in their own arrays,
-//! evaluates the arching rule in the division form of MODEL.md, and applies each wall
+//! evaluates the arching rule in the division form of docs/MODEL.md section 3, and applies each wall
 //! rule as its own literal rule (it does not call the crate's `WallRule` impls). The
 //! optimised propagator must agree with it on random lattices.
 //!
@@ -16,7 +16,7 @@ use arching::{Lattice, Side};
 /// The side boundaries and wall rule, each stated literally.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum RefWall {
-    /// MODEL.md 3: anchored (all into the wall) if `a < alpha`, else the part aimed
+    /// docs/MODEL.md section 3: anchored (all into the wall) if `a < alpha`, else the part aimed
     /// outside (`q` left, `1 - q` right) into the wall, the rest inwards.
     Anchoring { alpha: f64 },
     /// The wall takes `mu` of the load, the rest goes inwards.
