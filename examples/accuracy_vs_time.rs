@@ -91,17 +91,31 @@ fn p_s(drawing: Drawing, seed: u64, sizes: &[u64]) -> BoxResult<Vec<(u64, f64, E
     Ok(out)
 }
 
-fn main() -> BoxResult<()> {
-    let mut quick = false;
-    let mut out_dir = PathBuf::from("output");
-    let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
-        match a.as_str() {
-            "--quick" => quick = true,
-            "--out" => out_dir = PathBuf::from(args.next().ok_or("--out needs a folder")?),
-            other => return Err(format!("unknown argument {other}").into()),
+/// `[--quick] [--out DIR]` (lexopt).
+fn parse_args() -> BoxResult<(bool, PathBuf)> {
+    use lexopt::prelude::*;
+    let (mut quick, mut out_dir) = (false, PathBuf::from("output"));
+    let mut parser = lexopt::Parser::from_env();
+    while let Some(arg) = parser.next()? {
+        match arg {
+            Long("quick") => quick = true,
+            Long("out") => out_dir = PathBuf::from(parser.value()?),
+            Short('h') | Long("help") => {
+                println!("accuracy_vs_time [--quick] [--out DIR]");
+                std::process::exit(0);
+            }
+            _ => return Err(arg.unexpected().into()),
         }
     }
+    Ok((quick, out_dir))
+}
+
+fn main() -> std::process::ExitCode {
+    common::exit_on_error(run())
+}
+
+fn run() -> BoxResult<()> {
+    let (quick, out_dir) = parse_args()?;
     let doublings = if quick { 6 } else { 9 };
     let sizes: Vec<u64> = (0..=doublings).map(|k| 2000u64 << k).collect();
     let longest = *sizes.last().ok_or("no sizes")?;

@@ -10,7 +10,11 @@ mod common;
 
 use common::{BoxResult, figures, parse_args};
 
-fn main() -> BoxResult<()> {
+fn main() -> std::process::ExitCode {
+    common::exit_on_error(run())
+}
+
+fn run() -> BoxResult<()> {
     let ctx = parse_args("critical_laws")?;
     let cp = figures::critical_point(&ctx)?;
     let ac = cp.drift.alpha_c;

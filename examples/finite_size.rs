@@ -11,7 +11,11 @@ mod common;
 
 use common::{BoxResult, figures, parse_args};
 
-fn main() -> BoxResult<()> {
+fn main() -> std::process::ExitCode {
+    common::exit_on_error(run())
+}
+
+fn run() -> BoxResult<()> {
     let ctx = parse_args("finite_size")?;
     for (l, a) in figures::finite_size(&ctx)? {
         println!("L = {l}: alpha_c = {a:.4}");

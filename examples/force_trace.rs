@@ -19,7 +19,11 @@ mod common;
 
 use common::{BoxResult, figures, parse_args};
 
-fn main() -> BoxResult<()> {
+fn main() -> std::process::ExitCode {
+    common::exit_on_error(run())
+}
+
+fn run() -> BoxResult<()> {
     let ctx = parse_args("force_trace")?;
     for line in figures::force_traces(&ctx)? {
         println!("{line}");

@@ -11,7 +11,11 @@ mod common;
 
 use common::{BoxResult, figures, parse_args};
 
-fn main() -> BoxResult<()> {
+fn main() -> std::process::ExitCode {
+    common::exit_on_error(run())
+}
+
+fn run() -> BoxResult<()> {
     let ctx = parse_args("mean_field")?;
     // The measured alpha_c at p = 0.01 for the comparison.
     let cp = figures::critical_point(&ctx)?;

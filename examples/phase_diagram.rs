@@ -10,7 +10,11 @@ mod common;
 
 use common::{BoxResult, figures, parse_args};
 
-fn main() -> BoxResult<()> {
+fn main() -> std::process::ExitCode {
+    common::exit_on_error(run())
+}
+
+fn run() -> BoxResult<()> {
     let ctx = parse_args("phase_diagram")?;
     let lines = figures::phase_diagram(&ctx)?;
     for line in lines {

@@ -23,7 +23,11 @@ const PAPER_ALPHA_C: f64 = 0.838;
 const PAPER_TAU: (f64, f64) = (0.839, 0.004);
 const PAPER_S: (f64, f64) = (0.837, 0.004);
 
-fn main() -> BoxResult<()> {
+fn main() -> std::process::ExitCode {
+    common::exit_on_error(run())
+}
+
+fn run() -> BoxResult<()> {
     let ctx = parse_args("reproduce")?;
     let start = Instant::now();
     println!(
@@ -31,6 +35,11 @@ fn main() -> BoxResult<()> {
         ctx.mode.name(),
         ctx.seed,
         arching::analysis::sweep::threads(),
+        ctx.out.display()
+    );
+    println!("Each stage below prints its wall time when it is done; the figures go to");
+    println!(
+        "{} as CSV and SVG, and the summary follows at the end.",
         ctx.out.display()
     );
     let lap = |what: &str, t: Instant| println!("  [{what}: {:.1} s]", t.elapsed().as_secs_f64());
@@ -71,7 +80,11 @@ fn main() -> BoxResult<()> {
     lap("boundary conventions", t);
 
     println!();
-    println!("Critical point at L = 30, b = 1, R_c = 0.5, p = 0.01");
+    println!("Critical point at L = 30, b = 1, R_c = 0.5, p = 0.01 (the paper's figure 2)");
+    println!("Each row: an estimator of alpha_c (or of an exponent) with its standard error,");
+    println!("the paper's value, and this crate minus the paper, in brackets in units of the");
+    println!("combined standard error (the drift zero is compared with the paper's 0.838,");
+    println!("which has no error bar).");
     println!("| estimator | this crate | paper | difference (sigma) |");
     println!("|---|---|---|---|");
     let row = |name: &str, e: arching::Estimate, paper: Option<(f64, f64)>| {
@@ -122,10 +135,15 @@ fn main() -> BoxResult<()> {
         nu_s.value - 1.0
     );
     println!();
+    println!("Agreement with the paper (more than 3 combined standard errors apart: DISAGREES):");
     for (name, z) in [("drift zero", z_drift), ("1/<tau>", z_tau), ("<s>", z_s)] {
         if z.abs() > 3.0 {
             println!(
-                "DISAGREES: {name} differs from the paper by {z:+.1} combined standard errors"
+                "DISAGREES: {name} differs from the paper by {z:+.1} combined standard errors. \
+                 Expected, not a bug: the paper leaves some boundary conventions unstated, and \
+                 the ones this crate fixes (docs/MODEL.md) put alpha_c a few thousandths \
+                 lower; the table of boundary conventions below measures the shift of each, \
+                 and RESULTS.md discusses the gap."
             );
         } else {
             println!(
@@ -135,12 +153,14 @@ fn main() -> BoxResult<()> {
         }
     }
     println!(
-        "(reduced chi2 of the fits: pi_J {:.2}, 1/<tau> {:.2}, <s> {:.2})",
+        "(reduced chi2 of the fits, near 1 when a straight line fits within the errors: \
+         pi_J {:.2}, 1/<tau> {:.2}, <s> {:.2})",
         cp.drift.fit.reduced_chi2(),
         cp.tau.fit.reduced_chi2(),
         cp.slope.fit.reduced_chi2()
     );
     println!();
+    println!("What each figure shows, in numbers:");
     for line in traces
         .iter()
         .chain(&arches)
@@ -155,6 +175,8 @@ fn main() -> BoxResult<()> {
     }
     println!();
     println!("How boundary conventions move alpha_c (drift zero, common random numbers):");
+    println!("'shift' is the change from the first row (this crate's conventions); 'paper -");
+    println!("this' is how far the paper's 0.838 lies above each variant.");
     println!("| convention | alpha_c | shift | paper - this |");
     println!("|---|---|---|---|");
     for (name, a) in &conv {

@@ -9,7 +9,11 @@ mod common;
 
 use common::{BoxResult, figures, parse_args};
 
-fn main() -> BoxResult<()> {
+fn main() -> std::process::ExitCode {
+    common::exit_on_error(run())
+}
+
+fn run() -> BoxResult<()> {
     let ctx = parse_args("return_times")?;
     let cp = figures::critical_point(&ctx)?;
     let g = figures::return_times(&ctx, &cp.sliding, cp.drift.alpha_c.value)?;

@@ -37,6 +37,7 @@ struct Args {
 }
 
 fn parse_args() -> Result<Args, Box<dyn StdError>> {
+    use lexopt::prelude::*;
     let mut args = Args {
         shard: Shard::WHOLE,
         out: None,
@@ -45,27 +46,23 @@ fn parse_args() -> Result<Args, Box<dyn StdError>> {
         steps: 200_000,
         seed: 1998,
     };
-    let mut it = std::env::args().skip(1).peekable();
-    while let Some(flag) = it.next() {
-        let mut value = || it.next().ok_or_else(|| format!("{flag} needs a value"));
-        match flag.as_str() {
-            "--shard" => args.shard = value()?.parse()?,
-            "--out" => args.out = Some(PathBuf::from(value()?)),
-            "--points" => args.points = value()?.parse()?,
-            "--steps" => args.steps = value()?.parse()?,
-            "--seed" => args.seed = value()?.parse()?,
-            "--merge" => {
-                while let Some(p) = it.next_if(|a| !a.starts_with("--")) {
-                    args.merge.push(PathBuf::from(p));
-                }
-            }
-            "--help" | "-h" => {
+    let mut parser = lexopt::Parser::from_env();
+    while let Some(arg) = parser.next()? {
+        match arg {
+            Long("shard") => args.shard = parser.value()?.parse()?,
+            Long("out") => args.out = Some(PathBuf::from(parser.value()?)),
+            Long("points") => args.points = parser.value()?.parse()?,
+            Long("steps") => args.steps = parser.value()?.parse()?,
+            Long("seed") => args.seed = parser.value()?.parse()?,
+            // `--merge FILE...`: every file up to the next option.
+            Long("merge") => args.merge.extend(parser.values()?.map(PathBuf::from)),
+            Short('h') | Long("help") => {
                 println!(
                     "sharded_sweep --shard I/N --out FILE | --merge FILE... [--points N] [--steps S] [--seed B]"
                 );
                 std::process::exit(0);
             }
-            other => return Err(format!("unknown argument {other}").into()),
+            _ => return Err(arg.unexpected().into()),
         }
     }
     Ok(args)
@@ -77,7 +74,16 @@ fn alphas(points: usize) -> Vec<f64> {
         .collect()
 }
 
-fn main() -> Result<(), Box<dyn StdError>> {
+/// Prints an error with `Display` (not `Debug`) and exits with code 1.
+fn main() -> std::process::ExitCode {
+    if let Err(e) = run() {
+        eprintln!("error: {e}");
+        return std::process::ExitCode::FAILURE;
+    }
+    std::process::ExitCode::SUCCESS
+}
+
+fn run() -> Result<(), Box<dyn StdError>> {
     let args = parse_args()?;
     let points = alphas(args.points);
     if !args.merge.is_empty() {

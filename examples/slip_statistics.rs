@@ -10,7 +10,11 @@ mod common;
 
 use common::{BoxResult, figures, parse_args};
 
-fn main() -> BoxResult<()> {
+fn main() -> std::process::ExitCode {
+    common::exit_on_error(run())
+}
+
+fn run() -> BoxResult<()> {
     let ctx = parse_args("slip_statistics")?;
     let lines = figures::slip_statistics(&ctx)?;
     for line in lines {

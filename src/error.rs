@@ -10,6 +10,23 @@ use thiserror::Error;
 ///
 /// Each invalid parameter has its own variant, so a caller can match on what was wrong;
 /// the `Display` text names the parameter, its value and the allowed range.
+///
+/// # Example
+///
+/// ```
+/// use arching::{Error, Params};
+///
+/// let err = Params::builder().with_alpha(1.5).build().unwrap_err();
+/// assert_eq!(err, Error::Alpha { value: 1.5 });
+/// assert_eq!(
+///     err.to_string(),
+///     "jamming ability alpha = 1.5 is out of range: allowed 0 <= alpha <= 1"
+/// );
+/// match Params::builder().with_half_width(0).build() {
+///     Err(Error::HalfWidth { value, .. }) => assert_eq!(value, 0),
+///     other => panic!("expected a half-width error, got {other:?}"),
+/// }
+/// ```
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum Error {
@@ -127,6 +144,14 @@ pub enum Error {
         /// What is wrong with it.
         message: String,
     },
+    /// A checkpoint (a saved process or accumulator) could not be written or read
+    /// back: malformed JSON, or contents that fail validation (the message says which
+    /// value and why).
+    #[error("checkpoint: {message}")]
+    Checkpoint {
+        /// What went wrong, as the JSON layer or the validation said it.
+        message: String,
+    },
     /// A shard specification `i/n` is out of range.
     #[error("shard {index}/{count} is out of range: allowed count >= 1 and 0 <= index < count")]
     Shard {
@@ -181,5 +206,19 @@ impl Error {
     }
 }
 
-/// `Result` with the crate's [`Error`](enum@Error).
-pub type Result<T> = core::result::Result<T, Error>;
+/// `Result` with the crate's [`Error`](enum@Error) by default; a second parameter
+/// names another error type, so that `Result<T, E>` still works after
+/// `use arching::*`.
+///
+/// ```
+/// use arching::*;
+///
+/// fn height(l: usize) -> Result<usize> {
+///     Ok(Params::builder().with_half_width(l).build()?.height())
+/// }
+/// let parsed: Result<u8, std::num::ParseIntError> = "7".parse();
+/// assert_eq!(height(10)?, 20);
+/// assert_eq!(parsed, Ok(7));
+/// # Ok::<(), Error>(())
+/// ```
+pub type Result<T, E = Error> = core::result::Result<T, E>;

@@ -600,6 +600,68 @@ impl<D> Lattice<D> {
         (n < self.drawn).then(|| &self.q[start..start + self.width()])
     }
 
+    /// The coefficients row by row, from `n = 0` up to the last drawn row, each row from
+    /// `i = -L` to `+L` (`2L + 1` values, no padding), without allocating.
+    ///
+    /// ```
+    /// use arching::{Lattice, Params};
+    /// use arching::rand::SeedableRng;
+    ///
+    /// let params = Params::builder().with_half_width(3).with_height(4).build()?;
+    /// let lattice = Lattice::uniform(&params, &mut arching::DefaultRng::seed_from_u64(1))?;
+    /// assert_eq!(lattice.q_rows().len(), 5);
+    /// assert!(lattice.q_rows().all(|row| row.len() == 7));
+    /// # Ok::<(), arching::Error>(())
+    /// ```
+    pub fn q_rows(&self) -> impl ExactSizeIterator<Item = &[f64]> + '_ {
+        let w = self.width();
+        self.q
+            .chunks_exact(self.stride)
+            .take(self.drawn)
+            .map(move |row| &row[..w])
+    }
+
+    /// The wall numbers of the drawn rows: entry `n` is `[a(left, n), a(right, n)]`.
+    #[must_use]
+    pub fn wall_numbers(&self) -> &[[f64; 2]] {
+        &self.walls[..self.drawn]
+    }
+
+    /// The configuration as flat vectors, the inverse of [`from_parts`](Self::from_parts):
+    /// the `(2L + 1)(H + 1)` coefficients row by row (`q(i, n)` at index
+    /// `n (2L + 1) + (i + L)`) and the `H + 1` wall-number pairs `[left, right]`.
+    ///
+    /// ```
+    /// use arching::{Lattice, Params, UniformQ};
+    /// use arching::rand::SeedableRng;
+    ///
+    /// let params = Params::builder().with_half_width(5).build()?;
+    /// let lattice = Lattice::uniform(&params, &mut arching::DefaultRng::seed_from_u64(2))?;
+    /// let (q, walls) = lattice.to_parts()?;
+    /// assert_eq!(q.len(), params.grains());
+    /// assert_eq!(q[params.width() + 5], lattice.q(0, 1).unwrap()); // q(0, 1)
+    /// assert_eq!(Lattice::from_parts(&params, UniformQ, q, walls)?, lattice);
+    /// # Ok::<(), arching::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Setting`] if some rows are not drawn yet (lazy drawing): draw them
+    /// first with [`draw_rows`](Self::draw_rows).
+    pub fn to_parts(&self) -> Result<(Vec<f64>, Vec<[f64; 2]>)> {
+        if self.drawn < self.walls.len() {
+            return Err(Error::Setting {
+                name: "drawn rows of the lattice",
+                value: self.drawn as u64,
+                allowed: "all H + 1 rows drawn",
+            });
+        }
+        Ok((
+            self.q_rows().flatten().copied().collect(),
+            self.walls.clone(),
+        ))
+    }
+
     /// The wall number `a(side, n)`, or `None` if `n > H` or row `n` is not drawn yet.
     #[must_use]
     pub fn wall_number(&self, side: Side, n: usize) -> Option<f64> {

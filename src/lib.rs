@@ -68,6 +68,8 @@
 pub struct ReadmeDoctests;
 
 pub mod analysis;
+#[cfg(feature = "serde")]
+pub mod checkpoint;
 /// docs/MODEL.md: the model's specification.
 pub mod model {
     #![doc = include_str!("../docs/MODEL.md")]

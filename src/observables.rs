@@ -14,6 +14,31 @@ use crate::process::{Phase, Return, SlipEvent, Step};
 
 /// Hooks called by [`StickSlipProcess`](crate::StickSlipProcess) as it runs. Every hook
 /// does nothing by default.
+///
+/// # Example
+///
+/// An observer that keeps the largest slip event, run together with the crate's own
+/// accumulators in one pass (a tuple of observers is an observer):
+///
+/// ```
+/// use arching::{Observer, Params, ReturnTimes, SlipEvent, StickSlipProcess};
+///
+/// #[derive(Default)]
+/// struct LargestSlip(u64);
+///
+/// impl Observer for LargestSlip {
+///     fn on_slip_event_end(&mut self, event: &SlipEvent) {
+///         self.0 = self.0.max(event.height);
+///     }
+/// }
+///
+/// let params = Params::builder().with_half_width(8).with_alpha(0.5).build()?;
+/// let mut process = StickSlipProcess::new(params, 11)?;
+/// let (mut largest, mut returns) = (LargestSlip::default(), ReturnTimes::new());
+/// process.run_until_time(2000, &mut (&mut largest, &mut returns))?;
+/// assert!(largest.0 >= 1 && returns.count() >= 1);
+/// # Ok::<(), arching::Error>(())
+/// ```
 pub trait Observer {
     /// After a stick step.
     fn on_stick(&mut self, _step: &Step) {}

@@ -41,13 +41,29 @@ pub const MAX_HEIGHT: usize = MAX_GRAINS / 3 - 1;
 /// # Ok::<(), arching::Error>(())
 /// ```
 ///
+/// With the `serde` feature, a parameter file may give only some fields; the others
+/// take the builder's defaults (the height from `aspect_ratio`, default 1, unless
+/// `height` is given), and `"threshold": null` means `R_c = +inf`:
+///
+/// ```
+/// # #[cfg(feature = "serde")] {
+/// use arching::{Params, checkpoint};
+///
+/// let p: Params = checkpoint::from_json(r#"{"half_width": 20, "alpha": 0.8}"#)?;
+/// assert_eq!((p.height(), p.alpha(), p.threshold()), (40, 0.8, 0.5));
+/// let p: Params = checkpoint::from_json(r#"{"half_width": 20, "aspect_ratio": 3}"#)?;
+/// assert_eq!(p.height(), 120);
+/// # }
+/// # Ok::<(), arching::Error>(())
+/// ```
+///
 /// # Errors
 ///
 /// [`ParamsBuilder::build`] returns the [`Error`] variant of the first invalid value, in
 /// the order: `L`, `H` or `b`, lattice size, `R_c`, `alpha`, `p`, `dF`, `dt`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(try_from = "ParamsRepr", into = "ParamsRepr"))]
+#[cfg_attr(feature = "serde", serde(try_from = "ParamsIn", into = "ParamsRepr"))]
 pub struct Params {
     half_width: usize,
     height: usize,
@@ -59,9 +75,9 @@ pub struct Params {
 }
 
 /// The serialized form of [`Params`]: the same fields, `R_c = +inf` written as `None`
-/// (formats such as JSON have no infinity), and validated by the builder on the way in.
+/// (formats such as JSON have no infinity).
 #[cfg(feature = "serde")]
-#[derive(serde::Serialize, serde::Deserialize)]
+#[derive(serde::Serialize)]
 struct ParamsRepr {
     half_width: usize,
     height: usize,
@@ -87,19 +103,76 @@ impl From<Params> for ParamsRepr {
     }
 }
 
+/// What [`Params`] reads: every field optional, a missing one taking the builder's
+/// default ([`ParamsBuilder`]), the height given as `height` or as `aspect_ratio`
+/// (not both), `"threshold": null` meaning `R_c = +inf`; validated by the builder.
 #[cfg(feature = "serde")]
-impl TryFrom<ParamsRepr> for Params {
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ParamsIn {
+    #[serde(default)]
+    half_width: Option<usize>,
+    #[serde(default)]
+    height: Option<usize>,
+    #[serde(default)]
+    aspect_ratio: Option<f64>,
+    /// Missing: the default; `null`: `+inf`.
+    #[serde(default, deserialize_with = "present")]
+    threshold: Option<Option<f64>>,
+    #[serde(default)]
+    alpha: Option<f64>,
+    #[serde(default)]
+    noise: Option<f64>,
+    #[serde(default)]
+    force_step: Option<f64>,
+    #[serde(default)]
+    time_step: Option<f64>,
+}
+
+/// A field that is present, `null` included (`Some(None)`); a missing one is `None`.
+#[cfg(feature = "serde")]
+fn present<'de, De: serde::Deserializer<'de>>(
+    d: De,
+) -> core::result::Result<Option<Option<f64>>, De::Error> {
+    <Option<f64> as serde::Deserialize>::deserialize(d).map(Some)
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<ParamsIn> for Params {
     type Error = Error;
-    fn try_from(r: ParamsRepr) -> Result<Self> {
-        ParamsBuilder::default()
-            .with_half_width(r.half_width)
-            .with_height(r.height)
-            .with_threshold(r.threshold.unwrap_or(f64::INFINITY))
-            .with_alpha(r.alpha)
-            .with_noise(r.noise)
-            .with_force_step(r.force_step)
-            .with_time_step(r.time_step)
-            .build()
+    fn try_from(r: ParamsIn) -> Result<Self> {
+        let mut b = ParamsBuilder::default();
+        if let Some(l) = r.half_width {
+            b = b.with_half_width(l);
+        }
+        match (r.height, r.aspect_ratio) {
+            (Some(h), None) => b = b.with_height(h),
+            (None, Some(a)) => b = b.with_aspect_ratio(a),
+            (None, None) => {}
+            (Some(h), Some(_)) => {
+                return Err(Error::Setting {
+                    name: "height given together with aspect_ratio",
+                    value: h as u64,
+                    allowed: "either height or aspect_ratio, not both",
+                });
+            }
+        }
+        if let Some(t) = r.threshold {
+            b = b.with_threshold(t.unwrap_or(f64::INFINITY));
+        }
+        if let Some(a) = r.alpha {
+            b = b.with_alpha(a);
+        }
+        if let Some(p) = r.noise {
+            b = b.with_noise(p);
+        }
+        if let Some(f) = r.force_step {
+            b = b.with_force_step(f);
+        }
+        if let Some(t) = r.time_step {
+            b = b.with_time_step(t);
+        }
+        b.build()
     }
 }
 
@@ -266,6 +339,26 @@ enum Shape {
 /// The defaults are the paper's reference point (Claudin & Bouchaud 1998, figure 2):
 /// `L = 30`, `b = 1`, `R_c = 0.5`, `alpha = 0.838` (the critical point there),
 /// `p = 0.01`, `dF = 1`, `dt = 1`.
+///
+/// # Example
+///
+/// ```
+/// use arching::{Error, Params, ParamsBuilder};
+///
+/// // Only what differs from the paper's point; the rest keeps its default.
+/// let tall = ParamsBuilder::default().with_aspect_ratio(3.0).build()?;
+/// assert_eq!((tall.half_width(), tall.height()), (30, 180));
+/// // A builder is a plain value: reuse it for a sweep.
+/// let base = Params::builder().with_half_width(10).with_noise(0.1);
+/// let points: Vec<Params> = [0.7, 0.8, 0.9]
+///     .iter()
+///     .map(|&a| base.with_alpha(a).build())
+///     .collect::<Result<_, Error>>()?;
+/// assert_eq!(points[2].alpha(), 0.9);
+/// // Bad values are refused with the parameter's own error.
+/// assert_eq!(base.with_noise(2.0).build(), Err(Error::Noise { value: 2.0 }));
+/// # Ok::<(), arching::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[must_use]
 pub struct ParamsBuilder {

@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::lattice::{Drawing, Lattice};
 use crate::observables::Observer;
 use crate::params::Params;
-use crate::propagator::Propagator;
+use crate::propagator::{LoadField, Propagator};
 use crate::wall::{AnchoringWall, WallRule};
 
 /// The crate's default generator: eight Xoshiro256++ lanes, 2^128 steps apart, seeded
@@ -123,9 +123,9 @@ pub struct Return {
 /// overflow (the state is left unchanged), with [`Error::Coefficient`] if the q law
 /// misbehaves, and with [`Error::WallFraction`] if the wall rule does.
 #[derive(Debug, Clone)]
-pub struct StickSlipProcess<R = DefaultRng, D = UniformQ, W = AnchoringWall> {
+pub struct StickSlipProcess<D = UniformQ, W = AnchoringWall, R = DefaultRng> {
     /// The configurations: tested and redrawn by the rules of the unreflected chain.
-    chain: ConfigurationChain<R, D, W>,
+    chain: ConfigurationChain<D, W, R>,
     k: u64,
     t: u64,
     slip_height: u64,
@@ -134,7 +134,7 @@ pub struct StickSlipProcess<R = DefaultRng, D = UniformQ, W = AnchoringWall> {
     last_tested: Option<Phase>,
 }
 
-impl StickSlipProcess<DefaultRng, UniformQ, AnchoringWall> {
+impl StickSlipProcess<UniformQ, AnchoringWall, DefaultRng> {
     /// The paper's process (uniform q, anchoring walls) with the default generator
     /// seeded from `seed`.
     ///
@@ -151,7 +151,7 @@ impl StickSlipProcess<DefaultRng, UniformQ, AnchoringWall> {
     }
 }
 
-impl<R: Rng> StickSlipProcess<R, UniformQ, AnchoringWall> {
+impl<R: Rng> StickSlipProcess<UniformQ, AnchoringWall, R> {
     /// The paper's process driven by the caller's generator (`&mut rng` works too).
     ///
     /// # Errors
@@ -162,7 +162,7 @@ impl<R: Rng> StickSlipProcess<R, UniformQ, AnchoringWall> {
     }
 }
 
-impl<R: Rng, D: Distribution<f64> + 'static, W: WallRule> StickSlipProcess<R, D, W> {
+impl<R: Rng, D: Distribution<f64> + 'static, W: WallRule> StickSlipProcess<D, W, R> {
     /// A process with the q law `law`, the wall rule `wall` and the generator `rng`;
     /// the first configuration is drawn from `rng` at once.
     ///
@@ -328,7 +328,7 @@ impl<R: Rng, D: Distribution<f64> + 'static, W: WallRule> StickSlipProcess<R, D,
     }
 }
 
-impl<R, D, W> StickSlipProcess<R, D, W> {
+impl<R, D, W> StickSlipProcess<D, W, R> {
     /// The parameters.
     #[must_use]
     pub fn params(&self) -> &Params {
@@ -339,6 +339,43 @@ impl<R, D, W> StickSlipProcess<R, D, W> {
     #[must_use]
     pub fn lattice(&self) -> &Lattice<D> {
         &self.chain.lattice
+    }
+
+    /// The full load field of the current configuration under the force `force`
+    /// (every `w(i, n)` and each wall's load per row; see
+    /// [`Propagator::field`]), without touching the process: it does not count as a
+    /// step and draws nothing from the generator. Under [`Drawing::Lazy`] the rows not
+    /// drawn yet are drawn on a copy of the lattice with a copy of the generator, so the
+    /// field is that of the configuration the next step will test.
+    ///
+    /// ```
+    /// use arching::{Params, StickSlipProcess};
+    ///
+    /// let mut process = StickSlipProcess::new(Params::builder().with_half_width(8).build()?, 3)?;
+    /// process.run_steps(50, &mut ())?;
+    /// let field = process.field(1.0)?;
+    /// let b = field.balance();
+    /// assert!((b.walls() + b.free_surface() - 1.0).abs() < 1e-12);
+    /// # Ok::<(), arching::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Force`] for a force outside `[0, 1e300]`; the rules' own errors.
+    pub fn field(&mut self, force: f64) -> Result<LoadField>
+    where
+        R: Rng + Clone,
+        D: Distribution<f64> + Clone + 'static,
+        W: WallRule,
+    {
+        let chain = &mut self.chain;
+        if chain.lattice.is_drawn() {
+            return chain.propagator.field(&chain.lattice, force);
+        }
+        let mut lattice = chain.lattice.clone();
+        let mut rng = chain.rng.clone();
+        lattice.draw_rows(lattice.rows(), &mut rng)?;
+        chain.propagator.field(&lattice, force)
     }
 
     /// The propagator (with its wall rule).
@@ -424,7 +461,7 @@ mod checkpoint {
         drawing: Drawing,
     }
 
-    impl<R: Serialize, D: Serialize, W: WallRule + Serialize> Serialize for StickSlipProcess<R, D, W> {
+    impl<R: Serialize, D: Serialize, W: WallRule + Serialize> Serialize for StickSlipProcess<D, W, R> {
         fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
             let chain = &self.chain;
             ProcessRef {
@@ -444,7 +481,7 @@ mod checkpoint {
         }
     }
 
-    impl<'de, R, D, W> Deserialize<'de> for StickSlipProcess<R, D, W>
+    impl<'de, R, D, W> Deserialize<'de> for StickSlipProcess<D, W, R>
     where
         R: Deserialize<'de>,
         D: Deserialize<'de> + Distribution<f64>,
@@ -489,6 +526,75 @@ mod checkpoint {
     }
 }
 
+/// Checkpoint helpers: JSON strings and files, with the crate's own errors (see
+/// [`checkpoint`](crate::checkpoint)).
+#[cfg(feature = "serde")]
+impl<R, D, W> StickSlipProcess<D, W, R>
+where
+    R: serde::Serialize + serde::de::DeserializeOwned,
+    D: serde::Serialize + serde::de::DeserializeOwned + Distribution<f64>,
+    W: serde::Serialize + serde::de::DeserializeOwned + WallRule,
+{
+    /// The process as a JSON checkpoint: parameters, configuration, wall rule,
+    /// generator state and counters.
+    ///
+    /// ```
+    /// use arching::{Params, StickSlipProcess};
+    ///
+    /// let mut process = StickSlipProcess::new(Params::builder().with_half_width(8).build()?, 1)?;
+    /// process.run_steps(100, &mut ())?;
+    /// let saved = process.to_checkpoint()?;
+    /// let mut resumed = StickSlipProcess::from_checkpoint(&saved)?;
+    /// process.run_steps(100, &mut ())?;
+    /// resumed.run_steps(100, &mut ())?;
+    /// assert_eq!((resumed.k(), resumed.t()), (process.k(), process.t()));
+    /// # Ok::<(), arching::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Checkpoint`] if a part refuses to serialize.
+    pub fn to_checkpoint(&self) -> Result<String> {
+        crate::checkpoint::to_json(self)
+    }
+
+    /// Writes the checkpoint to `path` (atomically: a temporary file, then a rename).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Io`] naming the file; [`Error::Checkpoint`].
+    pub fn save(&self, path: impl AsRef<std::path::Path>) -> Result<()> {
+        crate::checkpoint::save(self, path)
+    }
+}
+
+/// Reading checkpoints back: for the paper's process (the default type parameters),
+/// so that `StickSlipProcess::from_checkpoint(..)` needs no type annotation. A process
+/// with other rules reads back with [`checkpoint::from_json`](crate::checkpoint::from_json)
+/// or [`checkpoint::load`](crate::checkpoint::load) and its type named, e.g.
+/// `checkpoint::load::<StickSlipProcess<ConstantQ, FrictionWall>>(path)`.
+#[cfg(feature = "serde")]
+impl StickSlipProcess<UniformQ, AnchoringWall, DefaultRng> {
+    /// The process saved by [`to_checkpoint`](Self::to_checkpoint), validated; it
+    /// continues exactly where the saved one stopped.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Checkpoint`] for malformed JSON or invalid contents.
+    pub fn from_checkpoint(json: &str) -> Result<Self> {
+        crate::checkpoint::from_json(json)
+    }
+
+    /// Reads a checkpoint written by [`save`](Self::save).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Io`] naming the file; [`Error::Checkpoint`].
+    pub fn load(path: impl AsRef<std::path::Path>) -> Result<Self> {
+        crate::checkpoint::load(path)
+    }
+}
+
 /// The configuration chain: steps 1-3 of the dynamics without the floor at `k = 0`.
 ///
 /// # Model
@@ -514,7 +620,7 @@ mod checkpoint {
 /// # Ok::<(), arching::Error>(())
 /// ```
 #[derive(Debug, Clone)]
-pub struct ConfigurationChain<R = DefaultRng, D = UniformQ, W = AnchoringWall> {
+pub struct ConfigurationChain<D = UniformQ, W = AnchoringWall, R = DefaultRng> {
     params: Params,
     lattice: Lattice<D>,
     propagator: Propagator<W>,
@@ -522,7 +628,7 @@ pub struct ConfigurationChain<R = DefaultRng, D = UniformQ, W = AnchoringWall> {
     drawing: Drawing,
 }
 
-impl ConfigurationChain<DefaultRng, UniformQ, AnchoringWall> {
+impl ConfigurationChain<UniformQ, AnchoringWall, DefaultRng> {
     /// The paper's chain with the default generator seeded from `seed`.
     ///
     /// # Errors
@@ -538,7 +644,7 @@ impl ConfigurationChain<DefaultRng, UniformQ, AnchoringWall> {
     }
 }
 
-impl<R: Rng, D: Distribution<f64> + 'static, W: WallRule> ConfigurationChain<R, D, W> {
+impl<R: Rng, D: Distribution<f64> + 'static, W: WallRule> ConfigurationChain<D, W, R> {
     /// A chain with the given q law, wall rule and generator.
     ///
     /// # Errors
@@ -598,7 +704,7 @@ impl<R: Rng, D: Distribution<f64> + 'static, W: WallRule> ConfigurationChain<R, 
     }
 }
 
-impl<R, D, W> ConfigurationChain<R, D, W> {
+impl<R, D, W> ConfigurationChain<D, W, R> {
     /// The parameters.
     #[must_use]
     pub fn params(&self) -> &Params {

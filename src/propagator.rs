@@ -43,6 +43,21 @@ fn scale_by_pow2(mut x: f64, mut e: i64) -> f64 {
 /// rounding here. [`transmits`](Self::transmits) is exact structural information: it is
 /// `true` exactly when some grain of the top row sends a positive load upward, even if
 /// that load is too small for an `f64` once multiplied by the applied force.
+///
+/// # Example
+///
+/// ```
+/// use arching::{Lattice, Params, Propagator};
+/// use arching::rand::SeedableRng;
+///
+/// let params = Params::builder().with_half_width(10).with_alpha(0.9).build()?;
+/// let lattice = Lattice::uniform(&params, &mut arching::DefaultRng::seed_from_u64(4))?;
+/// let balance = Propagator::new(&params).propagate(&lattice, 2.0)?;
+/// assert!(balance.conservation_error() < 1e-12);
+/// assert_eq!(balance.transmits(), balance.free_surface() > 0.0);
+/// println!("{balance:.3}"); // F = 2.000, F_w = ..., F_fs = ... (sticks or slips)
+/// # Ok::<(), arching::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ForceBalance {
     applied: f64,
@@ -101,12 +116,66 @@ impl ForceBalance {
     }
 }
 
+/// `F = 1, F_w = 0.75, F_fs = 0.25 (slips)`: the applied force, the walls' share and
+/// the free surface's, and whether the configuration slips (`F_fs > 0`) or sticks.
+impl core::fmt::Display for ForceBalance {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let phase = if self.transmits() { "slips" } else { "sticks" };
+        match f.precision() {
+            Some(d) => write!(
+                f,
+                "F = {:.*}, F_w = {:.*}, F_fs = {:.*} ({phase})",
+                d,
+                self.applied,
+                d,
+                self.walls,
+                d,
+                self.free_surface()
+            ),
+            None => write!(
+                f,
+                "F = {}, F_w = {}, F_fs = {} ({phase})",
+                self.applied,
+                self.walls,
+                self.free_surface()
+            ),
+        }
+    }
+}
+
 /// The full load field of one configuration: every `w(i, n)`, the load each wall took
 /// in each row, and the balance.
 ///
 /// Loads are stored per row as mantissas with a common power-of-two exponent, so a
 /// positive load is never rounded to zero: [`is_loaded`](Self::is_loaded) is exact even
 /// where [`load`](Self::load) underflows.
+///
+/// # Layout
+///
+/// Grain `(i, n)` is column `i = -L ..= L`, row `n = 0 ..= H`. [`row`](Self::row)`(n)`
+/// yields row `n` from `i = -L` to `+L`; [`loads`](Self::loads) is every row in one
+/// vector, `w(i, n)` at index `n (2L + 1) + (i + L)`; [`wall_loads`](Self::wall_loads)
+/// has one `[left, right]` pair per row. No padding appears in any of them.
+///
+/// # Example
+///
+/// ```
+/// use arching::{Lattice, Params, Propagator, Side};
+/// use arching::rand::SeedableRng;
+///
+/// let params = Params::builder().with_half_width(6).with_alpha(0.9).build()?;
+/// let lattice = Lattice::uniform(&params, &mut arching::DefaultRng::seed_from_u64(1))?;
+/// let field = Propagator::new(&params).field(&lattice, 1.0)?;
+/// let loads = field.loads();
+/// let w = params.width();
+/// assert_eq!(loads.len(), params.grains());
+/// assert_eq!(Some(loads[2 * w + 6]), field.load(0, 2)); // w(0, 2)
+/// // What the walls took, row by row, adds up to F_w.
+/// let walls: f64 = field.wall_loads().iter().map(|[l, r]| l + r).sum();
+/// assert!((walls - field.balance().walls()).abs() < 1e-12);
+/// assert_eq!(field.wall_load(Side::Left, 0), field.wall_loads()[0][0]);
+/// # Ok::<(), arching::Error>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoadField {
     half_width: usize,
@@ -172,16 +241,55 @@ impl LoadField {
             .is_some_and(|k| self.unit > 0.0 && self.mantissa[k] > 0.0)
     }
 
-    /// The loads of row `n`, from `i = -L` to `+L` (empty if `n > H`).
-    #[must_use]
-    pub fn row(&self, n: usize) -> Vec<f64> {
+    /// The loads of row `n`, from `i = -L` to `+L` (empty if `n > H`), without
+    /// allocating.
+    ///
+    /// ```
+    /// use arching::{Lattice, Params, Propagator};
+    /// use arching::rand::SeedableRng;
+    ///
+    /// let params = Params::builder().with_half_width(4).build()?;
+    /// let lattice = Lattice::uniform(&params, &mut arching::DefaultRng::seed_from_u64(1))?;
+    /// let field = Propagator::new(&params).field(&lattice, 9.0)?;
+    /// // The piston loads each of the 9 bottom grains with F / W = 1.
+    /// assert!(field.row(0).all(|w| w == 1.0));
+    /// assert_eq!(field.row(0).len(), 9);
+    /// # Ok::<(), arching::Error>(())
+    /// ```
+    pub fn row(&self, n: usize) -> impl ExactSizeIterator<Item = f64> + '_ {
         let w = 2 * self.half_width + 1;
-        if n > self.height {
-            return Vec::new();
-        }
-        self.mantissa[n * w..(n + 1) * w]
+        let (range, exp) = if n > self.height {
+            (0..0, 0)
+        } else {
+            (n * w..(n + 1) * w, self.row_exp[n])
+        };
+        let unit = self.unit;
+        self.mantissa[range]
             .iter()
-            .map(|&m| scale_by_pow2(self.unit * m, self.row_exp[n]))
+            .map(move |&m| scale_by_pow2(unit * m, exp))
+    }
+
+    /// Every load `w(i, n)` in one flat vector of `(2L + 1)(H + 1)` values, row by row:
+    /// `w(i, n)` at index `n (2L + 1) + (i + L)` (the layout of
+    /// [`Lattice::from_parts`]). Loads too small for an `f64` read 0 here; use
+    /// [`is_loaded`](Self::is_loaded) or [`log2_load`](Self::log2_load) for the exact
+    /// support.
+    #[must_use]
+    pub fn loads(&self) -> Vec<f64> {
+        (0..=self.height).flat_map(|n| self.row(n)).collect()
+    }
+
+    /// The load each wall took, row by row: entry `n` is `[left, right]` for row `n`
+    /// (`H + 1` entries).
+    #[must_use]
+    pub fn wall_loads(&self) -> Vec<[f64; 2]> {
+        (0..=self.height)
+            .map(|n| {
+                [
+                    self.wall_load(Side::Left, n),
+                    self.wall_load(Side::Right, n),
+                ]
+            })
             .collect()
     }
 
@@ -621,6 +729,7 @@ impl<W: WallRule> Propagator<W> {
         let walls = WallSplitter {
             rule: &self.wall,
             alpha: self.alpha,
+            height: n_rows.saturating_sub(1),
         };
         let s = &mut self.scratch;
         s.reset(width, periodic);
@@ -872,6 +981,8 @@ fn balance(width: usize, force: f64, pass: &Pass) -> ForceBalance {
 struct WallSplitter<'a, W> {
     rule: &'a W,
     alpha: f64,
+    /// The lattice's height `H`, passed on to the rule.
+    height: usize,
 }
 
 impl<W: WallRule> WallSplitter<'_, W> {
@@ -883,6 +994,7 @@ impl<W: WallRule> WallSplitter<'_, W> {
             &WallGrain {
                 side: Side::Left,
                 row: n,
+                height: self.height,
                 a: a[0],
                 q: q[0],
                 alpha: self.alpha,
@@ -893,6 +1005,7 @@ impl<W: WallRule> WallSplitter<'_, W> {
             &WallGrain {
                 side: Side::Right,
                 row: n,
+                height: self.height,
                 a: a[1],
                 q: q[width - 1],
                 alpha: self.alpha,

@@ -22,11 +22,12 @@
 //!
 //! /// Anchored when `a < alpha * n / H`; otherwise sends everything inwards.
 //! #[derive(Debug)]
-//! struct Graded { height: usize }
+//! struct Graded;
 //!
 //! impl WallRule for Graded {
 //!     fn wall_fraction(&self, grain: &WallGrain) -> f64 {
-//!         let threshold = grain.alpha * grain.row as f64 / self.height as f64;
+//!         // `grain.height` is the lattice's own H, so the rule needs no copy of it.
+//!         let threshold = grain.alpha * grain.row as f64 / grain.height as f64;
 //!         if grain.a < threshold { 1.0 } else { 0.0 }
 //!     }
 //! }
@@ -34,7 +35,7 @@
 //! let params = Params::builder().with_half_width(10).build()?;
 //! let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
 //! let lattice = Lattice::uniform(&params, &mut rng)?;
-//! let mut propagator = Propagator::with_wall(&params, Graded { height: params.height() });
+//! let mut propagator = Propagator::with_wall(&params, Graded);
 //! let balance = propagator.propagate(&lattice, 1.0)?;
 //! assert!((balance.walls() + balance.free_surface() - 1.0).abs() < 1e-12);
 //! # Ok::<(), arching::Error>(())
@@ -49,12 +50,20 @@ use crate::error::{Error, Result};
 use crate::lattice::Side;
 
 /// What a wall rule sees of one wall grain.
+///
+/// `#[non_exhaustive]`: the crate may tell rules more in later versions, so a rule
+/// reads the fields it needs and never builds a `WallGrain` itself (except through
+/// [`WallGrain::new`], for testing a rule).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct WallGrain {
     /// Which wall.
     pub side: Side,
     /// The row `n`.
     pub row: usize,
+    /// The lattice's height `H` (rows `0 ..= H`): the lattice being propagated, so a
+    /// rule that depends on `n / H` stays right in a sweep over `L` or `H`.
+    pub height: usize,
     /// The wall number `a(side, n)`, uniform on (0, 1).
     pub a: f64,
     /// The grain's own coefficient `q` (fraction aimed upper-left).
@@ -64,6 +73,27 @@ pub struct WallGrain {
 }
 
 impl WallGrain {
+    /// A wall grain with these values, for testing a rule by hand.
+    ///
+    /// ```
+    /// use arching::{AnchoringWall, Side, WallGrain, WallRule};
+    ///
+    /// // Row 3 of 10, wall number 0.2 < alpha = 0.5: anchored.
+    /// let grain = WallGrain::new(Side::Left, 3, 10, 0.2, 0.7, 0.5);
+    /// assert_eq!(AnchoringWall.wall_fraction(&grain), 1.0);
+    /// ```
+    #[must_use]
+    pub fn new(side: Side, row: usize, height: usize, a: f64, q: f64, alpha: f64) -> Self {
+        Self {
+            side,
+            row,
+            height,
+            a,
+            q,
+            alpha,
+        }
+    }
+
     /// The fraction of the grain's own split aimed outside the lattice: `q` at the left
     /// wall (upper-left is outside), `1 - q` at the right wall.
     #[must_use]
@@ -88,6 +118,33 @@ pub enum Boundary {
 /// A rule for wall grains. Small, `Send + Sync` and dyn-compatible: the propagator is
 /// generic over it (monomorphised in the hot loop), and `Box<dyn WallRule>` works where
 /// the rule is chosen at run time.
+///
+/// # Example
+///
+/// A wall that never anchors and keeps only the outward part of the split (the
+/// paper's rule at `alpha = 0`), chosen at run time next to the paper's:
+///
+/// ```
+/// use arching::{AnchoringWall, Lattice, Params, Propagator, WallGrain, WallRule};
+/// use arching::rand::SeedableRng;
+///
+/// #[derive(Debug)]
+/// struct Slippery;
+///
+/// impl WallRule for Slippery {
+///     fn wall_fraction(&self, grain: &WallGrain) -> f64 {
+///         grain.outward()
+///     }
+/// }
+///
+/// let params = Params::builder().with_half_width(8).with_alpha(0.0).build()?;
+/// let lattice = Lattice::uniform(&params, &mut arching::DefaultRng::seed_from_u64(5))?;
+/// let rules: [Box<dyn WallRule>; 2] = [Box::new(Slippery), Box::new(AnchoringWall)];
+/// let [a, b] = rules.map(|rule| Propagator::with_wall(&params, rule).propagate(&lattice, 1.0));
+/// // At alpha = 0 the paper's walls anchor nothing: the two rules agree.
+/// assert_eq!(a?, b?);
+/// # Ok::<(), arching::Error>(())
+/// ```
 pub trait WallRule: Send + Sync + Debug {
     /// The fraction of the wall grain's load that goes into the wall, in `[0, 1]`; the
     /// rest goes on to the interior upper neighbour.
@@ -245,13 +302,7 @@ mod tests {
     use super::*;
 
     fn grain(side: Side, a: f64, q: f64) -> WallGrain {
-        WallGrain {
-            side,
-            row: 0,
-            a,
-            q,
-            alpha: 0.5,
-        }
+        WallGrain::new(side, 0, 10, a, q, 0.5)
     }
 
     #[test]

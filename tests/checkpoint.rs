@@ -86,7 +86,7 @@ fn custom_rules_round_trip() {
     .unwrap();
     a.run_steps(200, &mut ()).unwrap();
     let saved = serde_json::to_string(&a).unwrap();
-    let mut b: StickSlipProcess<DefaultRng, ConstantQ, FrictionWall> =
+    let mut b: StickSlipProcess<ConstantQ, FrictionWall, DefaultRng> =
         serde_json::from_str(&saved).unwrap();
     for _ in 0..500 {
         assert_eq!(a.step().unwrap(), b.step().unwrap());

@@ -144,7 +144,7 @@ fn q_model_row_totals_are_conserved() {
             let lattice = Lattice::uniform(&params, &mut rng).unwrap();
             let f = p.field(&lattice, force).unwrap();
             for n in 0..=h {
-                let row = f.row(n);
+                let row: Vec<f64> = f.row(n).collect();
                 let total: f64 = row.iter().sum();
                 // Each row's loads are sums of rounded products: a relative error of a
                 // few ulps per row, accumulating like a random walk over the rows.

@@ -424,15 +424,20 @@ pub fn phase_diagram(ctx: &Ctx) -> BoxResult<Vec<String>> {
                 .collect(),
             Style::Points,
         ));
+        let pairs = |xs: &[f64], ys: &[Estimate], name: &str| {
+            xs.iter()
+                .zip(ys)
+                .map(|(x, y)| format!("{name} = {x}: {y:.3}"))
+                .collect::<Vec<_>>()
+                .join("; ")
+        };
         out.push(format!(
-            "b = {b}: alpha_c(p) at p = {:?}: {:?}",
-            ps.iter().map(|p| format!("{p:.3}")).collect::<Vec<_>>(),
-            ac.iter().map(|a| format!("{a:.3}")).collect::<Vec<_>>()
+            "alpha_c(p) at R_c = 0.5, b = {b}: {}",
+            pairs(&ps, &ac, "p")
         ));
         out.push(format!(
-            "b = {b}: alpha_c(R_c) at R_c = {:?}: {:?}",
-            rcs.iter().map(|r| format!("{r:.3}")).collect::<Vec<_>>(),
-            ar.iter().map(|a| format!("{a:.3}")).collect::<Vec<_>>()
+            "alpha_c(R_c) at p = 0.1, b = {b}: {}",
+            pairs(&rcs, &ar, "R_c")
         ));
     }
     write_csv(

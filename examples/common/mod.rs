@@ -57,29 +57,43 @@ pub struct Ctx {
     pub seed: u64,
 }
 
-/// Parses `[--quick | --full] [--out DIR] [--seed S]`.
+/// Parses `[--quick | --full] [--out DIR] [--seed S]` (lexopt).
 pub fn parse_args(name: &str) -> BoxResult<Ctx> {
+    use lexopt::prelude::*;
     let mut ctx = Ctx {
         mode: Mode::Default,
         out: PathBuf::from("output"),
         seed: 1998,
     };
-    let mut it = std::env::args().skip(1);
-    while let Some(flag) = it.next() {
-        match flag.as_str() {
-            "--quick" => ctx.mode = Mode::Quick,
-            "--full" => ctx.mode = Mode::Full,
-            "--out" => ctx.out = PathBuf::from(it.next().ok_or("--out needs a value")?),
-            "--seed" => ctx.seed = it.next().ok_or("--seed needs a value")?.parse()?,
-            "--help" | "-h" => {
+    let mut parser = lexopt::Parser::from_env();
+    while let Some(arg) = parser.next()? {
+        match arg {
+            Long("quick") => ctx.mode = Mode::Quick,
+            Long("full") => ctx.mode = Mode::Full,
+            Long("out") => ctx.out = PathBuf::from(parser.value()?),
+            Long("seed") => ctx.seed = parser.value()?.parse()?,
+            Short('h') | Long("help") => {
                 println!("{name} [--quick | --full] [--out DIR] [--seed S]");
                 std::process::exit(0);
             }
-            other => return Err(format!("unknown argument {other}").into()),
+            _ => return Err(arg.unexpected().into()),
         }
     }
     fs::create_dir_all(&ctx.out)?;
     Ok(ctx)
+}
+
+/// The exit of every example: success, or the error printed with `Display` (the
+/// crate's errors name the parameter, its value and the allowed range) and exit
+/// code 1.
+pub fn exit_on_error(result: BoxResult<()>) -> std::process::ExitCode {
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::ExitCode::FAILURE
+        }
+    }
 }
 
 /// A spinner with a message, ticking on its own, for a long stage.

@@ -17,8 +17,10 @@
 //!    weighted straight line through every refine point gives `alpha_c` and its
 //!    propagated error (inflated by `sqrt(chi2/dof)` when above 1). While the error is
 //!    above the target, the next round re-centres on the new root and adds the steps
-//!    that `error ~ 1/sqrt(steps)` says are still missing (10% more), so most calls
-//!    end after one or two refine rounds. The bracket's points are not in the final
+//!    that `error ~ 1/sqrt(steps)` says are still missing (10% more, and at most
+//!    three times the steps so far), so most calls end after one or two refine rounds.
+//!    The work is bounded: at most `max_rounds` rounds, each at most four times the
+//!    steps before it. The bracket's points are not in the final
 //!    fit: their batches are too short for honest errors.
 //!
 //! The points of a round run in parallel (`analysis::sweep`); point `j` of the bracket
@@ -295,7 +297,10 @@ where
     /// assert!(reports >= 2 && found.steps > 0);
     /// # Ok::<(), arching::Error>(())
     /// ```
-    pub fn with_progress<'b, F: FnMut(&Progress) + 'b>(self, callback: F) -> AlphaCSearch<'b, D, W> {
+    pub fn with_progress<'b, F: FnMut(&Progress) + 'b>(
+        self,
+        callback: F,
+    ) -> AlphaCSearch<'b, D, W> {
         AlphaCSearch {
             params: self.params,
             law: self.law,
@@ -374,7 +379,11 @@ where
         let p = self.params.noise();
         // Batches of many correlation times (the stick/slip sequence decorrelates in
         // about 1/p steps); the bracket stage uses four of them per point.
-        let batch = if p > 0.0 { (50.0 / p).clamp(1000.0, 1e5) as u64 } else { 100_000 };
+        let batch = if p > 0.0 {
+            (50.0 / p).clamp(1000.0, 1e5) as u64
+        } else {
+            100_000
+        };
         let bracket_steps = (4 * batch).min(400_000);
         let bracket_run = ChainRun::for_noise(p, bracket_steps);
         let search = DriftZeroSearch {
@@ -425,8 +434,9 @@ where
             .map(|d| d.steps)
             .sum();
         let ratio = (rough.std_error / self.target).powi(2);
+        // Capped at a million steps per point for the first round.
         let mut wanted = if ratio.is_finite() {
-            (used as f64 * ratio) as u64
+            (used as f64 * ratio).min(m as f64 * 1e6) as u64
         } else {
             0
         };
@@ -496,9 +506,12 @@ where
                 center = e.value.clamp(0.0, 1.0);
                 half = (2.0 * e.std_error).max(MIN_HALF_WIDTH);
                 let need = recorded as f64 * (e.std_error / self.target).powi(2) * 1.1;
-                wanted = (need as u64).saturating_sub(recorded);
+                // At most three times the steps so far per round, so a bad round (or a
+                // target far below what the budget affords) cannot ask for an absurd
+                // run; the next round corrects the estimate.
+                wanted = (need.min(4.0 * recorded as f64) as u64).saturating_sub(recorded);
             } else {
-                wanted = 2 * recorded;
+                wanted = recorded;
             }
             best = Some(est);
             if stop {
@@ -576,8 +589,16 @@ mod tests {
     #[test]
     fn same_seed_same_answer_and_target_met() {
         let p = small();
-        let a = alpha_c(&p).with_target_error(0.01).with_seed(3).run().unwrap();
-        let b = alpha_c(&p).with_target_error(0.01).with_seed(3).run().unwrap();
+        let a = alpha_c(&p)
+            .with_target_error(0.01)
+            .with_seed(3)
+            .run()
+            .unwrap();
+        let b = alpha_c(&p)
+            .with_target_error(0.01)
+            .with_seed(3)
+            .run()
+            .unwrap();
         assert_eq!(a.alpha_c, b.alpha_c);
         assert_eq!(a.points, b.points);
         assert!(a.target_met && a.alpha_c.std_error <= 0.01);
@@ -592,14 +613,16 @@ mod tests {
     fn budget_and_rounds_stop_the_search() {
         let p = small();
         let a = alpha_c(&p)
-            .with_target_error(1e-6)
-            .with_max_rounds(2)
+            .with_target_error(1e-5)
+            .with_max_rounds(1)
             .run()
             .unwrap();
         assert!(!a.target_met);
-        assert_eq!(a.rounds, 2);
+        assert_eq!(a.rounds, 1);
+        // The first refine round is capped at a million steps per point.
+        assert!(a.steps <= a.bracket.points.len() as u64 * 100_000 + 4 * 1_100_000);
         let b = alpha_c(&p)
-            .with_target_error(1e-6)
+            .with_target_error(1e-5)
             .with_time_budget(Duration::from_millis(1))
             .run()
             .unwrap();
