@@ -73,7 +73,7 @@ pub enum Drawing {
 /// `i = +-L` (every row, top and bottom included) are wall grains. The configuration is
 /// one coefficient `q(i, n)` per grain, drawn from the q law `D` (uniform on (0, 1) by
 /// default), and one wall number `a(side, n)`, uniform on (0, 1), per wall grain:
-/// `N = (2L + 1)(H + 1) + 2(H + 1)` numbers in all (MODEL.md sections 1 and 2).
+/// `N = (2L + 1)(H + 1) + 2(H + 1)` numbers in all ([docs/MODEL.md sections 1 and 2](crate::model)).
 ///
 /// The numbers are indexed in a fixed order, which fixes the random stream: row by row
 /// from `n = 0` to `H`, and within row `n` the `q` from `i = -L` to `+L`, then
@@ -519,7 +519,7 @@ impl<D: Distribution<f64> + 'static> Lattice<D> {
         Ok(())
     }
 
-    /// The mirror image: `i -> -i`, `q -> 1 - q`, the two walls swapped (MODEL.md 7).
+    /// The mirror image: `i -> -i`, `q -> 1 - q`, the two walls swapped ([docs/MODEL.md section 7](crate::model)).
     /// Rows not drawn yet stay not drawn (and will be drawn from the law `D`).
     #[must_use]
     pub fn mirrored(&self) -> Self
@@ -620,6 +620,68 @@ impl<D> Lattice<D> {
             let start = n * self.stride;
             &self.q[start..start + self.width()]
         })
+    }
+
+    /// The coefficients row by row, from `n = 0` up to the last drawn row, each row from
+    /// `i = -L` to `+L` (`2L + 1` values, no padding), without allocating.
+    ///
+    /// ```
+    /// use arching::{Lattice, Params};
+    /// use arching::rand::SeedableRng;
+    ///
+    /// let params = Params::builder().with_half_width(3).with_height(4).build()?;
+    /// let lattice = Lattice::uniform(&params, &mut arching::DefaultRng::seed_from_u64(1))?;
+    /// assert_eq!(lattice.q_rows().len(), 5);
+    /// assert!(lattice.q_rows().all(|row| row.len() == 7));
+    /// # Ok::<(), arching::Error>(())
+    /// ```
+    pub fn q_rows(&self) -> impl ExactSizeIterator<Item = &[f64]> + '_ {
+        let w = self.width();
+        self.q
+            .chunks_exact(self.stride)
+            .take(self.drawn)
+            .map(move |row| &row[..w])
+    }
+
+    /// The wall numbers of the drawn rows: entry `n` is `[a(left, n), a(right, n)]`.
+    #[must_use]
+    pub fn wall_numbers(&self) -> &[[f64; 2]] {
+        &self.walls[..self.drawn]
+    }
+
+    /// The configuration as flat vectors, the inverse of [`from_parts`](Self::from_parts):
+    /// the `(2L + 1)(H + 1)` coefficients row by row (`q(i, n)` at index
+    /// `n (2L + 1) + (i + L)`) and the `H + 1` wall-number pairs `[left, right]`.
+    ///
+    /// ```
+    /// use arching::{Lattice, Params, UniformQ};
+    /// use arching::rand::SeedableRng;
+    ///
+    /// let params = Params::builder().with_half_width(5).build()?;
+    /// let lattice = Lattice::uniform(&params, &mut arching::DefaultRng::seed_from_u64(2))?;
+    /// let (q, walls) = lattice.to_parts()?;
+    /// assert_eq!(q.len(), params.grains());
+    /// assert_eq!(q[params.width() + 5], lattice.q(0, 1).unwrap()); // q(0, 1)
+    /// assert_eq!(Lattice::from_parts(&params, UniformQ, q, walls)?, lattice);
+    /// # Ok::<(), arching::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Setting`] if some rows are not drawn yet (lazy drawing): draw them
+    /// first with [`draw_rows`](Self::draw_rows).
+    pub fn to_parts(&self) -> Result<(Vec<f64>, Vec<[f64; 2]>)> {
+        if self.drawn < self.walls.len() {
+            return Err(Error::Setting {
+                name: "drawn rows of the lattice",
+                value: self.drawn as u64,
+                allowed: "all H + 1 rows drawn",
+            });
+        }
+        Ok((
+            self.q_rows().flatten().copied().collect(),
+            self.walls.clone(),
+        ))
     }
 
     /// The wall number `a(side, n)`, or `None` if `n > H` or row `n` is not drawn yet.

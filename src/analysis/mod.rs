@@ -54,9 +54,12 @@ pub(crate) fn check_steps(name: &'static str, value: Option<u64>) -> crate::Resu
     }
 }
 
+pub mod alpha_c;
 pub mod critical;
 pub mod fit;
 pub mod mean_field;
 pub mod shard;
 pub mod sweep;
 pub mod tails;
+
+pub use alpha_c::{AlphaC, AlphaCSearch, alpha_c, alpha_c_with};
