@@ -79,7 +79,7 @@ pub fn save<T: Serialize + ?Sized>(value: &T, path: impl AsRef<Path>) -> Result<
         file.sync_all()?;
         fs::rename(tmp, path)
     };
-    write().map_err(|e| Error::io(path, &e))
+    write().map_err(|e| Error::io(path, e))
 }
 
 /// Reads a value written by [`save`].
@@ -90,7 +90,7 @@ pub fn save<T: Serialize + ?Sized>(value: &T, path: impl AsRef<Path>) -> Result<
 /// [`from_json`].
 pub fn load<T: DeserializeOwned>(path: impl AsRef<Path>) -> Result<T> {
     let path = path.as_ref();
-    let json = fs::read_to_string(path).map_err(|e| Error::io(path, &e))?;
+    let json = fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     from_json(&json)
 }
 

@@ -34,7 +34,7 @@ fn outcome<W: WallRule + Clone>(
     let field = p.field(lattice, force).expect("valid force");
     assert_eq!(field.balance(), b, "{kernel}: field and propagate agree");
     for n in 0..=lattice.height() {
-        bits.extend(field.row(n).iter().map(|x| x.to_bits()));
+        bits.extend(field.row(n).map(f64::to_bits));
         for side in [arching::Side::Left, arching::Side::Right] {
             bits.push(field.wall_load(side, n).to_bits());
         }
@@ -186,7 +186,7 @@ fn exact_ties_split_on_every_kernel() {
                     .expect("available");
                 let field = p.field(&lattice, 1.0).expect("valid force");
                 for n in 0..=lattice.height() {
-                    let row = field.row(n);
+                    let row: Vec<f64> = field.row(n).collect();
                     let mirrored: Vec<f64> = row.iter().rev().copied().collect();
                     assert_eq!(row, mirrored, "{kernel}, L = {half_width}, R_c = {rc:e}");
                 }

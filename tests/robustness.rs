@@ -111,7 +111,7 @@ fn far_rows_are_outside_not_an_overflow() {
         assert_eq!(field.load(0, n), None);
         assert_eq!(field.log2_load(0, n), None);
         assert!(!field.is_loaded(0, n));
-        assert!(field.row(n).is_empty());
+        assert_eq!(field.row(n).len(), 0);
         assert_eq!(field.wall_load(Side::Right, n), 0.0);
         assert!(matches!(
             lattice.set_q(0, n, 0.5),
