@@ -74,6 +74,7 @@ pub mod params;
 pub mod process;
 pub mod propagator;
 pub mod rng;
+pub mod stats;
 pub mod wall;
 
 pub use coefficients::{ConstantQ, UniformQ};
@@ -89,6 +90,7 @@ pub use process::{
 };
 pub use propagator::{ForceBalance, LoadField, Propagator};
 pub use rng::Xoshiro256PlusPlusX8;
+pub use stats::Reliability;
 pub use wall::{
     AnchoringWall, Boundary, FrictionWall, PeriodicSides, ReflectingWall, WallGrain, WallRule,
 };

@@ -11,6 +11,7 @@ use core::fmt;
 
 use crate::error::{Error, Result};
 use crate::process::{Phase, Return, SlipEvent, Step};
+use crate::stats::{BatchMeans, Reliability};
 
 /// Hooks called by [`StickSlipProcess`](crate::StickSlipProcess) as it runs. Every hook
 /// does nothing by default.
@@ -68,32 +69,139 @@ tuple_observer!(A 0, B 1, C 2, D 3, E 4);
 tuple_observer!(A 0, B 1, C 2, D 3, E 4, F 5);
 tuple_observer!(A 0, B 1, C 2, D 3, E 4, F 5, G 6);
 
-/// A value with its standard error.
+/// A value with its standard error, the effective number of independent samples behind
+/// it, and whether the error bar can be trusted.
+///
+/// `Display` prints `value +- std_error` for a reliable estimate (with `{:#}`, also the
+/// effective sample size), and otherwise the value with the reason there is no error bar
+/// (for example `0.5945 (no error bar: not enough samples: 2 batches ...)`), never a
+/// small number that only looks like one.
+///
+/// # Example
+///
+/// ```
+/// use arching::Estimate;
+/// use arching::stats::Reliability;
+///
+/// let e = Estimate::new(0.25, 0.01).with_effective_samples(1875.0);
+/// assert_eq!(format!("{e:.2}"), "0.25 +- 0.01");
+/// assert_eq!(format!("{e:#.2}"), "0.25 +- 0.01 (n_eff = 1875)");
+/// let short = e.with_reliability(Reliability::TooFewBatches { batches: 2, needed: 20 });
+/// assert!(format!("{short:.2}").starts_with("0.25 (no error bar: not enough samples"));
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Estimate {
     /// The estimate.
     pub value: f64,
-    /// Its standard error (NaN when it cannot be estimated from the data).
+    /// Its standard error (NaN when it cannot be estimated from the data; when
+    /// [`reliability`](Self::reliability) is not reliable, a lower bound at best).
     pub std_error: f64,
+    /// The effective number of independent samples behind the estimate,
+    /// `variance of one sample / std_error^2` (the number of samples for independent
+    /// ones, `n / (2 tau)` for a correlated series); NaN where it has no meaning (a
+    /// fitted root, a propagated quantity).
+    #[cfg_attr(feature = "serde", serde(default = "nan"))]
+    pub effective_samples: f64,
+    /// Whether the error bar can be trusted, and why not.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub reliability: Reliability,
 }
 
-impl fmt::Display for Estimate {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match f.precision() {
-            Some(p) => write!(f, "{:.*} +- {:.*}", p, self.value, p, self.std_error),
-            None => write!(f, "{} +- {}", self.value, self.std_error),
+#[cfg(feature = "serde")]
+fn nan() -> f64 {
+    f64::NAN
+}
+
+impl Estimate {
+    /// `value +- std_error`, reliable when both are finite ([`Reliability::Undefined`]
+    /// otherwise), with no effective sample size (NaN).
+    #[must_use]
+    pub fn new(value: f64, std_error: f64) -> Self {
+        let reliability = if value.is_finite() && std_error.is_finite() {
+            Reliability::Reliable
+        } else {
+            Reliability::Undefined
+        };
+        Self {
+            value,
+            std_error,
+            effective_samples: f64::NAN,
+            reliability,
+        }
+    }
+
+    /// With the effective sample size `n`.
+    #[must_use]
+    pub fn with_effective_samples(mut self, n: f64) -> Self {
+        self.effective_samples = n;
+        self
+    }
+
+    /// With the reliability `r`.
+    #[must_use]
+    pub fn with_reliability(mut self, r: Reliability) -> Self {
+        self.reliability = r;
+        self
+    }
+
+    /// Whether the error bar can be trusted.
+    #[must_use]
+    pub fn is_reliable(&self) -> bool {
+        self.reliability.is_reliable()
+    }
+
+    /// `a + b x` of the estimate `x`: the error scaled by `|b|`, the effective sample
+    /// size and the reliability kept.
+    #[must_use]
+    pub fn affine(self, a: f64, b: f64) -> Self {
+        Self {
+            value: a + b * self.value,
+            std_error: b.abs() * self.std_error,
+            ..self
         }
     }
 }
 
-/// Streaming mean and variance (Welford's algorithm).
+impl fmt::Display for Estimate {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let value = |f: &mut fmt::Formatter<'_>, x: f64| match f.precision() {
+            Some(p) => write!(f, "{x:.p$}"),
+            None => write!(f, "{x}"),
+        };
+        if self.value.is_nan() {
+            return match self.reliability {
+                Reliability::Reliable | Reliability::Undefined => write!(f, "undefined (NaN)"),
+                r => write!(f, "undefined ({r})"),
+            };
+        }
+        value(f, self.value)?;
+        match self.reliability {
+            Reliability::Reliable => {
+                write!(f, " +- ")?;
+                value(f, self.std_error)?;
+                if f.alternate() && self.effective_samples.is_finite() {
+                    write!(f, " (n_eff = {:.0})", self.effective_samples)?;
+                }
+                Ok(())
+            }
+            Reliability::NoSpread => write!(f, " (no error bar: {})", self.reliability),
+            r => write!(f, " (no error bar: {r})"),
+        }
+    }
+}
+
+/// Streaming mean, variance and skewness (Welford's algorithm, with Pebay's update of
+/// the third moment).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Moments {
     count: u64,
     mean: f64,
     m2: f64,
+    /// The sum of cubed deviations (absent in files written before it existed: 0).
+    #[cfg_attr(feature = "serde", serde(default))]
+    m3: f64,
 }
 
 impl Moments {
@@ -107,6 +215,9 @@ impl Moments {
     pub fn add(&mut self, x: f64) {
         self.count += 1;
         let delta = x - self.mean;
+        let n = self.count as f64;
+        let delta_n = delta / n;
+        self.m3 += delta * delta_n * delta_n * (n - 1.0) * (n - 2.0) - 3.0 * delta_n * self.m2;
         self.mean += delta / self.count as f64;
         self.m2 += delta * (x - self.mean);
     }
@@ -133,18 +244,55 @@ impl Moments {
         }
     }
 
+    /// The sample skewness `g1 = sqrt(n) m3 / m2^(3/2)` (NaN with fewer than three
+    /// values or no spread).
+    #[must_use]
+    pub fn skewness(&self) -> f64 {
+        if self.count < 3 || self.m2 <= 0.0 {
+            f64::NAN
+        } else {
+            (self.count as f64).sqrt() * self.m3 / self.m2.powf(1.5)
+        }
+    }
+
     /// The standard error of the mean, `sqrt(variance / count)`, for independent values.
     #[must_use]
     pub fn std_error(&self) -> f64 {
         (self.variance() / self.count as f64).sqrt()
     }
 
-    /// The mean with its standard error.
+    /// Adds every value `other` holds (Chan's parallel formula): the result is as if
+    /// the values of both had been added to one.
+    pub fn merge(&mut self, other: &Moments) {
+        if other.count == 0 {
+            return;
+        }
+        if self.count == 0 {
+            *self = *other;
+            return;
+        }
+        let (na, nb) = (self.count as f64, other.count as f64);
+        let n = na + nb;
+        let d = other.mean - self.mean;
+        self.m3 += other.m3
+            + d * d * d * na * nb * (na - nb) / (n * n)
+            + 3.0 * d * (na * other.m2 - nb * self.m2) / n;
+        self.mean += d * nb / n;
+        self.m2 += other.m2 + d * d * na * nb / n;
+        self.count += other.count;
+    }
+
+    /// The mean with its standard error for independent values, the effective sample
+    /// size `count`, and its reliability ([`Reliability::of_mean`]: at least
+    /// [`MIN_SAMPLES`](crate::stats::MIN_SAMPLES) values, with some spread, and enough
+    /// of them for their skewness).
     #[must_use]
     pub fn estimate(&self) -> Estimate {
         Estimate {
             value: self.mean(),
             std_error: self.std_error(),
+            effective_samples: self.count as f64,
+            reliability: Reliability::of_mean(self.count, self.variance(), self.skewness()),
         }
     }
 }
@@ -602,12 +750,7 @@ impl Transitions {
 
     fn fraction_of_slips_after(&self, from: Phase) -> Estimate {
         let row = self.counts[phase_index(from)];
-        let n = (row[0] + row[1]) as f64;
-        let f = row[1] as f64 / n;
-        Estimate {
-            value: f,
-            std_error: (f * (1.0 - f) / n).sqrt(),
-        }
+        crate::stats::binomial(row[1], row[0] + row[1])
     }
 
     /// Empirical `q_s`: the fraction of stick -> slip among transitions from a stick,
@@ -638,25 +781,28 @@ impl Observer for Transitions {
     }
 }
 
-/// The stick fraction `pi_J` over tested steps, with a batch-means standard error.
+/// The stick fraction `pi_J` over tested steps, with a batch-means standard error whose
+/// batch length and burn-in are chosen from the data ([`BatchMeans`]).
 ///
 /// The steps of the process are correlated (a stuck configuration is only partly
-/// redrawn), so the error comes from the spread of the means of consecutive batches of
-/// `batch` steps, which are nearly independent when `batch` is much longer than the
-/// correlation time (about `1/p` steps).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// redrawn, and near the critical point the memory is long), and a chain started from a
+/// fresh configuration is not yet typical. So the estimate discards a burn-in of 20 to
+/// 40 integrated autocorrelation times `tau`, takes batches of at least `10 tau`, and
+/// says it is not reliable ([`Reliability::TooFewBatches`], "not enough samples") with
+/// fewer than 20 such batches; `tau`, the burn-in and the effective sample size are all
+/// reported.
+#[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct StickFraction {
     batch: u64,
-    steps: u64,
-    sticks: u64,
-    in_batch: u64,
-    batch_sticks: u64,
-    batch_means: Moments,
+    series: BatchMeans,
 }
 
 impl StickFraction {
-    /// An accumulator with batches of `batch` tested steps.
+    /// An accumulator whose batches are `batch * 2^k` tested steps long, `k` chosen
+    /// from the data. `batch = 1` lets the data choose any length; a longer shortest
+    /// batch only saves a little work, and costs reliability for short runs (at least
+    /// 20 batches are needed).
     ///
     /// # Errors
     ///
@@ -671,59 +817,50 @@ impl StickFraction {
         }
         Ok(Self {
             batch,
-            steps: 0,
-            sticks: 0,
-            in_batch: 0,
-            batch_sticks: 0,
-            batch_means: Moments::new(),
+            series: BatchMeans::with_base(batch),
         })
     }
 
     /// Records one tested step (for [`ConfigurationChain`](crate::ConfigurationChain)).
     pub fn record(&mut self, phase: Phase) {
-        let stick = u64::from(phase == Phase::Stick);
-        self.steps += 1;
-        self.sticks += stick;
-        self.in_batch += 1;
-        self.batch_sticks += stick;
-        if self.in_batch == self.batch {
-            self.batch_means
-                .add(self.batch_sticks as f64 / self.batch as f64);
-            self.in_batch = 0;
-            self.batch_sticks = 0;
-        }
+        self.series.add(f64::from(u8::from(phase == Phase::Stick)));
     }
 
     /// The number of tested steps.
     #[must_use]
     pub fn steps(&self) -> u64 {
-        self.steps
+        self.series.count()
     }
 
-    /// The number of completed batches.
+    /// The number of batches of the chosen length after the burn-in.
     #[must_use]
     pub fn batches(&self) -> u64 {
-        self.batch_means.count()
+        self.series.batches()
     }
 
-    /// `pi_J` over all recorded steps, with the batch-means standard error (NaN with
-    /// fewer than two completed batches).
+    /// The tested steps discarded as burn-in, chosen from the data.
+    #[must_use]
+    pub fn burn_in(&self) -> u64 {
+        self.series.burn_in()
+    }
+
+    /// The integrated autocorrelation time of the stick indicator, in tested steps.
+    #[must_use]
+    pub fn autocorrelation_time(&self) -> f64 {
+        self.series.autocorrelation_time()
+    }
+
+    /// `pi_J` over the recorded steps after the burn-in, with its batch-means standard
+    /// error, the effective sample size and whether it is reliable.
     #[must_use]
     pub fn estimate(&self) -> Estimate {
-        Estimate {
-            value: self.sticks as f64 / self.steps as f64,
-            std_error: self.batch_means.std_error(),
-        }
+        self.series.estimate()
     }
 
     /// The drift `2 pi_J - 1` of the unreflected force, with its standard error.
     #[must_use]
     pub fn drift(&self) -> Estimate {
-        let e = self.estimate();
-        Estimate {
-            value: 2.0 * e.value - 1.0,
-            std_error: 2.0 * e.std_error,
-        }
+        self.estimate().affine(-1.0, 2.0)
     }
 }
 
@@ -772,8 +909,9 @@ pub struct Observables {
 }
 
 impl Observables {
-    /// The default batch size of [`StickFraction`] in the bundle: 10,000 tested steps.
-    pub const DEFAULT_BATCH: u64 = 10_000;
+    /// The default shortest batch of [`StickFraction`] in the bundle: 1 tested step, so
+    /// that the data choose the batch length.
+    pub const DEFAULT_BATCH: u64 = 1;
 
     /// All accumulators, no trace. Nothing is allocated up front; the histograms grow
     /// to at most a few thousand bins.
@@ -800,7 +938,8 @@ impl Observables {
         Ok(self)
     }
 
-    /// Uses batches of `batch` tested steps for the stick fraction's error.
+    /// Considers only batches of `batch * 2^k` tested steps for the stick fraction's
+    /// error (see [`StickFraction::new`]).
     ///
     /// # Errors
     ///
@@ -885,7 +1024,7 @@ mod tests {
     }
 
     #[test]
-    fn stick_fraction_batches() {
+    fn stick_fraction_counts_and_rejects_zero_batches() {
         let mut s = StickFraction::new(2).unwrap();
         for p in [
             Phase::Stick,
@@ -896,10 +1035,46 @@ mod tests {
         ] {
             s.record(p);
         }
-        assert_eq!(s.batches(), 2);
+        assert_eq!(s.steps(), 5);
         assert_eq!(s.estimate().value, 0.6);
-        // batch means 0.5 and 1.0: sd = sqrt(0.125), se = sd / sqrt(2) = 0.25
-        assert!((s.estimate().std_error - 0.25).abs() < 1e-15);
+        // Five steps cannot give 20 batches: no error bar.
+        assert!(!s.estimate().is_reliable());
         assert!(StickFraction::new(0).is_err());
+    }
+
+    #[test]
+    fn moments_merge_as_one() {
+        let xs = [1.0, 4.0, 2.5, 8.0, -3.0, 0.5, 7.0];
+        let (mut a, mut b, mut all) = (Moments::new(), Moments::new(), Moments::new());
+        xs[..3].iter().for_each(|&x| a.add(x));
+        xs[3..].iter().for_each(|&x| b.add(x));
+        xs.iter().for_each(|&x| all.add(x));
+        a.merge(&b);
+        assert_eq!(a.count(), all.count());
+        assert!((a.mean() - all.mean()).abs() < 1e-14);
+        assert!((a.variance() - all.variance()).abs() < 1e-12);
+        assert!((a.skewness() - all.skewness()).abs() < 1e-12);
+        // Two-pass skewness.
+        let n = xs.len() as f64;
+        let mean = xs.iter().sum::<f64>() / n;
+        let m2: f64 = xs.iter().map(|x| (x - mean).powi(2)).sum();
+        let m3: f64 = xs.iter().map(|x| (x - mean).powi(3)).sum();
+        assert!((all.skewness() - n.sqrt() * m3 / m2.powf(1.5)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn estimates_display_why_they_have_no_error_bar() {
+        assert_eq!(
+            Moments::new().estimate().to_string().as_str(),
+            "undefined (not enough samples: 0 independent samples, 20 needed)"
+        );
+        let mut m = Moments::new();
+        (0..30).for_each(|j| m.add(f64::from(j)));
+        assert_eq!(format!("{:.1}", m.estimate()), "14.5 +- 1.6");
+        assert_eq!(format!("{:#.1}", m.estimate()), "14.5 +- 1.6 (n_eff = 30)");
+        assert_eq!(
+            Estimate::new(f64::NAN, f64::NAN).to_string(),
+            "undefined (NaN)"
+        );
     }
 }

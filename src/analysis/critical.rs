@@ -24,6 +24,7 @@ use crate::error::{Error, Result};
 use crate::observables::{Estimate, Moments, ReturnTimes, Slope, StickFraction};
 use crate::params::Params;
 use crate::process::{ConfigurationChain, DefaultRng, StickSlipProcess};
+use crate::stats::Reliability;
 use crate::wall::{AnchoringWall, WallRule};
 use rand::SeedableRng;
 use rand_distr::Distribution;
@@ -82,10 +83,7 @@ impl DriftPoint {
     /// The drift `2 pi_J - 1` of the unreflected force, with its error.
     #[must_use]
     pub fn drift(&self) -> Estimate {
-        Estimate {
-            value: 2.0 * self.stick_fraction.value - 1.0,
-            std_error: 2.0 * self.stick_fraction.std_error,
-        }
+        self.stick_fraction.affine(-1.0, 2.0)
     }
 }
 
@@ -151,7 +149,9 @@ where
 #[derive(Debug, Clone, PartialEq)]
 pub struct CriticalEstimate {
     /// `alpha_c` with its standard error (propagated from the fit's covariance, and
-    /// inflated by `sqrt(chi2 / dof)` when that exceeds 1).
+    /// inflated by `sqrt(chi2 / dof)` when the fit is poor: `chi2` above the 95% point
+    /// of its law for `dof` degrees of freedom, a sign that the line does not describe
+    /// the points; inflating a good fit too would make the error bar too wide).
     pub alpha_c: Estimate,
     /// The fitted line (`y` against `alpha`).
     pub fit: LinearFit,
@@ -163,6 +163,7 @@ fn critical_from_fit(
     points: Vec<Point>,
     level: f64,
     estimator: &'static str,
+    reliability: Reliability,
 ) -> Result<CriticalEstimate> {
     let fit = fit_line(&points).map_err(|_| Error::InsufficientData {
         estimator,
@@ -173,9 +174,9 @@ fn critical_from_fit(
             .filter(|p| p.sigma.is_finite() && p.sigma > 0.0)
             .count(),
     })?;
-    let mut alpha_c = fit.crossing(level)?;
+    let mut alpha_c = fit.crossing(level)?.with_reliability(reliability);
     let r = fit.reduced_chi2();
-    if r.is_finite() && r > 1.0 {
+    if r.is_finite() && fit.dof > 0 && fit.chi2 > chi2_95(fit.dof) {
         alpha_c.std_error *= r.sqrt();
     }
     Ok(CriticalEstimate {
@@ -183,6 +184,14 @@ fn critical_from_fit(
         fit,
         points,
     })
+}
+
+/// The 95% point of the chi-square law with `dof` degrees of freedom (Wilson-Hilferty:
+/// within 1% of the exact value from 1 degree of freedom on).
+fn chi2_95(dof: usize) -> f64 {
+    let k = dof as f64;
+    let h = 2.0 / (9.0 * k);
+    k * (1.0 - h + 1.644_853_626_951_472 * h.sqrt()).powi(3)
 }
 
 /// `alpha_c` where a straight line through `pi_J(alpha)` crosses `1/2`.
@@ -199,7 +208,8 @@ pub fn drift_zero_fit(points: &[DriftPoint]) -> Result<CriticalEstimate> {
         .iter()
         .map(|d| Point::from_estimate(d.alpha, d.stick_fraction))
         .collect();
-    critical_from_fit(pts, 0.5, "drift-zero fit")
+    let reliability = Reliability::of_inputs(points.iter().map(|d| &d.stick_fraction));
+    critical_from_fit(pts, 0.5, "drift-zero fit", reliability)
 }
 
 /// Settings of the drift-zero root search.
@@ -516,9 +526,10 @@ pub fn measure_process_sweep(
 ///
 /// [`Error::InsufficientData`] with fewer than two usable points.
 pub fn tau_fit(points: &[ProcessPoint]) -> Result<CriticalEstimate> {
-    let pts = points
+    let used: Vec<&ProcessPoint> = points.iter().filter(|p| p.returns.count() >= 2).collect();
+    let taus: Vec<Estimate> = used.iter().map(|p| p.mean_tau()).collect();
+    let pts = used
         .iter()
-        .filter(|p| p.returns.count() >= 2)
         .map(|p| {
             let t = p.mean_tau();
             Point {
@@ -528,7 +539,7 @@ pub fn tau_fit(points: &[ProcessPoint]) -> Result<CriticalEstimate> {
             }
         })
         .collect();
-    critical_from_fit(pts, 0.0, "1/<tau> fit")
+    critical_from_fit(pts, 0.0, "1/<tau> fit", Reliability::of_inputs(&taus))
 }
 
 /// The paper's jammed-side estimator: a weighted line through `<s>` against `alpha`,
@@ -543,5 +554,18 @@ pub fn slope_fit(points: &[ProcessPoint]) -> Result<CriticalEstimate> {
         .iter()
         .map(|p| Point::from_estimate(p.alpha, p.slope))
         .collect();
-    critical_from_fit(pts, 0.0, "<s> fit")
+    let reliability = Reliability::of_inputs(points.iter().map(|p| &p.slope));
+    critical_from_fit(pts, 0.0, "<s> fit", reliability)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn chi2_95_points() {
+        // Tables: 3.841 (1), 5.991 (2), 7.815 (3), 18.307 (10).
+        for (dof, q) in [(1, 3.841), (2, 5.991), (3, 7.815), (10, 18.307)] {
+            let got = super::chi2_95(dof);
+            assert!((got / q - 1.0).abs() < 0.015, "{dof}: {got}");
+        }
+    }
 }

@@ -80,29 +80,20 @@ impl LinearFit {
     /// The slope with its standard error.
     #[must_use]
     pub fn slope(&self) -> Estimate {
-        Estimate {
-            value: self.slope,
-            std_error: self.var_slope.sqrt(),
-        }
+        Estimate::new(self.slope, self.var_slope.sqrt())
     }
 
     /// The intercept with its standard error.
     #[must_use]
     pub fn intercept(&self) -> Estimate {
-        Estimate {
-            value: self.intercept,
-            std_error: self.var_intercept.sqrt(),
-        }
+        Estimate::new(self.intercept, self.var_intercept.sqrt())
     }
 
     /// The fitted `y` at `x` with its standard error.
     #[must_use]
     pub fn value_at(&self, x: f64) -> Estimate {
         let var = self.var_intercept + x * x * self.var_slope + 2.0 * x * self.covariance;
-        Estimate {
-            value: self.intercept + self.slope * x,
-            std_error: var.max(0.0).sqrt(),
-        }
+        Estimate::new(self.intercept + self.slope * x, var.max(0.0).sqrt())
     }
 
     /// Where the line crosses `y = level`, with the error propagated from the
@@ -127,10 +118,7 @@ impl LinearFit {
         let var = da * da * self.var_intercept
             + db * db * self.var_slope
             + 2.0 * da * db * self.covariance;
-        Ok(Estimate {
-            value: x0,
-            std_error: var.max(0.0).sqrt(),
-        })
+        Ok(Estimate::new(x0, var.max(0.0).sqrt()))
     }
 
     /// Where the line crosses `y = 0` (see [`crossing`](Self::crossing)).

@@ -30,13 +30,7 @@ use crate::process::{ConfigurationChain, DefaultRng, Phase};
 use crate::propagator::Propagator;
 use rand::SeedableRng;
 
-fn binomial(hits: u64, n: u64) -> Estimate {
-    let f = hits as f64 / n as f64;
-    Estimate {
-        value: f,
-        std_error: (f * (1.0 - f) / n as f64).sqrt(),
-    }
-}
+use crate::stats::{Reliability, binomial};
 
 fn check_samples(samples: u64) -> Result<()> {
     if samples == 0 {
@@ -140,10 +134,11 @@ impl MeanFieldPoint {
     /// `q_s + p_s - 1`, which vanishes at the two-state prediction of `alpha_c`.
     #[must_use]
     pub fn balance(&self) -> Estimate {
-        Estimate {
-            value: self.q_s.value + self.p_s.value - 1.0,
-            std_error: self.q_s.std_error.hypot(self.p_s.std_error),
-        }
+        Estimate::new(
+            self.q_s.value + self.p_s.value - 1.0,
+            self.q_s.std_error.hypot(self.p_s.std_error),
+        )
+        .with_reliability(Reliability::of_inputs([&self.p_s, &self.q_s]))
     }
 }
 
@@ -176,11 +171,15 @@ pub fn mean_field_sweep(
 ///
 /// [`Error::InsufficientData`] with fewer than two points with finite errors.
 pub fn two_state_alpha_c(points: &[MeanFieldPoint]) -> Result<Estimate> {
+    let balances: Vec<Estimate> = points.iter().map(MeanFieldPoint::balance).collect();
     let pts: Vec<Point> = points
         .iter()
-        .map(|m| Point::from_estimate(m.alpha, m.balance()))
+        .zip(&balances)
+        .map(|(m, b)| Point::from_estimate(m.alpha, *b))
         .collect();
-    fit_line(&pts)?.root()
+    Ok(fit_line(&pts)?
+        .root()?
+        .with_reliability(Reliability::of_inputs(&balances)))
 }
 
 /// The autocorrelation `C(lag)` of the stick indicator of the configuration chain of

@@ -4,6 +4,7 @@
 
 use crate::error::{Error, Result};
 use crate::observables::{Estimate, Histogram};
+use crate::stats::Reliability;
 
 /// The range of values `min ..= max` a tail fit uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -89,10 +90,9 @@ pub fn power_law_tail(hist: &Histogram, range: TailRange) -> Result<Estimate> {
     let nf = n as f64;
     let Some(max) = range.max else {
         let g = nf / sum_log;
-        return Ok(Estimate {
-            value: g,
-            std_error: g / nf.sqrt(),
-        });
+        return Ok(Estimate::new(g, g / nf.sqrt())
+            .with_effective_samples(nf)
+            .with_reliability(Reliability::of_mean(n, 1.0, 0.0)));
     };
     let ln_r = (a / (max as f64 + 0.5)).ln();
     // Score of the truncated Pareto likelihood, decreasing in gamma; written with
@@ -121,10 +121,9 @@ pub fn power_law_tail(hist: &Histogram, range: TailRange) -> Result<Estimate> {
     // Fisher information n / g^2 - n ln(r)^2 / (4 sinh^2(g ln(r) / 2)).
     let sh = (0.5 * g * ln_r).sinh();
     let info = nf / (g * g) - nf * ln_r * ln_r / (4.0 * sh * sh);
-    Ok(Estimate {
-        value: g,
-        std_error: (1.0 / info).sqrt(),
-    })
+    Ok(Estimate::new(g, (1.0 / info).sqrt())
+        .with_effective_samples(nf)
+        .with_reliability(Reliability::of_mean(n, 1.0, 0.0)))
 }
 
 /// The rate `lambda` of an exponential tail `P(X >= x) ~ exp(-lambda x)` of integer
@@ -174,10 +173,11 @@ pub fn exponential_tail(hist: &Histogram, range: TailRange) -> Result<Estimate> 
             got: n as usize,
         });
     }
-    Ok(Estimate {
-        value: (1.0 / m).ln_1p(),
-        std_error: 1.0 / (nf * m * (m + 1.0)).sqrt(),
-    })
+    Ok(
+        Estimate::new((1.0 / m).ln_1p(), 1.0 / (nf * m * (m + 1.0)).sqrt())
+            .with_effective_samples(nf)
+            .with_reliability(Reliability::of_mean(n, 1.0, 0.0)),
+    )
 }
 
 /// `P(tau >= x)` for the return time of the symmetric simple random walk reflected at

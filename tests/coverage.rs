@@ -1,0 +1,85 @@
+//! Do the error bars mean what they say? For every estimator of the crate that returns a
+//! value with an error, 400 independent replicas (seeds by index, run in parallel by
+//! `analysis::sweep`) at a small sample size, on laws whose answer is known exactly
+//! (Markov chains, random walks, geometric and Pareto samples) and on the model against
+//! a long reference run. The large sizes and the table in RESULTS.md come from
+//! `examples/coverage.rs`, which runs the same cases.
+//!
+//! Tolerances, derived from the number `m` of replicas used: the mean z-score has
+//! sampling error `1 / sqrt(m)`, its standard deviation `1 / sqrt(2 (m - 1))` (normal
+//! z), the 1- and 2-sigma coverages `sqrt(c (1 - c) / m)` around `c = 0.683` and
+//! `0.954`. Each of the four must lie within 3.5 of its sampling errors of the ideal
+//! (a chance failure about once in 2,000 checks; there are about 100 here).
+
+#[path = "common/coverage_cases.rs"]
+mod cases;
+
+use cases::{Sized, coverage, exact_cases, model_cases};
+
+const REPLICAS: u64 = 400;
+const MODEL_REPLICAS: u64 = 200;
+const SIGMAS: f64 = 3.5;
+
+fn check(sized: &Sized, size: u64, replicas: u64, seed: u64) {
+    let case = &sized.case;
+    let (c, truth) = coverage(case, size, replicas, seed);
+    println!(
+        "{:32} {:44} n = {:7} used {:4}/{:4}  mean z {:+.3}  sd z {:.3}  1s {:.3}  2s {:.3}  (truth {truth:.5})",
+        case.estimator,
+        case.law,
+        size,
+        c.used(),
+        c.replicas(),
+        c.mean_z().value,
+        c.sd_z().value,
+        c.one_sigma().value,
+        c.two_sigma().value,
+    );
+    // At these sizes the estimators must claim an error bar (nearly) every time.
+    assert!(
+        c.used() * 10 >= c.replicas() * 9,
+        "{}: only {} of {} replicas reliable at n = {size}",
+        case.estimator,
+        c.used(),
+        c.replicas()
+    );
+    assert!(
+        c.worst_deviation() <= SIGMAS,
+        "{} on {} at n = {size}: mean z {}, sd z {}, 1-sigma {}, 2-sigma {} \
+         (worst {:.1} sigma)",
+        case.estimator,
+        case.law,
+        c.mean_z(),
+        c.sd_z(),
+        c.one_sigma(),
+        c.two_sigma(),
+        c.worst_deviation()
+    );
+}
+
+#[test]
+fn exact_cases_cover_at_small_sizes() {
+    for (j, sized) in exact_cases().iter().enumerate() {
+        check(sized, sized.small, REPLICAS, 1000 + j as u64);
+    }
+}
+
+#[test]
+fn model_cases_cover_at_small_sizes() {
+    // The cheap model cases: pi_J, p_s and q_s (the return times and slips need long
+    // runs for their skewed laws: examples/coverage.rs).
+    for (j, sized) in model_cases().iter().take(3).enumerate() {
+        check(sized, sized.small, MODEL_REPLICAS, 2000 + j as u64);
+    }
+}
+
+#[test]
+fn too_short_correlated_series_say_not_enough_samples() {
+    // The two-state chain has tau = 7.2: 500 steps cannot hold a burn-in of 20 tau
+    // and 20 batches of 10 tau.
+    let sized = &exact_cases()[0];
+    let (c, _) = coverage(&sized.case, 500, 200, 3);
+    assert_eq!(c.used(), 0, "{c:?}");
+    let e = (sized.case.replica)(500, 3);
+    assert!(e.to_string().contains("not enough samples"), "{e}");
+}
