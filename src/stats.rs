@@ -248,8 +248,11 @@ pub struct AutocorrelationTime {
 /// ```
 /// use arching::stats::integrated_time;
 ///
-/// // Independent values: tau = 1/2.
-/// let xs: Vec<f64> = (0..10_000u64).map(|i| ((i * 2654435761) % 1000) as f64).collect();
+/// // Independent values (a xorshift generator): tau = 1/2.
+/// let mut u = 88172645463325252u64;
+/// let xs: Vec<f64> = (0..10_000)
+///     .map(|_| { u ^= u << 13; u ^= u >> 7; u ^= u << 17; (u >> 11) as f64 })
+///     .collect();
 /// let t = integrated_time(&xs).unwrap();
 /// assert!((t.tau - 0.5).abs() < 0.1, "{t:?}");
 /// ```
@@ -614,7 +617,8 @@ impl BatchMeans {
 ///     c.add(&Estimate::new(1.0 + 0.1 * z, 0.1), 1.0);
 /// }
 /// assert_eq!(c.used(), 5);
-/// assert_eq!(c.within(1.0), 0.4);
+/// assert_eq!(c.within(1.0), 0.6); // -0.5, 0.2 and 0.7
+/// assert_eq!(c.within(2.0), 0.8);
 /// ```
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Coverage {

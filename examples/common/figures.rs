@@ -338,10 +338,7 @@ pub fn critical_laws(
     )?;
     let neg = ft.slope();
     Ok((
-        Estimate {
-            value: -neg.value,
-            std_error: neg.std_error,
-        },
+        neg.affine(0.0, -1.0),
         fs.slope(),
     ))
 }
@@ -370,10 +367,7 @@ fn phase_curve(
             pb.inc(1);
             // A point where no crossing is found is reported as NaN rather than stopping the
             // whole diagram.
-            Ok(r.unwrap_or(Estimate {
-                value: f64::NAN,
-                std_error: f64::NAN,
-            }))
+            Ok(r.unwrap_or(Estimate::new(f64::NAN, f64::NAN)))
         },
     )?;
     pb.finish();
@@ -708,13 +702,8 @@ pub fn finite_size(ctx: &Ctx) -> BoxResult<Vec<(usize, Estimate)>> {
         // Fewer steps on larger lattices (cost ~ L^2), at least 20 batches.
         let steps = (base as f64 * (30.0 / l as f64).min(2.0)).max(8_000.0) as u64;
         // A size where no crossing is found is reported as NaN.
-        let r = find_drift_zero(&params, &search(0.0, 1.0, 0.01, steps, 6), s).map_or(
-            Estimate {
-                value: f64::NAN,
-                std_error: f64::NAN,
-            },
-            |d| d.estimate.alpha_c,
-        );
+        let r = find_drift_zero(&params, &search(0.0, 1.0, 0.01, steps, 6), s)
+            .map_or(Estimate::new(f64::NAN, f64::NAN), |d| d.estimate.alpha_c);
         pb.inc(1);
         Ok(r)
     })?;

@@ -186,9 +186,14 @@ fn critical_from_fit(
     })
 }
 
-/// The 95% point of the chi-square law with `dof` degrees of freedom (Wilson-Hilferty:
-/// within 1% of the exact value from 1 degree of freedom on).
+/// The 95% point of the chi-square law with `dof` degrees of freedom: exact for 1 and 2
+/// (`3.8415`, `-2 ln 0.05`), Wilson-Hilferty beyond (within 0.6% from 3 on).
 fn chi2_95(dof: usize) -> f64 {
+    match dof {
+        1 => return 3.841_458_820_694_124,
+        2 => return 5.991_464_547_107_979,
+        _ => {}
+    }
     let k = dof as f64;
     let h = 2.0 / (9.0 * k);
     k * (1.0 - h + 1.644_853_626_951_472 * h.sqrt()).powi(3)
@@ -565,7 +570,7 @@ mod tests {
         // Tables: 3.841 (1), 5.991 (2), 7.815 (3), 18.307 (10).
         for (dof, q) in [(1, 3.841), (2, 5.991), (3, 7.815), (10, 18.307)] {
             let got = super::chi2_95(dof);
-            assert!((got / q - 1.0).abs() < 0.015, "{dof}: {got}");
+            assert!((got / q - 1.0).abs() < 0.006, "{dof}: {got}");
         }
     }
 }

@@ -449,6 +449,73 @@ fn alpha_c_drift_model(n: u64, seed: u64) -> Estimate {
     drift_zero_fit(&points).map_or_else(|_| undefined(), |e| e.alpha_c)
 }
 
+/// The tail exponent of the model's return times near the critical point
+/// (alpha = 0.75), over `TailRange { min: 2, max: Some(200) }`, from a run of `n` time
+/// units.
+fn gamma_model(n: u64, seed: u64) -> Estimate {
+    let mut process = StickSlipProcess::new(model(0.75), seed).expect("valid process");
+    let mut returns = ReturnTimes::new();
+    process.run_until_time(n, &mut returns).expect("process runs");
+    let range = TailRange {
+        min: 2,
+        max: Some(200),
+    };
+    power_law_tail(returns.histogram(), range).unwrap_or_else(|_| undefined())
+}
+
+/// `alpha_c` by `1/<tau>` from one run of `n` time units at four sliding-side alphas.
+fn alpha_c_tau_model(n: u64, seed: u64) -> Estimate {
+    let run = ProcessRun {
+        t_end: n,
+        replicas: 1,
+    };
+    let points: Vec<ProcessPoint> = [0.55, 0.60, 0.65, 0.70]
+        .iter()
+        .enumerate()
+        .map(|(j, &alpha)| {
+            measure_process(&model(alpha), &run, sweep::point_seed(seed, j as u64))
+                .expect("process runs")
+        })
+        .collect();
+    tau_fit(&points).map_or_else(|_| undefined(), |e| e.alpha_c)
+}
+
+/// `alpha_c` by `<s>` from `n` replicas until `t = 200` at four jammed-side alphas.
+fn alpha_c_slope_model(n: u64, seed: u64) -> Estimate {
+    let run = ProcessRun {
+        t_end: 200,
+        replicas: n as usize,
+    };
+    let points: Vec<ProcessPoint> = [0.85, 0.90, 0.95, 1.0]
+        .iter()
+        .enumerate()
+        .map(|(j, &alpha)| {
+            measure_process(&model(alpha), &run, sweep::point_seed(seed, j as u64))
+                .expect("process runs")
+        })
+        .collect();
+    slope_fit(&points).map_or_else(|_| undefined(), |e| e.alpha_c)
+}
+
+/// The two-state prediction of the model from `n` configurations per alpha (p_s and
+/// q_s at five alphas).
+fn two_state_model(n: u64, seed: u64) -> Estimate {
+    let points: Vec<MeanFieldPoint> = [0.5, 0.6, 0.7, 0.8, 0.9]
+        .iter()
+        .enumerate()
+        .map(|(j, &alpha)| {
+            let p = model(alpha);
+            let s = sweep::point_seed(seed, j as u64);
+            MeanFieldPoint {
+                alpha,
+                p_s: mean_field::p_s(&p, n, s).unwrap_or_else(|_| undefined()),
+                q_s: q_s_fresh(&p, 0.05, n, s ^ 0x5555).unwrap_or_else(|_| undefined()),
+            }
+        })
+        .collect();
+    two_state_alpha_c(&points).unwrap_or_else(|_| undefined())
+}
+
 /// Every case. `small` is the size run in `cargo test`, `large` the one of the example.
 ///
 /// The small sizes of the fitted `alpha_c` keep the slope's relative error near 5%: with
@@ -674,44 +741,44 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "<tau> (ReturnTimes)",
                 law: "model L = 5, alpha = 0.7",
                 unit: "time units",
-                truth: reference!(mean_tau_model, 64 * 200_000),
+                truth: reference!(mean_tau_model, 64 * 100_000),
                 replica: mean_tau_model,
             },
             small: 20_000,
-            large: 200_000,
+            large: 100_000,
         },
         Sized {
             case: Case {
                 estimator: "mean slip height",
                 law: "model L = 5, alpha = 0.7",
                 unit: "time units",
-                truth: reference!(mean_height_model, 64 * 200_000),
+                truth: reference!(mean_height_model, 64 * 100_000),
                 replica: mean_height_model,
             },
             small: 20_000,
-            large: 200_000,
+            large: 100_000,
         },
         Sized {
             case: Case {
                 estimator: "mean slip interval",
                 law: "model L = 5, alpha = 0.7",
                 unit: "time units",
-                truth: reference!(mean_interval_model, 64 * 200_000),
+                truth: reference!(mean_interval_model, 64 * 100_000),
                 replica: mean_interval_model,
             },
             small: 20_000,
-            large: 200_000,
+            large: 100_000,
         },
         Sized {
             case: Case {
                 estimator: "slip-height tail rate",
                 law: "model L = 5, alpha = 0.7",
                 unit: "time units",
-                truth: reference!(height_rate_model, 64 * 200_000),
+                truth: reference!(height_rate_model, 64 * 100_000),
                 replica: height_rate_model,
             },
             small: 20_000,
-            large: 200_000,
+            large: 100_000,
         },
         Sized {
             case: Case {
@@ -729,11 +796,55 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "alpha_c, drift zero",
                 law: "model L = 5, p = 0.05, 5 alphas",
                 unit: "steps per alpha",
-                truth: reference!(alpha_c_drift_model, 64 * 200_000),
+                truth: reference!(alpha_c_drift_model, 64 * 20_000),
                 replica: alpha_c_drift_model,
             },
             small: 5_000,
             large: 20_000,
+        },
+        Sized {
+            case: Case {
+                estimator: "tail exponent gamma",
+                law: "model L = 5, alpha = 0.75, tau in [2, 200]",
+                unit: "time units",
+                truth: reference!(gamma_model, 64 * 100_000),
+                replica: gamma_model,
+            },
+            small: 20_000,
+            large: 100_000,
+        },
+        Sized {
+            case: Case {
+                estimator: "alpha_c, 1/<tau>",
+                law: "model L = 5, 4 alphas 0.55 .. 0.7",
+                unit: "time units per alpha",
+                truth: reference!(alpha_c_tau_model, 64 * 20_000),
+                replica: alpha_c_tau_model,
+            },
+            small: 5_000,
+            large: 20_000,
+        },
+        Sized {
+            case: Case {
+                estimator: "alpha_c, <s>",
+                law: "model L = 5, 4 alphas 0.85 .. 1, t = 200",
+                unit: "replicas per alpha",
+                truth: reference!(alpha_c_slope_model, 64 * 50),
+                replica: alpha_c_slope_model,
+            },
+            small: 20,
+            large: 50,
+        },
+        Sized {
+            case: Case {
+                estimator: "alpha_c, two-state prediction",
+                law: "model L = 5, p = 0.05, 5 alphas 0.5 .. 0.9",
+                unit: "configurations per alpha",
+                truth: reference!(two_state_model, 64 * 2_000),
+                replica: two_state_model,
+            },
+            small: 500,
+            large: 2_000,
         },
     ]
 }
