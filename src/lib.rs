@@ -84,6 +84,7 @@ pub mod rng;
 #[cfg(feature = "serde")]
 pub mod serde_f64;
 pub mod simd;
+pub mod stats;
 pub mod wall;
 
 /// The `rand` this crate is built against (0.10): use it for generators and seeds, so
@@ -107,6 +108,7 @@ pub use process::{
 pub use propagator::{ForceBalance, LoadField, Propagator};
 pub use rng::Xoshiro256PlusPlusX8;
 pub use simd::Kernel;
+pub use stats::Reliability;
 pub use wall::{
     AnchoringWall, Boundary, FrictionWall, PeriodicSides, ReflectingWall, WallGrain, WallRule,
 };

@@ -591,8 +591,11 @@ proptest! {
         a in any_f64(), b in any_f64(), xs in proptest::collection::vec(any_f64(), 0..6),
         k in any_u64(), t in any_u64(), h in any_u64(), tested in any::<bool>(),
     ) {
-        let e = round_trip(&Estimate { value: a, std_error: b });
+        let saved = Estimate::new(a, b).with_effective_samples(xs.first().copied().unwrap_or(f64::NAN));
+        let e = round_trip(&saved);
         prop_assert!(same_f64(e.value, a) && same_f64(e.std_error, b));
+        prop_assert!(same_f64(e.effective_samples, saved.effective_samples));
+        prop_assert_eq!(e.reliability, saved.reliability);
         let mut m = Moments::new();
         for &x in &xs { m.add(x); }
         let back = round_trip(&m);
