@@ -1,0 +1,325 @@
+"""Type stubs of the ``arching`` package (the Rust extension ``arching._arching``)."""
+
+from typing import Iterator, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+F64 = npt.NDArray[np.float64]
+U64 = npt.NDArray[np.uint64]
+
+class Params:
+    """Validated model parameters (docs/MODEL.md section 2).
+
+    ``height`` (H) or ``aspect_ratio`` (b, H = round(2 b L); default 1.0) sets the
+    height. A bad value raises ``ValueError`` with the crate's message (the parameter,
+    its value, the allowed range).
+    """
+
+    def __init__(
+        self,
+        half_width: int = 30,
+        aspect_ratio: Optional[float] = None,
+        threshold: float = 0.5,
+        alpha: float = 0.838,
+        noise: float = 0.01,
+        force_step: float = 1.0,
+        time_step: float = 1.0,
+        *,
+        height: Optional[int] = None,
+    ) -> None: ...
+    def replace(self, **changes: Union[int, float]) -> "Params":
+        """A copy with some values changed (validated again)."""
+    @property
+    def half_width(self) -> int:
+        """L: columns -L..=L."""
+    @property
+    def height(self) -> int:
+        """H: rows 0..=H."""
+    @property
+    def width(self) -> int:
+        """2L + 1."""
+    @property
+    def rows(self) -> int:
+        """H + 1."""
+    @property
+    def grains(self) -> int:
+        """(2L + 1)(H + 1)."""
+    @property
+    def aspect_ratio(self) -> float:
+        """b = H / (2L)."""
+    @property
+    def threshold(self) -> float:
+        """The slip threshold R_c (inf switches the arching rule off)."""
+    @property
+    def alpha(self) -> float:
+        """The walls' jamming ability."""
+    @property
+    def noise(self) -> float:
+        """The mechanical noise p."""
+    @property
+    def force_step(self) -> float:
+        """dF."""
+    @property
+    def time_step(self) -> float:
+        """dt."""
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+
+class UniformQ:
+    """The paper's law: q uniform on (0, 1) (the default)."""
+
+    def __init__(self) -> None: ...
+
+class ConstantQ:
+    """Every q equal to one constant in [0, 1]."""
+
+    def __init__(self, q: float) -> None: ...
+    @property
+    def q(self) -> float: ...
+
+class BetaQ:
+    """q drawn from Beta(a, b), a > 0, b > 0."""
+
+    def __init__(self, a: float, b: float) -> None: ...
+    @property
+    def a(self) -> float: ...
+    @property
+    def b(self) -> float: ...
+
+class AnchoringWall:
+    """The paper's stochastic anchoring wall (the default)."""
+
+    def __init__(self) -> None: ...
+
+class FrictionWall:
+    """Each wall grain sends the fraction mu in [0, 1] of its load into the wall."""
+
+    def __init__(self, mu: float) -> None: ...
+    @property
+    def mu(self) -> float: ...
+
+class ReflectingWall:
+    """A wall grain sends everything to its interior neighbour."""
+
+    def __init__(self) -> None: ...
+
+class PeriodicSides:
+    """No walls: columns -L and +L are neighbours."""
+
+    def __init__(self) -> None: ...
+
+Law = Union[UniformQ, ConstantQ, BetaQ]
+Wall = Union[AnchoringWall, FrictionWall, ReflectingWall, PeriodicSides]
+
+class Estimate:
+    """A value with its standard error; unpacks as ``value, std_error = e``."""
+
+    value: float
+    std_error: float
+    def __init__(self, value: float, std_error: float) -> None: ...
+    def __iter__(self) -> Iterator[float]: ...
+    def __len__(self) -> int: ...
+
+class Run:
+    """The arrays of one ``Process.run`` / ``Process.run_until`` call."""
+
+    trace_t: U64
+    """Time index t after each recorded stick (every ``trace_every``-th t)."""
+    trace_k: U64
+    """Force index k at each trace sample."""
+    trace_time: F64
+    """t dt at each trace sample."""
+    trace_force: F64
+    """k dF at each trace sample."""
+    return_times: U64
+    """The return times tau (in units of t) of the force to zero."""
+    return_t: U64
+    """The time index of each return to zero."""
+    slip_heights: U64
+    """The height (in dF) of each slip event that ended."""
+    slip_t: U64
+    """The time index of each slip event."""
+    slip_k_before: U64
+    """The force index just before each slip event."""
+    slip_reached_zero: npt.NDArray[np.bool_]
+    """Whether each slip event ended at zero force."""
+    transitions: U64
+    """[2, 2] counts transitions[from, to] of consecutive tested steps, 0 = stick, 1 = slip."""
+    sticks: int
+    slips: int
+    @property
+    def steps(self) -> int: ...
+    @property
+    def q_s(self) -> Estimate:
+        """Fraction of stick -> slip among transitions from a stick."""
+    @property
+    def p_s(self) -> Estimate:
+        """Fraction of slip -> slip among transitions from a slip."""
+
+class LoadField:
+    """One configuration's load field: ``loads[n, i + L]`` is grain (i, n)'s load."""
+
+    loads: F64
+    """[H + 1, 2L + 1], rows by columns, row 0 at the piston."""
+    wall_loads: F64
+    """[H + 1, 2]: loads the left (0) and right (1) walls took in each row."""
+    q: F64
+    """[H + 1, 2L + 1]: the coefficients q (NaN in rows not drawn yet)."""
+    wall_numbers: F64
+    """[H + 1, 2]: the wall numbers a(left, n), a(right, n)."""
+    applied: float
+    walls: float
+    free_surface: float
+    transmits: bool
+    half_width: int
+    @property
+    def extent(self) -> Tuple[float, float, float, float]:
+        """For ``imshow(field.loads, origin="lower", extent=field.extent)``."""
+
+class Process:
+    """The stick-slip process (docs/MODEL.md section 4), seeded like the Rust crate's.
+
+    Pickles (a checkpoint with the generator's state: the copy continues bit for bit).
+    """
+
+    def __init__(
+        self,
+        params: Params,
+        seed: int,
+        *,
+        law: Optional[Law] = None,
+        wall: Optional[Wall] = None,
+        drawing: str = "eager",
+    ) -> None: ...
+    def run(self, steps: int, *, trace_every: Optional[int] = 1) -> Run:
+        """Runs ``steps`` steps in Rust without the GIL (``trace_every=None``: no trace)."""
+    def run_until(
+        self, time: Optional[float] = None, *, t: Optional[int] = None, trace_every: Optional[int] = 1
+    ) -> Run:
+        """Runs until t dt >= ``time`` (or the time index reaches ``t``)."""
+    def load_field(self, force: float = 1.0) -> LoadField:
+        """The load field of the current configuration under ``force``."""
+    @property
+    def k(self) -> int: ...
+    @property
+    def t(self) -> int: ...
+    @property
+    def force(self) -> float: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def params(self) -> Params: ...
+    @property
+    def drawing(self) -> str: ...
+    @property
+    def law(self) -> Law: ...
+    @property
+    def wall(self) -> Wall: ...
+    def __getstate__(self) -> bytes: ...
+    def __setstate__(self, state: bytes) -> None: ...
+
+class CriticalPoint:
+    """alpha_c with its standard error and the points the search measured."""
+
+    value: float
+    std_error: float
+    alphas: F64
+    stick_fractions: F64
+    errors: F64
+    rounds: int
+    @property
+    def estimate(self) -> Estimate: ...
+
+def load_field(
+    params: Params,
+    seed: int,
+    *,
+    force: float = 1.0,
+    law: Optional[Law] = None,
+    wall: Optional[Wall] = None,
+) -> LoadField:
+    """The load field of a fresh configuration drawn from ``seed``."""
+
+def alpha_c(
+    params: Params,
+    *,
+    seed: int,
+    steps: int = 200_000,
+    lower: float = 0.0,
+    upper: float = 1.0,
+    points_per_round: int = 6,
+    rounds: int = 6,
+    tolerance: float = 0.002,
+    min_half_width: float = 0.01,
+) -> CriticalPoint:
+    """alpha_c where the chain's stick fraction crosses 1/2 (paper's q law and walls)."""
+
+def stick_fraction(
+    params: Params,
+    *,
+    seed: int,
+    steps: int = 200_000,
+    burn_in: Optional[int] = None,
+    batch: Optional[int] = None,
+    law: Optional[Law] = None,
+    wall: Optional[Wall] = None,
+) -> Estimate:
+    """The stationary stick fraction pi_J with its batch-means error."""
+
+def p_s(params: Params, *, seed: int, samples: int = 100_000) -> Estimate:
+    """The fraction of fresh configurations that slip."""
+
+def q_s(
+    params: Params, *, seed: int, samples: int = 100_000, noise: Optional[float] = None
+) -> Estimate:
+    """The mean-field q_s: fresh stuck configurations that slip after a p-redraw."""
+
+def stick_fraction_sweep(
+    points: Sequence[Params],
+    *,
+    seed: int,
+    steps: int = 200_000,
+    burn_in: Optional[int] = None,
+    batch: Optional[int] = None,
+    law: Optional[Law] = None,
+    wall: Optional[Wall] = None,
+    threads: Optional[int] = None,
+) -> Tuple[F64, F64]:
+    """(values, errors) of ``stick_fraction`` at each point, in parallel."""
+
+def p_s_sweep(
+    points: Sequence[Params], *, seed: int, samples: int = 100_000, threads: Optional[int] = None
+) -> Tuple[F64, F64]:
+    """(values, errors) of ``p_s`` at each point, in parallel."""
+
+def q_s_sweep(
+    points: Sequence[Params], *, seed: int, samples: int = 100_000, threads: Optional[int] = None
+) -> Tuple[F64, F64]:
+    """(values, errors) of ``q_s`` at each point's own noise, in parallel."""
+
+def alpha_c_sweep(
+    points: Sequence[Params],
+    *,
+    seed: int,
+    steps: int = 200_000,
+    lower: float = 0.0,
+    upper: float = 1.0,
+    points_per_round: int = 6,
+    rounds: int = 6,
+    tolerance: float = 0.002,
+    min_half_width: float = 0.01,
+    threads: Optional[int] = None,
+) -> Tuple[F64, F64]:
+    """(values, errors) of ``alpha_c`` at each point, in parallel."""
+
+def point_seed(seed: int, index: int) -> int:
+    """The seed a sweep with base ``seed`` gives its point ``index``."""
+
+def threads() -> int:
+    """The number of threads sweeps use by default."""
+
+def _rust_run_seconds(params: Params, seed: int, steps: int) -> float:
+    """Bench helper: seconds of the plain Rust loop for ``steps`` steps."""
