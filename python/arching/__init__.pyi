@@ -150,6 +150,8 @@ class Run:
     """[2, 2] counts transitions[from, to] of consecutive tested steps, 0 = stick, 1 = slip."""
     sticks: int
     slips: int
+    truncated: bool
+    """Whether an array reached ``max_records`` and stopped growing (counts stay complete)."""
     @property
     def steps(self) -> int: ...
     @property
@@ -194,10 +196,18 @@ class Process:
         wall: Optional[Wall] = None,
         drawing: str = "eager",
     ) -> None: ...
-    def run(self, steps: int, *, trace_every: Optional[int] = 1) -> Run:
-        """Runs ``steps`` steps in Rust without the GIL (``trace_every=None``: no trace)."""
+    def run(self, steps: int, *, trace_every: Optional[int] = 1, max_records: int = 2**24) -> Run:
+        """Runs ``steps`` steps in Rust without the GIL (``trace_every=None``: no trace).
+
+        Each array keeps at most ``max_records`` entries (then ``Run.truncated``).
+        """
     def run_until(
-        self, time: Optional[float] = None, *, t: Optional[int] = None, trace_every: Optional[int] = 1
+        self,
+        time: Optional[float] = None,
+        *,
+        t: Optional[int] = None,
+        trace_every: Optional[int] = 1,
+        max_records: int = 2**24,
     ) -> Run:
         """Runs until t dt >= ``time`` (or the time index reaches ``t``)."""
     def load_field(self, force: float = 1.0) -> LoadField:

@@ -19,10 +19,16 @@ use crate::rules::{LawSpec, QLaw, Wall, WallSpec, WithRules, with_rules};
 use crate::{DefaultRng, to_py_err};
 
 /// Everything one call of `run` / `run_until` hands back, collected in Rust.
+///
+/// Each array keeps at most `limit` entries (memory is bounded whatever the length of
+/// the run); beyond that it stops growing and `truncated` is set. The counts
+/// (`sticks`, `slips`, `transitions`) are always complete.
 #[derive(Debug, Default)]
 pub(crate) struct Collector {
     /// Record `(t, k)` after every `every`-th stick (`None`: no trace).
     every: Option<u64>,
+    limit: usize,
+    truncated: bool,
     trace_t: Vec<u64>,
     trace_k: Vec<u64>,
     return_t: Vec<u64>,
@@ -43,8 +49,12 @@ impl Observer for Collector {
         if let Some(every) = self.every
             && step.t.is_multiple_of(every)
         {
-            self.trace_t.push(step.t);
-            self.trace_k.push(step.k);
+            if self.trace_t.len() < self.limit {
+                self.trace_t.push(step.t);
+                self.trace_k.push(step.k);
+            } else {
+                self.truncated = true;
+            }
         }
         self.transitions.on_stick(step);
     }
@@ -54,12 +64,20 @@ impl Observer for Collector {
         self.transitions.on_slip(step);
     }
     fn on_slip_event_end(&mut self, event: &SlipEvent) {
+        if self.slip_height.len() == self.limit {
+            self.truncated = true;
+            return;
+        }
         self.slip_height.push(event.height);
         self.slip_t.push(event.t);
         self.slip_k_before.push(event.k_before);
         self.slip_reached_zero.push(event.reached_zero);
     }
     fn on_return_to_zero(&mut self, ret: &Return) {
+        if self.return_t.len() == self.limit {
+            self.truncated = true;
+            return;
+        }
         self.return_t.push(ret.t);
         self.return_tau.push(ret.tau);
     }
@@ -365,6 +383,10 @@ pub struct PyRun {
     /// The number of slip steps of the run.
     #[pyo3(get)]
     slips: u64,
+    /// Whether an array reached ``max_records`` and stopped growing (the counts and the
+    /// state are complete).
+    #[pyo3(get)]
+    truncated: bool,
     q_s: (f64, f64),
     p_s: (f64, f64),
 }
@@ -435,21 +457,45 @@ impl PyRun {
                 .unbind(),
             sticks: c.sticks,
             slips: c.slips,
+            truncated: c.truncated,
             q_s: (q.value, q.std_error),
             p_s: (p.value, p.std_error),
         }
     }
 }
 
-fn trace_setting(trace_every: Option<u64>) -> PyResult<Option<u64>> {
-    match trace_every {
-        Some(0) => Err(to_py_err(arching::Error::Setting {
+/// The default `max_records`: the Rust `ForceTrace`'s default capacity, 2^24 entries
+/// per array (128 MiB for a `uint64` array).
+const MAX_RECORDS: usize = arching::ForceTrace::DEFAULT_LIMIT;
+
+fn collector(trace_every: Option<u64>, max_records: usize) -> PyResult<Collector> {
+    if trace_every == Some(0) {
+        return Err(to_py_err(arching::Error::Setting {
             name: "trace decimation",
             value: 0,
             allowed: ">= 1 (or None for no trace)",
-        })),
-        other => Ok(other),
+        }));
     }
+    Ok(Collector {
+        every: trace_every,
+        limit: max_records,
+        ..Collector::default()
+    })
+}
+
+/// Warns (`RuntimeWarning`) when a run's arrays were cut at `max_records`.
+fn warn_if_truncated(py: Python<'_>, run: &PyRun) -> PyResult<()> {
+    if run.truncated {
+        let category = py.get_type::<pyo3::exceptions::PyRuntimeWarning>();
+        PyErr::warn(
+            py,
+            &category,
+            c"run: an array reached max_records and stopped growing (Run.truncated); \
+              decimate the trace (trace_every) or run in shorter pieces",
+            1,
+        )?;
+    }
+    Ok(())
 }
 
 #[pymethods]
@@ -476,29 +522,40 @@ impl PyProcess {
 
     /// Runs ``steps`` steps (sticks and slips alike) in Rust, without the GIL, and
     /// returns their trace, return times, slip events and transition counts.
-    #[pyo3(signature = (steps, *, trace_every = Some(1)))]
-    fn run(&mut self, py: Python<'_>, steps: u64, trace_every: Option<u64>) -> PyResult<PyRun> {
-        let mut c = Collector {
-            every: trace_setting(trace_every)?,
-            ..Collector::default()
-        };
+    ///
+    /// The trace holds ``(t, k)`` after every ``trace_every``-th time index (a stick);
+    /// ``None`` records none. Each array keeps at most ``max_records`` entries (then
+    /// ``Run.truncated`` is set and a ``RuntimeWarning`` is issued).
+    #[pyo3(signature = (steps, *, trace_every = Some(1), max_records = MAX_RECORDS))]
+    fn run(
+        &mut self,
+        py: Python<'_>,
+        steps: u64,
+        trace_every: Option<u64>,
+        max_records: usize,
+    ) -> PyResult<PyRun> {
+        let mut c = collector(trace_every, max_records)?;
         let inner = &mut self.inner;
-        py.detach(|| inner.run_steps(steps, &mut c))
-            .map_err(to_py_err)?;
-        Ok(PyRun::new(py, c, &self.inner.params()))
+        let done = py.detach(|| inner.run_steps(steps, &mut c));
+        let run = PyRun::new(py, c, &self.inner.params());
+        done.map_err(to_py_err)?;
+        warn_if_truncated(py, &run)?;
+        Ok(run)
     }
 
     /// Runs until the time ``t dt`` reaches ``time`` (or the time index reaches ``t``;
-    /// give one of the two), ending right after the stick that reaches it.
-    #[pyo3(signature = (time = None, *, t = None, trace_every = Some(1)))]
+    /// give one of the two), ending right after the stick that reaches it; the arrays
+    /// as for ``run``.
+    #[pyo3(signature = (time = None, *, t = None, trace_every = Some(1), max_records = MAX_RECORDS))]
     fn run_until(
         &mut self,
         py: Python<'_>,
         time: Option<f64>,
         t: Option<u64>,
         trace_every: Option<u64>,
+        max_records: usize,
     ) -> PyResult<PyRun> {
-        let every = trace_setting(trace_every)?;
+        let mut c = collector(trace_every, max_records)?;
         let dt = self.inner.params().time_step();
         let t_end = match (time, t) {
             (Some(_), Some(_)) | (None, None) => {
@@ -507,14 +564,12 @@ impl PyProcess {
             (None, Some(t)) => t,
             (Some(time), None) => time_index(time, dt)?,
         };
-        let mut c = Collector {
-            every,
-            ..Collector::default()
-        };
         let inner = &mut self.inner;
-        py.detach(|| inner.run_until(t_end, &mut c))
-            .map_err(to_py_err)?;
-        Ok(PyRun::new(py, c, &self.inner.params()))
+        let done = py.detach(|| inner.run_until(t_end, &mut c));
+        let run = PyRun::new(py, c, &self.inner.params());
+        done.map_err(to_py_err)?;
+        warn_if_truncated(py, &run)?;
+        Ok(run)
     }
 
     /// The load field of the current configuration under ``force`` (propagation is

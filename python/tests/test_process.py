@@ -161,3 +161,18 @@ def test_run_releases_the_gil():
     elapsed = time.perf_counter() - start
     # With the GIL held for the whole run this loop could not turn at all meanwhile.
     assert elapsed > 0.05 and ticks > 1000, (elapsed, ticks)
+
+
+def test_arrays_stop_at_max_records_with_a_warning_and_complete_counts():
+    full = arching.Process(SMALL, 31)
+    whole = full.run(4000)
+    assert not whole.truncated
+    capped = arching.Process(SMALL, 31)
+    with pytest.warns(RuntimeWarning, match="max_records"):
+        run = capped.run(4000, max_records=10)
+    assert run.truncated
+    assert len(run.trace_t) == len(run.slip_heights) == 10
+    np.testing.assert_array_equal(run.trace_k, whole.trace_k[:10])
+    assert (run.sticks, run.slips) == (whole.sticks, whole.slips)
+    np.testing.assert_array_equal(run.transitions, whole.transitions)
+    assert (capped.k, capped.t) == (full.k, full.t)
