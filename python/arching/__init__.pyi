@@ -11,7 +11,7 @@ F64 = npt.NDArray[np.float64]
 U64 = npt.NDArray[np.uint64]
 
 class Params:
-    """Validated model parameters (docs/MODEL.md section 2).
+    """Validated model parameters (docs/MODEL.md sections 1, 3 and 4).
 
     ``height`` (H) or ``aspect_ratio`` (b, H = round(2 b L); default 1.0) sets the
     height. A bad value raises ``ValueError`` with the crate's message (the parameter,

@@ -121,6 +121,14 @@ fn chain_run(p: &Params, steps: u64, burn_in: Option<u64>, batch: Option<u64>) -
 ))]
 /// alpha_c(p, R_c, b) where the stick fraction pi_J of the configuration chain crosses
 /// 1/2 (docs/MODEL.md section 5), by a bracketing search whose points run in parallel.
+///
+/// The search starts from ``[lower, upper]`` with ``points_per_round`` values of alpha
+/// per round, each run for ``steps`` recorded steps of the chain (burn-in and batch
+/// length scaled to the noise p), narrows the bracket round by round, and stops when
+/// the error is at most ``tolerance`` or after ``rounds`` rounds. ``params.alpha`` is
+/// ignored; the q law and walls are the paper's. Returns a ``CriticalPoint`` (value,
+/// std_error, and every point measured). Raises ``ValueError`` for invalid settings or
+/// when no crossing can be fitted.
 pub fn alpha_c(
     py: Python<'_>,
     params: &PyParams,
@@ -175,8 +183,10 @@ impl WithRules for StickFraction<'_> {
 #[allow(clippy::too_many_arguments)]
 #[pyfunction]
 #[pyo3(signature = (params, *, seed, steps = 200_000, burn_in = None, batch = None, law = None, wall = None))]
-/// The stationary stick fraction pi_J of the configuration chain, with its batch-means
-/// standard error.
+/// The stationary stick fraction pi_J of the configuration chain (the dynamics without
+/// the floor at F = 0), with its batch-means standard error, over ``steps`` recorded
+/// steps after ``burn_in`` (batches of ``batch`` steps; both default to the noise's
+/// correlation time). Returns an ``Estimate``.
 pub fn stick_fraction(
     py: Python<'_>,
     params: &PyParams,

@@ -7,7 +7,19 @@ use pyo3::types::PyDict;
 
 use crate::to_py_err;
 
-/// Validated model parameters (docs/MODEL.md section 2).
+/// Validated model parameters (docs/MODEL.md sections 1, 3 and 4).
+///
+/// ``Params(half_width=30, aspect_ratio=1.0, threshold=0.5, alpha=0.838, noise=0.01,
+/// force_step=1.0, time_step=1.0, *, height=None)``: the silo has columns ``-L..=L``
+/// (``half_width`` L) and rows ``0..=H``, with ``H = round(2 b L)`` from the
+/// ``aspect_ratio`` b unless ``height`` gives H (not both); ``threshold`` is the slip
+/// threshold R_c (``math.inf`` switches the arching rule off), ``alpha`` the walls'
+/// jamming ability, ``noise`` the redraw probability p while stuck, ``force_step`` dF
+/// and ``time_step`` dt. The defaults are the paper's reference point.
+///
+/// Raises ``ValueError`` with the Rust crate's message (the parameter, its value, the
+/// allowed range) for the first invalid value. Immutable, hashable and picklable; use
+/// ``replace(**changes)`` for a modified copy.
 #[pyclass(module = "arching", name = "Params", frozen, eq, from_py_object)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PyParams(pub(crate) arching::Params);

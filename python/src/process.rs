@@ -142,10 +142,13 @@ fn array2(py: Python<'_>, rows: usize, cols: usize, v: Vec<f64>) -> Py<PyArray2<
         .unbind()
 }
 
-/// The load field of one configuration: ``loads[n, i + L]`` is the load of grain
-/// ``(i, n)`` (row 0 at the bottom, next to the piston), ``wall_loads[n]`` the loads
-/// the left and right walls took in row ``n``; ``q`` and ``wall_numbers`` are the
-/// configuration's random numbers.
+/// The load field of one configuration (docs/MODEL.md section 3): ``loads[n, i + L]``
+/// is the load of grain ``(i, n)`` (row 0 at the bottom, next to the piston),
+/// ``wall_loads[n]`` the loads the left and right walls took in row ``n``; ``q`` and
+/// ``wall_numbers`` are the configuration's random numbers. The load is conserved:
+/// ``applied = walls + free_surface``, and each row carries what the row below carried
+/// less what its walls took. For a picture:
+/// ``plt.imshow(field.loads, origin="lower", extent=field.extent)``.
 #[pyclass(module = "arching", name = "LoadField", frozen)]
 pub struct PyField {
     /// float64[H + 1, 2L + 1]: the load of each grain, rows by columns.
@@ -332,6 +335,18 @@ fn drawing_name(d: Drawing) -> &'static str {
 
 /// The stick-slip process (docs/MODEL.md section 4), seeded: the same seed gives the
 /// same numbers as the Rust crate's ``StickSlipProcess``.
+///
+/// ``Process(params, seed, *, law=None, wall=None, drawing="eager")``: ``law`` is the q
+/// law (``UniformQ()`` by default, ``ConstantQ(q)``, ``BetaQ(a, b)``), ``wall`` the wall
+/// rule (``AnchoringWall()`` by default, ``FrictionWall(mu)``, ``ReflectingWall()``,
+/// ``PeriodicSides()``), ``drawing`` how a slip redraws the configuration (``"eager"``:
+/// all numbers at once; ``"lazy"``: a row when propagation reaches it, the same law but
+/// other numbers for the same seed). The first configuration is drawn at once.
+///
+/// ``run(steps)`` and ``run_until(time)`` run whole in Rust with the GIL released and
+/// return a ``Run`` of numpy arrays. The process pickles: the pickle is a checkpoint
+/// (parameters, configuration, generator state, counters) from which the copy goes on
+/// bit for bit; ``copy.deepcopy`` works the same way.
 #[pyclass(module = "arching", name = "Process")]
 #[derive(Debug)]
 pub struct PyProcess {
@@ -526,7 +541,10 @@ impl PyProcess {
     /// The trace holds ``(t, k)`` after every ``trace_every``-th time index (a stick);
     /// ``None`` records none. Each array keeps at most ``max_records`` entries (then
     /// ``Run.truncated`` is set and a ``RuntimeWarning`` is issued).
-    #[pyo3(signature = (steps, *, trace_every = Some(1), max_records = MAX_RECORDS))]
+    #[pyo3(
+        signature = (steps, *, trace_every = Some(1), max_records = MAX_RECORDS),
+        text_signature = "($self, steps, *, trace_every=1, max_records=2**24)"
+    )]
     fn run(
         &mut self,
         py: Python<'_>,
@@ -546,7 +564,10 @@ impl PyProcess {
     /// Runs until the time ``t dt`` reaches ``time`` (or the time index reaches ``t``;
     /// give one of the two), ending right after the stick that reaches it; the arrays
     /// as for ``run``.
-    #[pyo3(signature = (time = None, *, t = None, trace_every = Some(1), max_records = MAX_RECORDS))]
+    #[pyo3(
+        signature = (time = None, *, t = None, trace_every = Some(1), max_records = MAX_RECORDS),
+        text_signature = "($self, time=None, *, t=None, trace_every=1, max_records=2**24)"
+    )]
     fn run_until(
         &mut self,
         py: Python<'_>,
@@ -710,7 +731,9 @@ fn time_index(time: f64, dt: f64) -> PyResult<u64> {
 }
 
 /// The load field of a fresh configuration drawn from ``seed`` (the first configuration
-/// of ``Process(params, seed, law=law, wall=wall)``).
+/// of ``Process(params, seed, law=law, wall=wall)``) under the applied force ``force``,
+/// as a ``LoadField`` (2D numpy arrays, rows by columns). Raises ``ValueError`` for a
+/// negative or non-finite force.
 #[pyfunction]
 #[pyo3(signature = (params, seed, *, force = 1.0, law = None, wall = None))]
 pub fn load_field(

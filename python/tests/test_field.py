@@ -1,5 +1,7 @@
 """Load fields: shapes, conservation of the load row by row and in all, the q laws."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -64,11 +66,15 @@ def test_q_laws():
     beta = arching.load_field(params, 1, law=arching.BetaQ(5.0, 5.0)).q
     uniform = arching.load_field(params, 1).q
     assert np.all((beta >= 0) & (beta <= 1)) and np.all((uniform > 0) & (uniform < 1))
-    # Beta(5, 5) has variance 1/44 against the uniform law's 1/12; with 441 values the
-    # sample variances are within 15% of those (about 5 sigma), far apart.
-    assert abs(beta.var() - 1 / 44) < 0.15 / 44
-    assert abs(uniform.var() - 1 / 12) < 0.15 / 12 * 2
-
+    # Sample variances of n = 441 independent q: sd(s^2) = sqrt((mu4 - sigma^4) / n), with
+    # mu4 = 1/80 for the uniform law and mu4 = (3 - 6/13) sigma^4 for Beta(5, 5) (excess
+    # kurtosis -6/13). Each must lie within 5 sd of its law's variance (1/12 and 1/44,
+    # which are 17 and 45 of those sd apart).
+    n = beta.size
+    sd_beta = (1 / 44) * math.sqrt((2 - 6 / 13) / n)
+    sd_uniform = math.sqrt((1 / 80 - 1 / 144) / n)
+    assert abs(beta.var() - 1 / 44) < 5 * sd_beta
+    assert abs(uniform.var() - 1 / 12) < 5 * sd_uniform
 
 def test_bad_force_is_the_crates_error():
     with pytest.raises(ValueError, match="applied force F = -1 is out of range"):
