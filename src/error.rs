@@ -157,6 +157,12 @@ pub enum Error {
         /// What differs, each as `what: file ..., this sweep ...`.
         differences: String,
     },
+    /// A shard specification is not of the form `i/n` with two integers.
+    #[error("shard specification {spec:?} is not of the form i/n (two integers, 0 <= i < n)")]
+    ShardSpec {
+        /// The text given.
+        spec: String,
+    },
     /// A shard specification `i/n` is out of range.
     #[error("shard {index}/{count} is out of range: allowed count >= 1 and 0 <= index < count")]
     Shard {
@@ -282,7 +288,7 @@ pub enum Error {
     },
 }
 
-/// The operating system's error inside [`Error::Io`], shared so that [`Error`] stays
+/// The operating system's error inside [`Error::Io`], shared so that [`Error`](enum@Error) stays
 /// `Clone`; two compare equal when their kind and message are the same.
 #[derive(Debug, Clone)]
 pub struct IoSource(Arc<std::io::Error>);

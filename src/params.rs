@@ -80,7 +80,7 @@ pub const MAX_HALF_WIDTH: usize = {
 };
 
 /// The largest height `H`: the tallest lattice of three columns (`L = 1`) that fits in
-/// [`MAX_BYTES`] (13,421,765).
+/// [`MAX_BYTES`] (13,421,766).
 pub const MAX_HEIGHT: usize = {
     let row = 8 * ROW_ALIGN;
     (MAX_BYTES - SCRATCH_ROWS * row) / (row + WALL_BYTES_PER_ROW) - 1
@@ -519,7 +519,7 @@ mod tests {
         assert_eq!(memory_bytes(usize::MAX, 1), usize::MAX);
         assert_eq!(memory_bytes(1, usize::MAX), usize::MAX);
         assert_eq!(MAX_HALF_WIDTH, 7_456_539);
-        assert_eq!(MAX_HEIGHT, 13_421_765);
+        assert_eq!(MAX_HEIGHT, 13_421_766);
     }
 
     #[test]

@@ -57,7 +57,14 @@ fn held(l: usize, h: usize) -> usize {
 
 #[test]
 fn lattice_and_propagator_take_what_memory_bytes_says() {
-    for (l, h) in [(1, 1), (1, 100_000), (3, 40), (30, 60), (1000, 3), (50_000, 1)] {
+    for (l, h) in [
+        (1, 1),
+        (1, 100_000),
+        (3, 40),
+        (30, 60),
+        (1000, 3),
+        (50_000, 1),
+    ] {
         let held = held(l, h);
         let bound = memory_bytes(l, h);
         // Exactly, but for the handful of small allocations of the rest of the test

@@ -15,8 +15,8 @@ use arching::analysis::{MAX_STEPS, sweep};
 use arching::params::{MAX_BYTES, MAX_STEP, MIN_STEP, memory_bytes};
 use arching::propagator::{MAX_FORCE, MIN_FORCE};
 use arching::{
-    DefaultRng, Error, Histogram, Lattice, Observables, Params, Propagator, Side,
-    StickSlipProcess, WallGrain, WallRule,
+    DefaultRng, Error, Histogram, Lattice, Observables, Params, Propagator, Side, StickSlipProcess,
+    WallGrain, WallRule,
 };
 use rand::SeedableRng;
 
@@ -35,7 +35,7 @@ fn every_reachable_force_and_time_is_finite() {
     // The bound is what makes it so: k, t < 2^64.
     let top = u64::MAX as f64;
     assert!(top * MAX_STEP <= MAX_FORCE && (top * MAX_STEP).is_finite());
-    assert!(MIN_STEP >= MIN_FORCE);
+    const { assert!(MIN_STEP >= MIN_FORCE) };
     // The slope F / (t dt) with k <= t is at most dF / dt.
     assert!((MAX_STEP / MIN_STEP).is_finite() && (MIN_STEP / MAX_STEP / top) > 0.0);
     for (df, dt) in [
@@ -136,8 +136,16 @@ fn the_memory_bound_counts_padding_walls_and_scratch() {
     assert_eq!(memory_bytes(1, 3_000_000), 240_000_528);
     // A wide lattice: the propagator's scratch alone is 224 MB at L = 2^21.
     let w = (1usize << 22) + 1;
-    assert_eq!(memory_bytes(1 << 21, 1) - 2 * (8 * (w + 7) + 16), 56 * (w + 7));
-    for (l, h) in [(1 << 21, 30), (1, 14_000_000), (8_000_000, 1), (11_000, 11_000)] {
+    assert_eq!(
+        memory_bytes(1 << 21, 1) - 2 * (8 * (w + 7) + 16),
+        56 * (w + 7)
+    );
+    for (l, h) in [
+        (1 << 21, 30),
+        (1, 14_000_000),
+        (8_000_000, 1),
+        (11_000, 11_000),
+    ] {
         let r = Params::builder().with_half_width(l).with_height(h).build();
         assert!(
             matches!(r, Err(Error::LatticeTooLarge { bytes, max, .. }) if bytes > max && max == MAX_BYTES)
@@ -230,8 +238,16 @@ fn chain_run_settings() {
         ),
         "steps",
     );
-    setting(stick_fraction(&params, &ChainRun { batch: 0, ..run }, 1), "batch");
-    for (burn_in, steps) in [(u64::MAX, 20), (0, u64::MAX), (1, MAX_STEPS), (MAX_STEPS, 20)] {
+    setting(
+        stick_fraction(&params, &ChainRun { batch: 0, ..run }, 1),
+        "batch",
+    );
+    for (burn_in, steps) in [
+        (u64::MAX, 20),
+        (0, u64::MAX),
+        (1, MAX_STEPS),
+        (MAX_STEPS, 20),
+    ] {
         setting(
             stick_fraction(
                 &params,
@@ -250,9 +266,23 @@ fn chain_run_settings() {
         "burn-in",
     );
     for steps in [0, 1, 19] {
-        setting(stick_fraction(&params, &ChainRun { steps, ..run }, 1), "steps");
+        setting(
+            stick_fraction(&params, &ChainRun { steps, ..run }, 1),
+            "steps",
+        );
     }
-    assert!(stick_fraction(&params, &ChainRun { batch: 1, steps: 2, burn_in: 1 }, 1).is_ok());
+    assert!(
+        stick_fraction(
+            &params,
+            &ChainRun {
+                batch: 1,
+                steps: 2,
+                burn_in: 1
+            },
+            1
+        )
+        .is_ok()
+    );
 }
 
 fn search() -> DriftZeroSearch {
@@ -312,15 +342,34 @@ fn drift_zero_search_settings() {
         },
         1,
     ));
-    for (lower, upper) in [(0.0, 1.0), (0.0, 0.0), (1.0, 1.0), (f64::MAX, 1.0), (0.5, f64::MAX)] {
-        let r = find_drift_zero(&params, &DriftZeroSearch { lower, upper, ..search() }, 1);
+    for (lower, upper) in [
+        (0.0, 1.0),
+        (0.0, 0.0),
+        (1.0, 1.0),
+        (f64::MAX, 1.0),
+        (0.5, f64::MAX),
+    ] {
+        let r = find_drift_zero(
+            &params,
+            &DriftZeroSearch {
+                lower,
+                upper,
+                ..search()
+            },
+            1,
+        );
         if lower < upper && upper <= 1.0 {
             ok(r);
         } else {
             assert!(matches!(r, Err(Error::AnalysisSetting { .. })), "{r:?}");
         }
     }
-    for (tolerance, min_half_width) in [(0.0, 1.0), (1.0, f64::MAX), (f64::MAX, 0.0), (f64::NAN, 0.1)] {
+    for (tolerance, min_half_width) in [
+        (0.0, 1.0),
+        (1.0, f64::MAX),
+        (f64::MAX, 0.0),
+        (f64::NAN, 0.1),
+    ] {
         let r = find_drift_zero(
             &params,
             &DriftZeroSearch {
@@ -341,17 +390,39 @@ fn drift_zero_search_settings() {
 #[test]
 fn process_run_settings() {
     let params = small();
-    for (t_end, replicas) in [(0, 1), (1, 0), (u64::MAX, 1), (1, usize::MAX), (1 << 27, 1 << 27)] {
+    for (t_end, replicas) in [
+        (0, 1),
+        (1, 0),
+        (u64::MAX, 1),
+        (1, usize::MAX),
+        (1 << 27, 1 << 27),
+    ] {
         let run = ProcessRun { t_end, replicas };
         let r = measure_process(&params, &run, 1);
         assert!(matches!(r, Err(Error::Setting { .. })), "{run:?}: {r:?}");
         let r = measure_process_sweep(&params, &[0.5], &run, 1);
         assert!(matches!(r, Err(Error::Setting { .. })), "{run:?}: {r:?}");
     }
-    let one = measure_process(&params, &ProcessRun { t_end: 1, replicas: 1 }, 1).unwrap();
+    let one = measure_process(
+        &params,
+        &ProcessRun {
+            t_end: 1,
+            replicas: 1,
+        },
+        1,
+    )
+    .unwrap();
     assert!(one.slope.std_error.is_nan()); // one replica: no error bar
     assert!(matches!(
-        measure_process_sweep(&params, &[f64::MAX], &ProcessRun { t_end: 1, replicas: 1 }, 1),
+        measure_process_sweep(
+            &params,
+            &[f64::MAX],
+            &ProcessRun {
+                t_end: 1,
+                replicas: 1
+            },
+            1
+        ),
         Err(Error::Alpha { .. })
     ));
 }
@@ -366,17 +437,43 @@ fn mean_field_settings() {
         setting(mean_field_sweep(&params, &[0.5], samples, 1), "samples");
     }
     assert!(p_s(&params, 1, 1).is_ok());
-    let q = q_s_fresh(&params.to_builder().with_alpha(1.0).build().unwrap(), 1.0, 1, 1);
-    assert!(matches!(q, Ok(_) | Err(Error::InsufficientData { .. })), "{q:?}");
+    let q = q_s_fresh(
+        &params.to_builder().with_alpha(1.0).build().unwrap(),
+        1.0,
+        1,
+        1,
+    );
+    assert!(
+        matches!(q, Ok(_) | Err(Error::InsufficientData { .. })),
+        "{q:?}"
+    );
     for noise in [f64::MAX, -0.5, f64::NAN] {
-        assert!(matches!(q_s_fresh(&params, noise, 1, 1), Err(Error::Noise { .. })));
+        assert!(matches!(
+            q_s_fresh(&params, noise, 1, 1),
+            Err(Error::Noise { .. })
+        ));
     }
     // Autocorrelation: kept steps bounded, lags below the steps, burn-in bounded.
-    setting(stick_autocorrelation(&params, 0, u64::MAX, 1, 1), "autocorrelation steps");
-    setting(stick_autocorrelation(&params, 0, 1 << 29, 1, 1), "autocorrelation steps");
-    setting(stick_autocorrelation(&params, 0, 10, usize::MAX, 1), "autocorrelation steps");
-    setting(stick_autocorrelation(&params, 0, 0, 0, 1), "autocorrelation steps");
-    setting(stick_autocorrelation(&params, u64::MAX, 10, 1, 1), "burn-in");
+    setting(
+        stick_autocorrelation(&params, 0, u64::MAX, 1, 1),
+        "autocorrelation steps",
+    );
+    setting(
+        stick_autocorrelation(&params, 0, 1 << 29, 1, 1),
+        "autocorrelation steps",
+    );
+    setting(
+        stick_autocorrelation(&params, 0, 10, usize::MAX, 1),
+        "autocorrelation steps",
+    );
+    setting(
+        stick_autocorrelation(&params, 0, 0, 0, 1),
+        "autocorrelation steps",
+    );
+    setting(
+        stick_autocorrelation(&params, u64::MAX, 10, 1, 1),
+        "burn-in",
+    );
     assert_eq!(stick_autocorrelation(&params, 0, 1, 0, 1).unwrap().len(), 1);
 }
 
@@ -396,8 +493,15 @@ fn sweep_index_ranges() {
         sweep::run_range(&pts, u64::MAX - 1, 0, |i, _, _| Ok(i)).unwrap(),
         vec![u64::MAX - 1, u64::MAX]
     );
-    assert!(sweep::run_range(&pts[..0], u64::MAX, 0, |i, _, _| Ok(i)).unwrap().is_empty());
-    assert_eq!(sweep::run(&pts, u64::MAX, |i, _, _| Ok(i)).unwrap(), vec![0, 1]);
+    assert!(
+        sweep::run_range(&pts[..0], u64::MAX, 0, |i, _, _| Ok(i))
+            .unwrap()
+            .is_empty()
+    );
+    assert_eq!(
+        sweep::run(&pts, u64::MAX, |i, _, _| Ok(i)).unwrap(),
+        vec![0, 1]
+    );
 }
 
 #[test]
@@ -454,13 +558,19 @@ fn errors_name_what_was_wrong() {
     let text = |e: Error| e.to_string();
     // On main: "jamming ability alpha = 1.5".
     let e = text(lattice.set_wall_number(Side::Left, 0, 1.5).unwrap_err());
-    assert!(e.contains("wall number a(Left, n = 0) = 1.5") && !e.contains("alpha"), "{e}");
+    assert!(
+        e.contains("wall number a(Left, n = 0) = 1.5") && !e.contains("alpha"),
+        "{e}"
+    );
     // On main: "grain (i, n) = 0".
     let e = text(lattice.set_q(100, 0, 0.5).unwrap_err());
     assert!(e.contains("(100, 0)") && e.contains("-3 <= i <= 3"), "{e}");
     // On main: "height H = 99".
     let e = text(lattice.set_wall_number(Side::Left, 99, 0.5).unwrap_err());
-    assert!(e.contains("row n = 99") && e.contains("H = 4") && !e.contains("height H = 99"), "{e}");
+    assert!(
+        e.contains("row n = 99") && e.contains("H = 4") && !e.contains("height H = 99"),
+        "{e}"
+    );
     let e = text(lattice.set_q(-1, 2, 7.0).unwrap_err());
     assert!(e.contains("q(i = -1, n = 2) = 7"), "{e}");
     // A row not drawn yet has its own variant (on main: the catch-all `Setting`).
@@ -479,13 +589,23 @@ fn errors_name_what_was_wrong() {
         .propagate(&lattice, 1.0)
         .unwrap_err();
     assert!(
-        matches!(e, Error::WallFraction { value: 2.0, side: Side::Left, row: 0 }),
+        matches!(
+            e,
+            Error::WallFraction {
+                value: 2.0,
+                side: Side::Left,
+                row: 0
+            }
+        ),
         "{e:?}"
     );
     assert!(text(e).contains("Left wall grain of row n = 0"));
     // "needs at least 1 usable brackets" read badly.
     let e = text(fit_line(&[]).unwrap_err());
-    assert!(e.contains("0 usable") && e.contains("at least 2 needed"), "{e}");
+    assert!(
+        e.contains("0 usable") && e.contains("at least 2 needed"),
+        "{e}"
+    );
 }
 
 #[cfg(feature = "serde")]

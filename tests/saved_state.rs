@@ -621,7 +621,8 @@ proptest! {
         }
         for side in [Side::Left, Side::Right] { prop_assert_eq!(round_trip(&side), side); }
         for d in [Drawing::Eager, Drawing::Lazy] { prop_assert_eq!(round_trip(&d), d); }
-        for run in [ChainRun { burn_in: k, steps: t, batch: h }] { prop_assert_eq!(round_trip(&run), run); }
+        let run = ChainRun { burn_in: k, steps: t, batch: h };
+        prop_assert_eq!(round_trip(&run), run);
         let pr = ProcessRun { t_end: t, replicas: h as usize };
         prop_assert_eq!(round_trip(&pr), pr);
         // Fingerprints, with points that are not finite.

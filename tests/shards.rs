@@ -67,8 +67,20 @@ fn merged_shards_equal_one_run_on_any_thread_count() {
 fn shard_specs() {
     assert_eq!("2/5".parse::<Shard>().unwrap(), Shard::new(2, 5).unwrap());
     assert_eq!(Shard::new(2, 5).unwrap().to_string(), "2/5");
-    for bad in ["5/5", "1/0", "x/2", "3", "-1/4", ""] {
-        assert!(bad.parse::<Shard>().is_err(), "{bad}");
+    for bad in ["5/5", "1/0"] {
+        assert!(
+            matches!(bad.parse::<Shard>(), Err(Error::Shard { .. })),
+            "{bad}"
+        );
+    }
+    // Text that is not a specification says so, quoting it (it was "shard 0/0").
+    for bad in ["x/2", "3", "-1/4", "", "1/2/3"] {
+        let err = bad.parse::<Shard>().unwrap_err();
+        assert!(
+            matches!(err, Error::ShardSpec { ref spec } if spec == bad),
+            "{bad}"
+        );
+        assert!(err.to_string().contains(&format!("{bad:?}")), "{err}");
     }
     assert!(matches!(
         Shard::new(4, 4),
@@ -115,9 +127,10 @@ mod saved {
         });
         assert!(first.is_err());
         let saved_lines = fs::read_to_string(&path).unwrap().lines().count();
-        // Every point of the shard but the failed one was measured and saved.
+        // Every point of the shard but the failed one was measured and saved, after the
+        // header line.
         assert_eq!(calls.load(Ordering::Relaxed), 11);
-        assert_eq!(saved_lines, 10);
+        assert_eq!(saved_lines, 1 + 10);
         // A write cut off mid-line by the interruption.
         fs::OpenOptions::new()
             .append(true)

@@ -194,6 +194,8 @@ mod counters {
         v["k"] = serde_json::json!(k);
         v["t"] = serde_json::json!(t);
         v["last_return"] = serde_json::json!(t);
+        // A state a run reaches: the last step a tested stick (k >= 2, k <= t).
+        v["last_tested"] = serde_json::json!("Stick");
         serde_json::from_value(v).unwrap()
     }
 
@@ -225,7 +227,9 @@ mod counters {
     #[test]
     fn overflow_is_an_error_not_a_wrap() {
         // alpha = 1 at R_c = 0.5 sticks (practically always): k and t grow.
-        let mut process = at(1.0, u64::MAX, 10);
+        // k <= t in every run (a checkpoint with k > t is refused), so k overflows
+        // together with t; k is checked first.
+        let mut process = at(1.0, u64::MAX, u64::MAX);
         let err = first_error(&mut process);
         assert!(matches!(
             err,

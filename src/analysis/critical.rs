@@ -119,8 +119,8 @@ impl DriftPoint {
 ///
 /// # Errors
 ///
-/// [`Error::Setting`] if `run` has fewer than two batches of steps; the chain's own
-/// errors.
+/// [`Error::Setting`] if `run` has a batch of 0, fewer than two batches of steps, or more
+/// than [`MAX_STEPS`](super::MAX_STEPS) steps with its burn-in; the chain's own errors.
 pub fn stick_fraction(params: &Params, run: &ChainRun, seed: u64) -> Result<DriftPoint> {
     stick_fraction_with(params, UniformQ, AnchoringWall, run, seed)
 }

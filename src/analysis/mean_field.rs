@@ -69,7 +69,7 @@ const MAX_AUTOCORRELATION_STEPS: u64 = 1 << 28;
 ///
 /// # Errors
 ///
-/// [`Error::Setting`] if `samples` is 0.
+/// [`Error::Setting`] if `samples` is 0 or above [`MAX_STEPS`](super::MAX_STEPS).
 pub fn p_s(params: &Params, samples: u64, seed: u64) -> Result<Estimate> {
     check_samples(samples)?;
     let mut rng = DefaultRng::seed_from_u64(seed);
@@ -93,7 +93,7 @@ pub fn p_s(params: &Params, samples: u64, seed: u64) -> Result<Estimate> {
 ///
 /// # Errors
 ///
-/// [`Error::Setting`] if `samples` is 0; [`Error::Noise`] if `noise` is outside
+/// [`Error::Setting`] if `samples` is 0 or above [`MAX_STEPS`](super::MAX_STEPS); [`Error::Noise`] if `noise` is outside
 /// `[0, 1]`; [`Error::InsufficientData`] if no stuck configuration turns up in
 /// `1000 * samples` fresh draws.
 pub fn q_s_fresh(params: &Params, noise: f64, samples: u64, seed: u64) -> Result<Estimate> {

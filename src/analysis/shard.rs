@@ -12,7 +12,10 @@
 //! With the `serde` feature, [`run_resumable`] appends each finished point to a
 //! JSON-lines file as soon as it completes, and a restarted run skips the points already
 //! there; [`merge`] reads the files of all shards back into one result list, checking
-//! that they belong to the same sweep and that no point is missing or repeated.
+//! that no point is missing or saved with two different results. Every results file
+//! begins with the [`Fingerprint`] of its sweep (points, settings, base seed, random
+//! stream), and a file of another sweep is refused with an error listing what differs,
+//! on resume and on merge alike.
 //!
 //! # Example: a SLURM array job
 //!
@@ -124,12 +127,15 @@ impl fmt::Display for Shard {
 impl FromStr for Shard {
     type Err = Error;
 
-    /// Parses `"i/n"`.
+    /// Parses `"i/n"`: [`Error::ShardSpec`] if it is not two integers around a `/`,
+    /// [`Error::Shard`] if they are out of range.
     fn from_str(s: &str) -> Result<Self> {
         let parse = |x: &str| x.trim().parse::<u64>().ok();
         match s.split_once('/').map(|(i, n)| (parse(i), parse(n))) {
             Some((Some(i), Some(n))) => Shard::new(i, n),
-            _ => Err(Error::Shard { index: 0, count: 0 }),
+            _ => Err(Error::ShardSpec {
+                spec: s.to_string(),
+            }),
         }
     }
 }
