@@ -7,7 +7,11 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use arching::analysis::critical::{ChainRun, ProcessRun};
+use arching::analysis::critical::{
+    ChainRun, CriticalEstimate, DriftPoint, ProcessRun, measure_process,
+};
+use arching::analysis::fit::{LinearFit, Point};
+use arching::analysis::mean_field::MeanFieldPoint;
 use arching::analysis::shard::{self, Fingerprint, SavedSweep, Shard};
 use arching::observables::Bin;
 use arching::{
@@ -625,6 +629,20 @@ proptest! {
         prop_assert_eq!(round_trip(&run), run);
         let pr = ProcessRun { t_end: t, replicas: h as usize };
         prop_assert_eq!(round_trip(&pr), pr);
+        // The analysis results, with undefined errors and infinite variances.
+        let est = Estimate { value: a, std_error: b };
+        let dp = round_trip(&DriftPoint { alpha: a, stick_fraction: est, steps: k });
+        prop_assert!(same_f64(dp.alpha, a) && same_f64(dp.stick_fraction.std_error, b));
+        let mf = round_trip(&MeanFieldPoint { alpha: b, p_s: est, q_s: est });
+        prop_assert!(same_f64(mf.q_s.value, a) && same_f64(mf.alpha, b));
+        let fit = LinearFit {
+            intercept: a, slope: b, var_intercept: a, var_slope: b, covariance: a, chi2: b,
+            dof: h as usize,
+        };
+        let pt = Point { x: a, y: b, sigma: a };
+        let ce = round_trip(&CriticalEstimate { alpha_c: est, fit, points: vec![pt; xs.len()] });
+        prop_assert!(same_f64(ce.fit.chi2, b) && same_f64(ce.fit.covariance, a));
+        prop_assert_eq!(ce.points.len(), xs.len());
         // Fingerprints, with points that are not finite.
         let fp = Fingerprint::new(&xs, k, &(t, h)).unwrap();
         prop_assert_eq!(round_trip(&fp), fp);
@@ -668,6 +686,11 @@ proptest! {
         for _ in 0..20 {
             prop_assert_eq!(resumed.step().unwrap(), process.step().unwrap());
         }
+        // A process point (one replica: an undefined slope error).
+        let pp = measure_process(&params, &ProcessRun { t_end: 1 + steps, replicas: 1 }, seed).unwrap();
+        let pp_back = round_trip(&pp);
+        prop_assert_eq!(&pp_back.returns, &pp.returns);
+        prop_assert!(pp_back.slope.std_error.is_nan() && same_f64(pp_back.slope.value, pp.slope.value));
         // A lattice with constant q (ties) and its law.
         let mut rng = DefaultRng::seed_from_u64(seed);
         let lattice = Lattice::new(&params, c, &mut rng).unwrap();

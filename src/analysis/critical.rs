@@ -82,8 +82,10 @@ impl ChainRun {
 
 /// The stick fraction `pi_J` of the configuration chain at one `alpha`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct DriftPoint {
     /// The jamming ability.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub alpha: f64,
     /// `pi_J` with its batch-means standard error.
     pub stick_fraction: Estimate,
@@ -162,6 +164,7 @@ where
 
 /// A critical point from a straight-line fit, with the fit and the points it used.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct CriticalEstimate {
     /// `alpha_c` with its standard error (propagated from the fit's covariance, and
     /// inflated by `sqrt(chi2 / dof)` when that exceeds 1).
@@ -466,8 +469,10 @@ pub struct ProcessRun {
 
 /// What the paper's estimators need at one `alpha`: `<tau>` and `<s>`.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ProcessPoint {
     /// The jamming ability.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub alpha: f64,
     /// The return times of all replicas together.
     pub returns: ReturnTimes,

@@ -6,12 +6,16 @@ use crate::observables::Estimate;
 
 /// One data point `(x, y +- sigma)` for a weighted fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Point {
     /// The abscissa (taken as exact).
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub x: f64,
     /// The measured value.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub y: f64,
     /// The standard error of `y` (> 0 and finite for a weighted fit).
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub sigma: f64,
 }
 
@@ -59,18 +63,25 @@ impl Point {
 /// abscissae (a weighted fit uses only points with finite positive `sigma`; an
 /// unweighted one needs three points to estimate its errors).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LinearFit {
     /// The intercept `a`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub intercept: f64,
     /// The slope `b`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub slope: f64,
     /// `Var(a)`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub var_intercept: f64,
     /// `Var(b)`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub var_slope: f64,
     /// `Cov(a, b)`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub covariance: f64,
     /// The chi-square of the weighted fit (the residual sum of squares when unweighted).
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub chi2: f64,
     /// Degrees of freedom, `n - 2`.
     pub dof: usize,

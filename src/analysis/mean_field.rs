@@ -130,8 +130,10 @@ pub fn q_s_fresh(params: &Params, noise: f64, samples: u64, seed: u64) -> Result
 
 /// `p_s` and the mean-field `q_s` at one `alpha`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct MeanFieldPoint {
     /// The jamming ability.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub alpha: f64,
     /// `p_s` with its error.
     pub p_s: Estimate,
