@@ -182,6 +182,12 @@ pub enum Error {
         /// What went wrong, as the JSON layer or the validation said it.
         message: String,
     },
+    /// A shard specification is not of the form `i/n` with two integers.
+    #[error("shard specification {spec:?} is not of the form i/n (two integers, 0 <= i < n)")]
+    ShardSpec {
+        /// The text given.
+        spec: String,
+    },
     /// A shard specification `i/n` is out of range.
     #[error("shard {index}/{count} is out of range: allowed count >= 1 and 0 <= index < count")]
     Shard {
@@ -318,7 +324,7 @@ pub enum Error {
     },
 }
 
-/// The operating system's error inside [`Error::Io`], shared so that [`Error`] stays
+/// The operating system's error inside [`Error::Io`], shared so that [`Error`](enum@Error) stays
 /// `Clone`; two compare equal when their kind and message are the same.
 #[derive(Debug, Clone)]
 pub struct IoSource(Arc<std::io::Error>);

@@ -83,8 +83,10 @@ impl ChainRun {
 
 /// The stick fraction `pi_J` of the configuration chain at one `alpha`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct DriftPoint {
     /// The jamming ability.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub alpha: f64,
     /// `pi_J` with its batch-means standard error.
     pub stick_fraction: Estimate,
@@ -117,8 +119,8 @@ impl DriftPoint {
 ///
 /// # Errors
 ///
-/// [`Error::Setting`] if `run` has fewer than two batches of steps; the chain's own
-/// errors.
+/// [`Error::Setting`] if `run` has a batch of 0, fewer than two batches of steps, or more
+/// than [`MAX_STEPS`](super::MAX_STEPS) steps with its burn-in; the chain's own errors.
 pub fn stick_fraction(params: &Params, run: &ChainRun, seed: u64) -> Result<DriftPoint> {
     stick_fraction_with(params, UniformQ, AnchoringWall, run, seed)
 }
@@ -160,6 +162,7 @@ where
 
 /// A critical point from a straight-line fit, with the fit and the points it used.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct CriticalEstimate {
     /// `alpha_c` with its standard error (propagated from the fit's covariance, and
     /// inflated by `sqrt(chi2 / dof)` when the fit is poor: `chi2` above the 95% point
@@ -501,8 +504,10 @@ pub struct ProcessRun {
 
 /// What the paper's estimators need at one `alpha`: `<tau>` and `<s>`.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ProcessPoint {
     /// The jamming ability.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub alpha: f64,
     /// The return times of all replicas together.
     pub returns: ReturnTimes,

@@ -345,14 +345,14 @@ mod serde_repr {
         type Error = Error;
         fn try_from(r: X8Repr) -> Result<Self, Error> {
             if let Some(lane) = (0..LANES).find(|&l| r.s.iter().all(|word| word[l] == 0)) {
-                return Err(Error::Setting {
+                return Err(Error::GeneratorState {
                     name: "generator lane with an all-zero state",
                     value: lane as u64,
                     allowed: "lanes with a nonzero state word (the zero state never leaves zero)",
                 });
             }
             if r.pos > LANES {
-                return Err(Error::Setting {
+                return Err(Error::GeneratorState {
                     name: "generator block position",
                     value: r.pos as u64,
                     allowed: "0..=8",
