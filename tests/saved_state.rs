@@ -633,7 +633,7 @@ proptest! {
         let pr = ProcessRun { t_end: t, replicas: h as usize };
         prop_assert_eq!(round_trip(&pr), pr);
         // The analysis results, with undefined errors and infinite variances.
-        let est = Estimate { value: a, std_error: b };
+        let est = Estimate::new(a, b);
         let dp = round_trip(&DriftPoint { alpha: a, stick_fraction: est, steps: k });
         prop_assert!(same_f64(dp.alpha, a) && same_f64(dp.stick_fraction.std_error, b));
         let mf = round_trip(&MeanFieldPoint { alpha: b, p_s: est, q_s: est });
