@@ -91,15 +91,16 @@ pub fn alpha_c(params: &Params) -> AlphaCSearch<'static, UniformQ, AnchoringWall
 /// # Example
 ///
 /// ```
-/// use arching::{FrictionWall, Params};
+/// use arching::{AnchoringWall, Params};
 /// use arching::analysis::alpha_c_with;
 ///
+/// // q drawn from Beta(2, 2) instead of the uniform law.
 /// let params = Params::builder().with_half_width(5).with_noise(0.1).build()?;
 /// let law = arching::rand_distr::Beta::new(2.0, 2.0).unwrap();
-/// let found = alpha_c_with(&params, law, FrictionWall::new(0.1)?)
+/// let found = alpha_c_with(&params, law, AnchoringWall)
 ///     .with_target_error(0.02)
 ///     .run()?;
-/// assert!(found.alpha_c.std_error <= 0.02 || !found.target_met);
+/// assert!(found.target_met && found.alpha_c.std_error <= 0.02);
 /// # Ok::<(), arching::Error>(())
 /// ```
 pub fn alpha_c_with<D, W>(params: &Params, law: D, wall: W) -> AlphaCSearch<'static, D, W>
@@ -118,6 +119,39 @@ where
         max_rounds: 8,
         seed: 0,
         progress: None,
+    }
+}
+
+/// The settings [`alpha_c`] uses for the paper's point, as a plain
+/// [`DriftZeroSearch`]: the whole bracket `[0, 1]`, four points per round, up to twelve
+/// rounds, a tolerance of 0.001, a window of at least `+-0.01`, and chain runs of
+/// 200,000 steps with the batches [`ChainRun::for_noise`] gives for `p = 0.01`.
+/// (Defined here, next to the search that chose them.)
+///
+/// ```
+/// use arching::Params;
+/// use arching::analysis::critical::{ChainRun, DriftZeroSearch, find_drift_zero};
+///
+/// let params = Params::builder().with_half_width(5).with_noise(0.1).build()?;
+/// let search = DriftZeroSearch {
+///     tolerance: 0.02,
+///     run: ChainRun::for_noise(0.1, 20_000),
+///     ..DriftZeroSearch::default()
+/// };
+/// assert!(find_drift_zero(&params, &search, 1)?.estimate.alpha_c.value > 0.0);
+/// # Ok::<(), arching::Error>(())
+/// ```
+impl Default for DriftZeroSearch {
+    fn default() -> Self {
+        Self {
+            lower: 0.0,
+            upper: 1.0,
+            points_per_round: 4,
+            rounds: 12,
+            tolerance: DEFAULT_TARGET_ERROR,
+            min_half_width: 0.01,
+            run: ChainRun::for_noise(0.01, 200_000),
+        }
     }
 }
 
@@ -211,8 +245,11 @@ pub struct AlphaCSearch<'a, D, W> {
     points: usize,
     max_rounds: usize,
     seed: u64,
-    progress: Option<Box<dyn FnMut(&Progress) + 'a>>,
+    progress: Option<ProgressCallback<'a>>,
 }
+
+/// The boxed progress callback of [`AlphaCSearch::with_progress`].
+type ProgressCallback<'a> = Box<dyn FnMut(&Progress) + 'a>;
 
 impl<D: fmt::Debug, W: fmt::Debug> fmt::Debug for AlphaCSearch<'_, D, W> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -352,14 +389,14 @@ where
                 allowed: ">= 1",
             });
         }
-        if let Some(b) = self.budget {
-            if b < Duration::from_millis(1) {
-                return Err(Error::Setting {
-                    name: "alpha_c time budget in microseconds",
-                    value: b.as_micros().min(u128::from(u64::MAX)) as u64,
-                    allowed: ">= 1000",
-                });
-            }
+        if let Some(b) = self.budget
+            && b < Duration::from_millis(1)
+        {
+            return Err(Error::Setting {
+                name: "alpha_c time budget in microseconds",
+                value: b.as_micros().min(u128::from(u64::MAX)) as u64,
+                allowed: ">= 1000",
+            });
         }
         Ok(())
     }
@@ -453,18 +490,18 @@ where
         let refine_seed = point_seed(self.seed, 1);
         while rounds < self.max_rounds {
             let mut per = wanted.div_ceil(m).max(min_steps).div_ceil(batch) * batch;
-            if rounds > 0 {
-                if let Some(budget) = self.budget {
-                    // Throughput so far, to see what the rest of the budget affords.
-                    let secs = start.elapsed().as_secs_f64();
-                    let rate = steps as f64 / secs.max(1e-9);
-                    let left = budget.as_secs_f64() - secs;
-                    let afford = (left * rate) as u64 / m;
-                    if afford < min_steps + burn_in {
-                        break;
-                    }
-                    per = per.min((afford - burn_in) / batch * batch);
+            if rounds > 0
+                && let Some(budget) = self.budget
+            {
+                // Throughput so far, to see what the rest of the budget affords.
+                let secs = start.elapsed().as_secs_f64();
+                let rate = steps as f64 / secs.max(1e-9);
+                let left = budget.as_secs_f64() - secs;
+                let afford = (left * rate) as u64 / m;
+                if afford < min_steps + burn_in {
+                    break;
                 }
+                per = per.min((afford - burn_in) / batch * batch);
             }
             rounds += 1;
             let alphas: Vec<f64> = (0..m)

@@ -116,6 +116,20 @@ pub fn stick_fraction(params: &Params, run: &ChainRun, seed: u64) -> Result<Drif
 /// convention at the walls moves `alpha_c`. The generator is the default one seeded
 /// from `seed`.
 ///
+/// # Example
+///
+/// ```
+/// use arching::{ConstantQ, FrictionWall, Params};
+/// use arching::analysis::critical::{ChainRun, stick_fraction_with};
+///
+/// let params = Params::builder().with_half_width(6).with_noise(0.1).build()?;
+/// let run = ChainRun { burn_in: 200, steps: 2000, batch: 200 };
+/// let law = ConstantQ::new(0.5)?;
+/// let point = stick_fraction_with(&params, law, FrictionWall::new(0.5)?, &run, 1)?;
+/// assert!((0.0..=1.0).contains(&point.stick_fraction.value));
+/// # Ok::<(), arching::Error>(())
+/// ```
+///
 /// # Errors
 ///
 /// As [`stick_fraction`].
@@ -189,6 +203,26 @@ fn critical_from_fit(
 ///
 /// Uses every point given; choose points around the root (where `pi_J` is close to
 /// linear), or let [`find_drift_zero`] choose them.
+///
+/// # Example
+///
+/// ```
+/// use arching::Estimate;
+/// use arching::analysis::critical::{DriftPoint, drift_zero_fit};
+///
+/// // pi_J = 0.4, 0.5, 0.6 at alpha = 0.7, 0.8, 0.9: the line crosses 1/2 at 0.8.
+/// let points: Vec<DriftPoint> = [(0.7, 0.4), (0.8, 0.5), (0.9, 0.6)]
+///     .iter()
+///     .map(|&(alpha, pi)| DriftPoint {
+///         alpha,
+///         stick_fraction: Estimate { value: pi, std_error: 0.01 },
+///         steps: 10_000,
+///     })
+///     .collect();
+/// let found = drift_zero_fit(&points)?;
+/// assert!((found.alpha_c.value - 0.8).abs() < 1e-12);
+/// # Ok::<(), arching::Error>(())
+/// ```
 ///
 /// # Errors
 ///
@@ -334,6 +368,28 @@ pub fn find_drift_zero(params: &Params, search: &DriftZeroSearch, seed: u64) -> 
 /// [`find_drift_zero`] with any q law and wall rule (each point runs
 /// [`stick_fraction_with`] on a clone of them).
 ///
+/// # Example
+///
+/// ```
+/// use arching::{Params, UniformQ, ReflectingWall};
+/// use arching::analysis::critical::{ChainRun, DriftZeroSearch, find_drift_zero_with};
+///
+/// let params = Params::builder().with_half_width(6).with_noise(0.1).build()?;
+/// let search = DriftZeroSearch {
+///     lower: 0.0,
+///     upper: 1.0,
+///     points_per_round: 4,
+///     rounds: 2,
+///     tolerance: 0.05,
+///     min_half_width: 0.05,
+///     run: ChainRun { burn_in: 200, steps: 2000, batch: 200 },
+/// };
+/// // Reflecting walls never take load: pi_J = 0 whatever alpha, so there is no root.
+/// let found = find_drift_zero_with(&params, UniformQ, ReflectingWall, &search, 1);
+/// assert!(found.is_err());
+/// # Ok::<(), arching::Error>(())
+/// ```
+///
 /// # Errors
 ///
 /// As [`find_drift_zero`].
@@ -476,6 +532,18 @@ impl ProcessPoint {
 /// Runs `run.replicas` independent stick-slip processes of `params` until `run.t_end`
 /// and collects return times and slopes.
 ///
+/// # Example
+///
+/// ```
+/// use arching::Params;
+/// use arching::analysis::critical::{ProcessRun, measure_process};
+///
+/// let params = Params::builder().with_half_width(6).with_alpha(0.5).build()?;
+/// let point = measure_process(&params, &ProcessRun { t_end: 500, replicas: 2 }, 1)?;
+/// assert!(point.returns.count() > 0 && point.mean_tau().value >= 1.0);
+/// # Ok::<(), arching::Error>(())
+/// ```
+///
 /// # Errors
 ///
 /// [`Error::Setting`] if `t_end` or `replicas` is 0; the process's own errors.
@@ -512,6 +580,20 @@ pub fn measure_process(params: &Params, run: &ProcessRun, seed: u64) -> Result<P
 /// Measures [`measure_process`] at each `alpha` in parallel (point `j` seeded by
 /// [`point_seed`]`(seed, j)`).
 ///
+/// # Example
+///
+/// ```
+/// use arching::Params;
+/// use arching::analysis::critical::{ProcessRun, measure_process_sweep};
+///
+/// let params = Params::builder().with_half_width(6).build()?;
+/// let run = ProcessRun { t_end: 300, replicas: 2 };
+/// let points = measure_process_sweep(&params, &[0.3, 0.5], &run, 1)?;
+/// assert_eq!(points.len(), 2);
+/// assert_eq!(points[1].alpha, 0.5);
+/// # Ok::<(), arching::Error>(())
+/// ```
+///
 /// # Errors
 ///
 /// As [`measure_process`], and [`Error::Alpha`] for an `alpha` outside `[0, 1]`.
@@ -531,6 +613,22 @@ pub fn measure_process_sweep(
 /// `alpha` (error of `1/<tau>` = `se(<tau>) / <tau>^2`), `alpha_c` where it vanishes.
 ///
 /// Points without returns are skipped. Give points on the sliding side only.
+///
+/// # Example
+///
+/// ```
+/// use arching::Params;
+/// use arching::analysis::critical::{ProcessRun, measure_process_sweep, tau_fit};
+///
+/// // Sliding side of a small silo; a few short runs give a rough estimate.
+/// let params = Params::builder().with_half_width(6).with_noise(0.1).build()?;
+/// let run = ProcessRun { t_end: 2000, replicas: 2 };
+/// let points = measure_process_sweep(&params, &[0.6, 0.7, 0.75], &run, 3)?;
+/// let found = tau_fit(&points)?;
+/// println!("alpha_c from 1/<tau>: {:.3}", found.alpha_c);
+/// assert_eq!(found.points.len(), 3);
+/// # Ok::<(), arching::Error>(())
+/// ```
 ///
 /// # Errors
 ///
@@ -553,6 +651,21 @@ pub fn tau_fit(points: &[ProcessPoint]) -> Result<CriticalEstimate> {
 
 /// The paper's jammed-side estimator: a weighted line through `<s>` against `alpha`,
 /// `alpha_c` where it vanishes. Give points on the jammed side only.
+///
+/// # Example
+///
+/// ```
+/// use arching::Params;
+/// use arching::analysis::critical::{ProcessRun, measure_process_sweep, slope_fit};
+///
+/// // Jammed side: the slope s = F/t grows with alpha.
+/// let params = Params::builder().with_half_width(6).with_noise(0.1).build()?;
+/// let run = ProcessRun { t_end: 2000, replicas: 3 };
+/// let points = measure_process_sweep(&params, &[0.9, 0.95], &run, 4)?;
+/// let found = slope_fit(&points)?;
+/// assert!(found.fit.slope().value > 0.0);
+/// # Ok::<(), arching::Error>(())
+/// ```
 ///
 /// # Errors
 ///

@@ -164,6 +164,21 @@ fn solve(s: f64, sx: f64, sxx: f64) -> Option<(f64, f64, f64)> {
 
 /// Weighted least-squares line through `points` (those with finite positive `sigma`).
 ///
+/// # Example
+///
+/// ```
+/// use arching::analysis::fit::{Point, fit_line};
+///
+/// let points: Vec<Point> = [(0.0, 1.0), (1.0, 3.0), (2.0, 5.0)]
+///     .iter()
+///     .map(|&(x, y)| Point { x, y, sigma: 0.1 })
+///     .collect();
+/// let line = fit_line(&points)?;
+/// assert!((line.slope().value - 2.0).abs() < 1e-12);
+/// assert!((line.root()?.value + 0.5).abs() < 1e-12); // y = 0 at x = -1/2
+/// # Ok::<(), arching::Error>(())
+/// ```
+///
 /// # Errors
 ///
 /// [`Error::InsufficientData`] with fewer than two usable points or all `x` equal.
@@ -205,6 +220,17 @@ pub fn fit_line(points: &[Point]) -> Result<LinearFit> {
 
 /// Ordinary least-squares line through `(xs[j], ys[j])`, with errors estimated from the
 /// scatter of the residuals.
+///
+/// # Example
+///
+/// ```
+/// use arching::analysis::fit::fit_line_unweighted;
+///
+/// let line = fit_line_unweighted(&[1.0, 2.0, 3.0], &[2.0, 4.1, 5.9])?;
+/// assert!((line.slope().value - 1.95).abs() < 1e-12);
+/// assert!(line.slope().std_error > 0.0);
+/// # Ok::<(), arching::Error>(())
+/// ```
 ///
 /// # Errors
 ///

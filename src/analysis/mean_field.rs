@@ -88,6 +88,21 @@ pub fn p_s(params: &Params, samples: u64, seed: u64) -> Result<Estimate> {
 ///
 /// `q_s(0) = 0` and `q_s(1) = p_s` exactly (a full redraw is a fresh configuration).
 ///
+/// # Example
+///
+/// ```
+/// use arching::Params;
+/// use arching::analysis::mean_field::{p_s, q_s_fresh};
+///
+/// let params = Params::builder().with_half_width(6).with_alpha(0.9).build()?;
+/// // q_s(0) = 0: a stuck configuration that is not redrawn sticks again.
+/// assert_eq!(q_s_fresh(&params, 0.0, 100, 1)?.value, 0.0);
+/// // q_s(1) is p_s: a full redraw is a fresh configuration.
+/// let (full, fresh) = (q_s_fresh(&params, 1.0, 2000, 2)?, p_s(&params, 2000, 3)?);
+/// assert!((full.value - fresh.value).abs() < 5.0 * full.std_error.hypot(fresh.std_error));
+/// # Ok::<(), arching::Error>(())
+/// ```
+///
 /// # Errors
 ///
 /// [`Error::Setting`] if `samples` is 0; [`Error::Noise`] if `noise` is outside
@@ -150,6 +165,19 @@ impl MeanFieldPoint {
 /// Measures [`MeanFieldPoint`]s at each `alpha` (in parallel; point `j` seeded from
 /// `(seed, j)`), with the noise `p` of `params`.
 ///
+/// # Example
+///
+/// ```
+/// use arching::Params;
+/// use arching::analysis::mean_field::mean_field_sweep;
+///
+/// let params = Params::builder().with_half_width(6).with_noise(0.1).build()?;
+/// let points = mean_field_sweep(&params, &[0.5, 0.9], 500, 1)?;
+/// // More anchoring, fewer slips.
+/// assert!(points[0].p_s.value > points[1].p_s.value);
+/// # Ok::<(), arching::Error>(())
+/// ```
+///
 /// # Errors
 ///
 /// As [`p_s`] and [`q_s_fresh`].
@@ -172,6 +200,20 @@ pub fn mean_field_sweep(
 /// The two-state prediction of `alpha_c`: where a weighted line through
 /// `q_s + p_s - 1` against `alpha` vanishes.
 ///
+/// # Example
+///
+/// ```
+/// use arching::Params;
+/// use arching::analysis::mean_field::{mean_field_sweep, two_state_alpha_c};
+///
+/// let params = Params::builder().with_half_width(6).with_noise(0.1).build()?;
+/// let points = mean_field_sweep(&params, &[0.6, 0.8, 1.0], 1000, 1)?;
+/// let alpha_c = two_state_alpha_c(&points)?;
+/// println!("two-state alpha_c = {alpha_c:.3}");
+/// assert!(alpha_c.std_error > 0.0);
+/// # Ok::<(), arching::Error>(())
+/// ```
+///
 /// # Errors
 ///
 /// [`Error::InsufficientData`] with fewer than two points with finite errors.
@@ -186,6 +228,19 @@ pub fn two_state_alpha_c(points: &[MeanFieldPoint]) -> Result<Estimate> {
 /// The autocorrelation `C(lag)` of the stick indicator of the configuration chain of
 /// `params`, for `lag = 0 ..= max_lag`, from `steps` steps after `burn_in`
 /// (`C(0) = 1`). A two-state Markov chain has `C(lag) = (1 - p_s - q_s)^lag`.
+///
+/// # Example
+///
+/// ```
+/// use arching::Params;
+/// use arching::analysis::mean_field::stick_autocorrelation;
+///
+/// let params = Params::builder().with_half_width(6).with_alpha(0.8).build()?;
+/// let c = stick_autocorrelation(&params, 500, 5000, 10, 1)?;
+/// assert_eq!(c.len(), 11);
+/// assert!((c[0] - 1.0).abs() < 1e-12);
+/// # Ok::<(), arching::Error>(())
+/// ```
 ///
 /// # Errors
 ///

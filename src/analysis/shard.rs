@@ -124,6 +124,25 @@ impl FromStr for Shard {
 /// [`sweep::run`](super::sweep::run): the results of all shards, put together, are
 /// those of one unsharded run.
 ///
+/// # Example
+///
+/// ```
+/// use arching::analysis::shard::{Shard, run_shard};
+/// use arching::analysis::sweep::run;
+///
+/// let points = [0.1, 0.2, 0.3, 0.4, 0.5];
+/// let measure = |_: u64, x: &f64, seed: u64| Ok(x + (seed % 7) as f64);
+/// let whole = run(&points, 3, measure)?;
+/// let mut joined = Vec::new();
+/// for i in 0..2 {
+///     joined.extend(run_shard(&points, 3, Shard::new(i, 2)?, measure)?);
+/// }
+/// joined.sort_by_key(|&(index, _)| index);
+/// let joined: Vec<f64> = joined.into_iter().map(|(_, r)| r).collect();
+/// assert_eq!(joined, whole); // two shards, put together, are one run
+/// # Ok::<(), arching::Error>(())
+/// ```
+///
 /// # Errors
 ///
 /// The error of the first point (in index order) whose measurement failed.

@@ -14,6 +14,16 @@
 use crate::error::Result;
 
 /// The SplitMix64 finaliser: a bijective 64-bit mixer with full avalanche.
+///
+/// # Example
+///
+/// ```
+/// use arching::analysis::sweep::splitmix64;
+///
+/// // The first output of the SplitMix64 generator seeded with 0.
+/// assert_eq!(splitmix64(0), 0xE220_A839_7B1D_CDAF);
+/// # Ok::<(), arching::Error>(())
+/// ```
 #[must_use]
 pub fn splitmix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -90,6 +100,19 @@ where
 /// `points[j]` has index `first_index + j` and seed
 /// [`point_seed`]`(base_seed, first_index + j)`.
 ///
+/// # Example
+///
+/// ```
+/// use arching::analysis::sweep::{run, run_range};
+///
+/// let square = |_: u64, x: &f64, _seed: u64| Ok(x * x);
+/// let whole = run(&[1.0, 2.0, 3.0, 4.0], 7, square)?;
+/// // The last two points on their own, as a second batch of the same sweep.
+/// let tail = run_range(&[3.0, 4.0], 2, 7, square)?;
+/// assert_eq!(&whole[2..], &tail[..]);
+/// # Ok::<(), arching::Error>(())
+/// ```
+///
 /// # Errors
 ///
 /// The error of the first point (in point order) whose measurement failed.
@@ -132,6 +155,14 @@ where
 }
 
 /// The number of threads a sweep runs on here (1 without the `parallel` feature).
+///
+/// # Example
+///
+/// ```
+/// // 1 without the `parallel` feature; rayon's pool size with it.
+/// assert!(arching::analysis::sweep::threads() >= 1);
+/// # Ok::<(), arching::Error>(())
+/// ```
 #[must_use]
 pub fn threads() -> usize {
     #[cfg(feature = "parallel")]
