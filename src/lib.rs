@@ -51,6 +51,10 @@
 //! [`Lattice`], the propagation rules in [`Propagator`], the wall rules in [`wall`],
 //! the dynamics in [`StickSlipProcess`], the observables in [`observables`].
 //!
+//! For the critical point of your own parameters in one call, see
+//! [`analysis::alpha_c`]; to save and resume long runs, the `checkpoint` module
+//! (feature `serde`).
+//!
 //! Randomness always comes in explicitly: a `u64` seed for the default generator
 //! [`DefaultRng`] (Xoshiro256++, a stable stream), or any [`rand::Rng`].
 
