@@ -52,7 +52,7 @@
 //! the dynamics in [`StickSlipProcess`], the observables in [`observables`].
 //!
 //! For the critical point of your own parameters in one call, see
-//! [`analysis::alpha_c`]; to save and resume long runs, the `checkpoint` module
+//! [`analysis::alpha_c()`]; to save and resume long runs, the `checkpoint` module
 //! (feature `serde`).
 //!
 //! Randomness always comes in explicitly: a `u64` seed for the default generator
