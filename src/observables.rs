@@ -114,7 +114,11 @@ tuple_observer!(A 0, B 1, C 2, D 3, E 4, F 5, G 6);
 /// let short = e.with_reliability(Reliability::TooFewBatches { batches: 2, needed: 20 });
 /// assert!(format!("{short:.2}").starts_with("0.25 (no error bar: not enough samples"));
 /// ```
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Two estimates are equal (`==`) when they are the same numbers bit for bit, NaN
+/// included, and equally reliable: the same seed gives equal estimates even where the
+/// effective sample size or the error is undefined (NaN).
+#[derive(Debug, Clone, Copy)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Estimate {
     /// The estimate.
@@ -187,6 +191,15 @@ impl Estimate {
             std_error: b.abs() * self.std_error,
             ..self
         }
+    }
+}
+
+impl PartialEq for Estimate {
+    fn eq(&self, other: &Self) -> bool {
+        self.value.to_bits() == other.value.to_bits()
+            && self.std_error.to_bits() == other.std_error.to_bits()
+            && self.effective_samples.to_bits() == other.effective_samples.to_bits()
+            && self.reliability == other.reliability
     }
 }
 

@@ -245,7 +245,7 @@ fn chi2_95(dof: usize) -> f64 {
 ///     .iter()
 ///     .map(|&(alpha, pi)| DriftPoint {
 ///         alpha,
-///         stick_fraction: Estimate { value: pi, std_error: 0.01 },
+///         stick_fraction: Estimate::new(pi, 0.01),
 ///         steps: 10_000,
 ///     })
 ///     .collect();
