@@ -144,9 +144,7 @@ fn main() -> BoxResult<()> {
     let mut csv = String::from(
         "variant,observable,samples,seconds,estimate,std_error,deviation,z,effective_samples,reliability\n",
     );
-    println!(
-        "variant observable  samples   seconds  deviation        z    n_eff  estimate"
-    );
+    println!("variant observable  samples   seconds  deviation        z    n_eff  estimate");
     for pt in &points {
         let reference = reference_of(pt, reference_pi, reference_ps);
         let dev = pt.estimate.value - reference.value;
@@ -237,7 +235,13 @@ fn plot_z(path: &Path, points: &[Point], ref_pi: Estimate, ref_ps: Estimate) -> 
         let curve: Vec<(f64, f64, f64)> = points
             .iter()
             .filter(|p| p.variant == variant && p.observable == observable)
-            .map(|p| (p.samples as f64, z_score(p, reference_of(p, ref_pi, ref_ps)).abs(), 0.0))
+            .map(|p| {
+                (
+                    p.samples as f64,
+                    z_score(p, reference_of(p, ref_pi, ref_ps)).abs(),
+                    0.0,
+                )
+            })
             .filter(|&(_, z, _)| z.is_finite() && z > 0.0)
             .collect();
         series.push(Series::new(

@@ -626,6 +626,8 @@ pub struct Coverage {
     within_1: u64,
     within_2: u64,
     unreliable: u64,
+    truth_error: f64,
+    inverse_errors: f64,
 }
 
 /// The ideal 1-sigma coverage of a normal error bar, `erf(1 / sqrt 2)`.
@@ -640,12 +642,22 @@ impl Coverage {
         Self::default()
     }
 
+    /// A truth that is itself an estimate (a long reference run) with standard error
+    /// `sigma`: its error shifts every z-score alike, by `(truth error) / std_error`,
+    /// which [`mean_z`](Self::mean_z) adds to its sampling error. 0 by default.
+    #[must_use]
+    pub fn with_truth_error(mut self, sigma: f64) -> Self {
+        self.truth_error = sigma;
+        self
+    }
+
     /// Adds one replica's estimate of `truth`.
     pub fn add(&mut self, e: &Estimate, truth: f64) {
         if !e.is_reliable() {
             self.unreliable += 1;
             return;
         }
+        self.inverse_errors += 1.0 / e.std_error;
         let z = (e.value - truth) / e.std_error;
         self.z.add(z);
         self.within_1 += u64::from(z.abs() <= 1.0);
@@ -670,11 +682,14 @@ impl Coverage {
         self.unreliable
     }
 
-    /// The mean z-score, with its sampling error `1 / sqrt(m)` (ideal 0).
+    /// The mean z-score, with its sampling error `1 / sqrt(m)` (ideal 0); with a truth
+    /// error `s` ([`with_truth_error`](Self::with_truth_error)),
+    /// `sqrt(1 / m + (s <1 / std_error>)^2)`.
     #[must_use]
     pub fn mean_z(&self) -> Estimate {
         let m = self.used() as f64;
-        Estimate::new(self.z.mean(), 1.0 / m.sqrt())
+        let shift = self.truth_error * self.inverse_errors / m;
+        Estimate::new(self.z.mean(), (1.0 / m + shift * shift).sqrt())
     }
 
     /// The standard deviation of the z-scores, with its sampling error
@@ -863,6 +878,20 @@ mod tests {
             bad.add(&Estimate::new(z, 0.5), 0.0);
         }
         assert!(bad.worst_deviation() > 10.0);
+    }
+
+    #[test]
+    fn truth_error_widens_the_mean_z_only() {
+        let mut exact = Coverage::new();
+        let mut rough = Coverage::new().with_truth_error(0.5);
+        for z in [-1.0, 0.0, 1.0, 0.5] {
+            exact.add(&Estimate::new(z, 1.0), 0.0);
+            rough.add(&Estimate::new(z, 1.0), 0.0);
+        }
+        // 1/m = 0.25 and (0.5 * 1)^2 = 0.25: sqrt(0.5).
+        assert!((exact.mean_z().std_error - 0.5).abs() < 1e-15);
+        assert!((rough.mean_z().std_error - 0.5f64.sqrt()).abs() < 1e-15);
+        assert_eq!(exact.sd_z(), rough.sd_z());
     }
 
     /// The normal CDF via a series of erf (enough for the test above).

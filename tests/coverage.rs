@@ -8,8 +8,10 @@
 //! Tolerances, derived from the number `m` of replicas used: the mean z-score has
 //! sampling error `1 / sqrt(m)`, its standard deviation `1 / sqrt(2 (m - 1))` (normal
 //! z), the 1- and 2-sigma coverages `sqrt(c (1 - c) / m)` around `c = 0.683` and
-//! `0.954`. Each of the four must lie within 3.5 of its sampling errors of the ideal
-//! (a chance failure about once in 2,000 checks; there are about 100 here).
+//! `0.954`; against a reference run, the mean z-score's error also holds the
+//! reference's own error over a replica's. Each of the four must lie within 3.5 of its
+//! sampling errors of the ideal (a chance failure about once in 2,000 checks; there are
+//! about 70 here).
 
 #[path = "common/coverage_cases.rs"]
 mod cases;

@@ -337,10 +337,7 @@ pub fn critical_laws(
         ],
     )?;
     let neg = ft.slope();
-    Ok((
-        neg.affine(0.0, -1.0),
-        fs.slope(),
-    ))
+    Ok((neg.affine(0.0, -1.0), fs.slope()))
 }
 
 /// One phase-diagram curve: alpha_c over a list of (p, R_c), for one b.

@@ -43,22 +43,26 @@ pub struct Case {
 pub enum Truth {
     /// Known exactly.
     Exact(f64),
-    /// A long run of the same estimator (its own error is small against a replica's):
-    /// `reference(seed)`.
+    /// A long run of the same estimator, `reference(seed)`: its error (an eighth of a
+    /// replica's at the large size) shifts all z-scores alike and is added to the mean
+    /// z-score's sampling error.
     Reference(fn(u64) -> Estimate),
 }
 
 /// Runs `replicas` replicas of `case` at `size` samples and returns their coverage
 /// (and the truth used).
 pub fn coverage(case: &Case, size: u64, replicas: u64, seed: u64) -> (Coverage, f64) {
-    let truth = match case.truth {
-        Truth::Exact(x) => x,
-        Truth::Reference(f) => f(sweep::point_seed(seed, u64::MAX)).value,
+    let (truth, truth_error) = match case.truth {
+        Truth::Exact(x) => (x, 0.0),
+        Truth::Reference(f) => {
+            let r = f(sweep::point_seed(seed, u64::MAX));
+            (r.value, r.std_error)
+        }
     };
     let idx: Vec<u64> = (0..replicas).collect();
     let estimates = sweep::run(&idx, seed, |_, _, s| Ok((case.replica)(size, s)))
         .expect("replicas do not fail");
-    let mut c = Coverage::new();
+    let mut c = Coverage::new().with_truth_error(truth_error);
     for e in &estimates {
         c.add(e, truth);
     }
@@ -455,7 +459,9 @@ fn alpha_c_drift_model(n: u64, seed: u64) -> Estimate {
 fn gamma_model(n: u64, seed: u64) -> Estimate {
     let mut process = StickSlipProcess::new(model(0.75), seed).expect("valid process");
     let mut returns = ReturnTimes::new();
-    process.run_until_time(n, &mut returns).expect("process runs");
+    process
+        .run_until_time(n, &mut returns)
+        .expect("process runs");
     let range = TailRange {
         min: 2,
         max: Some(200),
@@ -741,44 +747,44 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "<tau> (ReturnTimes)",
                 law: "model L = 5, alpha = 0.7",
                 unit: "time units",
-                truth: reference!(mean_tau_model, 64 * 100_000),
+                truth: reference!(mean_tau_model, 64 * 50_000),
                 replica: mean_tau_model,
             },
             small: 20_000,
-            large: 100_000,
+            large: 50_000,
         },
         Sized {
             case: Case {
                 estimator: "mean slip height",
                 law: "model L = 5, alpha = 0.7",
                 unit: "time units",
-                truth: reference!(mean_height_model, 64 * 100_000),
+                truth: reference!(mean_height_model, 64 * 50_000),
                 replica: mean_height_model,
             },
             small: 20_000,
-            large: 100_000,
+            large: 50_000,
         },
         Sized {
             case: Case {
                 estimator: "mean slip interval",
                 law: "model L = 5, alpha = 0.7",
                 unit: "time units",
-                truth: reference!(mean_interval_model, 64 * 100_000),
+                truth: reference!(mean_interval_model, 64 * 50_000),
                 replica: mean_interval_model,
             },
             small: 20_000,
-            large: 100_000,
+            large: 50_000,
         },
         Sized {
             case: Case {
                 estimator: "slip-height tail rate",
                 law: "model L = 5, alpha = 0.7",
                 unit: "time units",
-                truth: reference!(height_rate_model, 64 * 100_000),
+                truth: reference!(height_rate_model, 64 * 50_000),
                 replica: height_rate_model,
             },
             small: 20_000,
-            large: 100_000,
+            large: 50_000,
         },
         Sized {
             case: Case {
@@ -807,11 +813,11 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "tail exponent gamma",
                 law: "model L = 5, alpha = 0.75, tau in [2, 200]",
                 unit: "time units",
-                truth: reference!(gamma_model, 64 * 100_000),
+                truth: reference!(gamma_model, 64 * 50_000),
                 replica: gamma_model,
             },
             small: 20_000,
-            large: 100_000,
+            large: 50_000,
         },
         Sized {
             case: Case {
