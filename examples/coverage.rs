@@ -19,10 +19,12 @@
 //! Writes `coverage.md` (the table) into the output folder and prints it. Run:
 //!
 //! ```text
-//! cargo run --release --example coverage -- [--replicas N] [--quick] [--out DIR]
+//! cargo run --release --example coverage -- [--replicas N] [--quick] [--only TEXT] [--out DIR]
 //! ```
 //!
-//! `--quick` runs the small sizes only. The default, 400 replicas of both sizes, takes
+//! `--quick` runs the small sizes only; `--only TEXT` the cases whose estimator names
+//! contain `TEXT` (each row's seed depends only on its place in the full list, so the
+//! rows are those of the full table). The default, 400 replicas of both sizes, takes
 //! a few minutes on two cores.
 
 #[path = "../tests/common/coverage_cases.rs"]
@@ -37,6 +39,7 @@ use cases::{Sized, coverage, exact_cases, model_cases};
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut replicas = 400u64;
     let mut quick = false;
+    let mut only = String::new();
     let mut out_dir = PathBuf::from("output");
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -45,6 +48,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 replicas = args.next().ok_or("--replicas needs a number")?.parse()?;
             }
             "--quick" => quick = true,
+            "--only" => only = args.next().ok_or("--only needs a text")?,
             "--out" => out_dir = PathBuf::from(args.next().ok_or("--out needs a folder")?),
             other => return Err(format!("unknown argument {other}").into()),
         }
@@ -60,6 +64,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let groups: [(&str, Vec<Sized>); 2] = [("exact", exact_cases()), ("model", model_cases())];
     for (g, (_, group)) in groups.iter().enumerate() {
         for (j, sized) in group.iter().enumerate() {
+            if !sized.case.estimator.contains(only.as_str()) {
+                continue;
+            }
             let sizes: &[u64] = if quick {
                 &[sized.small]
             } else {

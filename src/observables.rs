@@ -655,13 +655,19 @@ impl Observer for Slope {
 }
 
 /// Slip events: heights (in `dF`) and the intervals of time between consecutive events.
+///
+/// Consecutive events are correlated (a configuration that has stuck for long is
+/// robust, and the next event's height depends on it), so the means' errors come from
+/// [`BatchMeans`] over the sequence of events, not from the spread of single events:
+/// in the model at L = 5 the independent-sample error was 25-35% too small
+/// (RESULTS.md, "Are the error bars right?").
 #[derive(Debug, Clone, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SlipStats {
     heights: Histogram,
-    height_moments: Moments,
+    height_series: BatchMeans,
     intervals: Histogram,
-    interval_moments: Moments,
+    interval_series: BatchMeans,
     last: Option<u64>,
 }
 
@@ -675,7 +681,7 @@ impl SlipStats {
     /// The number of slip events.
     #[must_use]
     pub fn events(&self) -> u64 {
-        self.height_moments.count()
+        self.height_series.count()
     }
 
     /// Histogram of slip heights.
@@ -684,10 +690,11 @@ impl SlipStats {
         &self.heights
     }
 
-    /// Mean slip height with its standard error.
+    /// Mean slip height with its batch-means standard error over the sequence of
+    /// events (after a burn-in chosen from the data; see [`BatchMeans`]).
     #[must_use]
     pub fn mean_height(&self) -> Estimate {
-        self.height_moments.estimate()
+        self.height_series.estimate()
     }
 
     /// Histogram of intervals (in units of `t`) between consecutive slip events.
@@ -696,21 +703,22 @@ impl SlipStats {
         &self.intervals
     }
 
-    /// Mean interval between slip events with its standard error.
+    /// Mean interval between slip events with its batch-means standard error over the
+    /// sequence of intervals (after a burn-in chosen from the data).
     #[must_use]
     pub fn mean_interval(&self) -> Estimate {
-        self.interval_moments.estimate()
+        self.interval_series.estimate()
     }
 }
 
 impl Observer for SlipStats {
     fn on_slip_event_end(&mut self, event: &SlipEvent) {
         self.heights.add(event.height);
-        self.height_moments.add(event.height as f64);
+        self.height_series.add(event.height as f64);
         if let Some(last) = self.last {
             let dt = event.t - last;
             self.intervals.add(dt);
-            self.interval_moments.add(dt as f64);
+            self.interval_series.add(dt as f64);
         }
         self.last = Some(event.t);
     }

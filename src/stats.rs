@@ -891,7 +891,8 @@ mod tests {
         // 1/m = 0.25 and (0.5 * 1)^2 = 0.25: sqrt(0.5).
         assert!((exact.mean_z().std_error - 0.5).abs() < 1e-15);
         assert!((rough.mean_z().std_error - 0.5f64.sqrt()).abs() < 1e-15);
-        assert_eq!(exact.sd_z(), rough.sd_z());
+        assert_eq!(exact.sd_z().value, rough.sd_z().value);
+        assert_eq!(exact.sd_z().std_error, rough.sd_z().std_error);
     }
 
     /// The normal CDF via a series of erf (enough for the test above).

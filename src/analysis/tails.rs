@@ -134,7 +134,11 @@ pub fn power_law_tail(hist: &Histogram, range: TailRange) -> Result<Estimate> {
 ///
 /// Above `min` the values are taken as geometric: `P(X = min + j) ∝ exp(-lambda j)`.
 /// With `m` the mean of `X - min`, the estimate is `lambda = ln(1 + 1/m)`, with error
-/// `1 / sqrt(n m (m + 1))` (delta method on the mean's variance `m (m + 1) / n`).
+/// `sqrt(v / n) / (m (m + 1))` (delta method), where `v` is the sample variance of
+/// `X - min`: equal on average to the geometric `m (m + 1)` when the law is geometric,
+/// and still right when it is not (the model's slip heights are overdispersed: the
+/// geometric variance made the error three times too small, RESULTS.md "Are the error
+/// bars right?"). The error treats the values as independent.
 ///
 /// # Example
 ///
@@ -173,10 +177,16 @@ pub fn exponential_tail(hist: &Histogram, range: TailRange) -> Result<Estimate> 
             got: n as usize,
         });
     }
+    let (m2, m3) = vals.iter().fold((0.0, 0.0), |(m2, m3), &(x, c)| {
+        let d = x - range.min as f64 - m;
+        (m2 + c as f64 * d * d, m3 + c as f64 * d * d * d)
+    });
+    let var = m2 / (nf - 1.0);
+    let skewness = nf.sqrt() * m3 / m2.powf(1.5);
     Ok(
-        Estimate::new((1.0 / m).ln_1p(), 1.0 / (nf * m * (m + 1.0)).sqrt())
+        Estimate::new((1.0 / m).ln_1p(), (var / nf).sqrt() / (m * (m + 1.0)))
             .with_effective_samples(nf)
-            .with_reliability(Reliability::of_mean(n, 1.0, 0.0)),
+            .with_reliability(Reliability::of_mean(n, var, skewness)),
     )
 }
 

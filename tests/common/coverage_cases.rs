@@ -475,7 +475,7 @@ fn alpha_c_tau_model(n: u64, seed: u64) -> Estimate {
         t_end: n,
         replicas: 1,
     };
-    let points: Vec<ProcessPoint> = [0.55, 0.60, 0.65, 0.70]
+    let points: Vec<ProcessPoint> = [0.50, 0.55, 0.60, 0.65]
         .iter()
         .enumerate()
         .map(|(j, &alpha)| {
@@ -486,13 +486,14 @@ fn alpha_c_tau_model(n: u64, seed: u64) -> Estimate {
     tau_fit(&points).map_or_else(|_| undefined(), |e| e.alpha_c)
 }
 
-/// `alpha_c` by `<s>` from `n` replicas until `t = 200` at four jammed-side alphas.
+/// `alpha_c` by `<s>` from `n` replicas until `t = 200` at four jammed-side alphas
+/// (below alpha = 1, where every replica sticks every step: `s = 1` with no spread).
 fn alpha_c_slope_model(n: u64, seed: u64) -> Estimate {
     let run = ProcessRun {
         t_end: 200,
         replicas: n as usize,
     };
-    let points: Vec<ProcessPoint> = [0.85, 0.90, 0.95, 1.0]
+    let points: Vec<ProcessPoint> = [0.85, 0.88, 0.91, 0.94]
         .iter()
         .enumerate()
         .map(|(j, &alpha)| {
@@ -506,7 +507,7 @@ fn alpha_c_slope_model(n: u64, seed: u64) -> Estimate {
 /// The two-state prediction of the model from `n` configurations per alpha (p_s and
 /// q_s at five alphas).
 fn two_state_model(n: u64, seed: u64) -> Estimate {
-    let points: Vec<MeanFieldPoint> = [0.5, 0.6, 0.7, 0.8, 0.9]
+    let points: Vec<MeanFieldPoint> = [0.70, 0.75, 0.80, 0.85, 0.90]
         .iter()
         .enumerate()
         .map(|(j, &alpha)| {
@@ -625,7 +626,7 @@ pub fn exact_cases() -> Vec<Sized> {
                 truth: Truth::Exact(geometric_rate(HEIGHT_MEAN)),
                 replica: height_rate_geometric,
             },
-            small: 100,
+            small: 1_000,
             large: 20_000,
         },
         Sized {
@@ -636,7 +637,7 @@ pub fn exact_cases() -> Vec<Sized> {
                 truth: Truth::Exact(geometric_rate(INTERVAL_MEAN)),
                 replica: interval_rate_geometric,
             },
-            small: 100,
+            small: 1_000,
             large: 20_000,
         },
         Sized {
@@ -822,18 +823,18 @@ pub fn model_cases() -> Vec<Sized> {
         Sized {
             case: Case {
                 estimator: "alpha_c, 1/<tau>",
-                law: "model L = 5, 4 alphas 0.55 .. 0.7",
+                law: "model L = 5, 4 alphas 0.5 .. 0.65",
                 unit: "time units per alpha",
-                truth: reference!(alpha_c_tau_model, 64 * 20_000),
+                truth: reference!(alpha_c_tau_model, 64 * 50_000),
                 replica: alpha_c_tau_model,
             },
-            small: 5_000,
-            large: 20_000,
+            small: 20_000,
+            large: 50_000,
         },
         Sized {
             case: Case {
                 estimator: "alpha_c, <s>",
-                law: "model L = 5, 4 alphas 0.85 .. 1, t = 200",
+                law: "model L = 5, 4 alphas 0.85 .. 0.94, t = 200",
                 unit: "replicas per alpha",
                 truth: reference!(alpha_c_slope_model, 64 * 50),
                 replica: alpha_c_slope_model,
@@ -844,7 +845,7 @@ pub fn model_cases() -> Vec<Sized> {
         Sized {
             case: Case {
                 estimator: "alpha_c, two-state prediction",
-                law: "model L = 5, p = 0.05, 5 alphas 0.5 .. 0.9",
+                law: "model L = 5, p = 0.05, 5 alphas 0.7 .. 0.9",
                 unit: "configurations per alpha",
                 truth: reference!(two_state_model, 64 * 2_000),
                 replica: two_state_model,
