@@ -36,8 +36,9 @@ pub struct ChainRun {
     pub burn_in: u64,
     /// Steps recorded.
     pub steps: u64,
-    /// Batch length for the batch-means error; should be many correlation times (the
-    /// correlation time of the stick/slip sequence is of order `1/p` steps at most).
+    /// The shortest batch considered by the batch-means error: the batch length itself
+    /// (`batch * 2^k` steps) and a further burn-in are chosen from the data
+    /// ([`StickFraction`]); 1 lets the data choose freely.
     pub batch: u64,
 }
 
