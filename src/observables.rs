@@ -878,14 +878,20 @@ impl Observer for Slope {
 ///
 /// Fed by one process, events come in time order; an event earlier than the last one
 /// seen (from another process) records its height but no interval.
+///
+/// Consecutive events are correlated (a configuration that has stuck for long is
+/// robust, and the next event's height depends on it), so the means' errors come from
+/// [`BatchMeans`] over the sequence of events, not from the spread of single events:
+/// in the model at L = 5 the independent-sample error was 25-35% too small
+/// (RESULTS.md, "Are the error bars right?").
 #[derive(Debug, Clone, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(try_from = "SlipStatsRepr"))]
 pub struct SlipStats {
     heights: Histogram,
-    height_moments: Moments,
+    height_series: BatchMeans,
     intervals: Histogram,
-    interval_moments: Moments,
+    interval_series: BatchMeans,
     last: Option<u64>,
 }
 
@@ -894,9 +900,9 @@ pub struct SlipStats {
 #[derive(serde::Deserialize)]
 struct SlipStatsRepr {
     heights: Histogram,
-    height_moments: Moments,
+    height_series: BatchMeans,
     intervals: Histogram,
-    interval_moments: Moments,
+    interval_series: BatchMeans,
     last: Option<u64>,
 }
 
@@ -904,43 +910,52 @@ struct SlipStatsRepr {
 impl TryFrom<SlipStatsRepr> for SlipStats {
     type Error = Error;
     fn try_from(r: SlipStatsRepr) -> Result<Self> {
-        check_paired(&r.heights, &r.height_moments, "slip statistics (heights)")?;
-        check_paired(
-            &r.intervals,
-            &r.interval_moments,
-            "slip statistics (intervals)",
-        )?;
-        let events = r.height_moments.count();
         let corrupt = |m: String| Error::corrupt("slip statistics", m);
+        for (hist, series, what) in [
+            (&r.heights, &r.height_series, "heights"),
+            (&r.intervals, &r.interval_series, "intervals"),
+        ] {
+            if hist.total() != series.count() {
+                return Err(corrupt(format!(
+                    "the histogram of {what} holds {} values but their series {}",
+                    hist.total(),
+                    series.count()
+                )));
+            }
+        }
+        let events = r.height_series.count();
         if r.last.is_some() != (events > 0) {
             return Err(corrupt(format!(
                 "{events} events but the last event's time is {:?}",
                 r.last
             )));
         }
-        if r.interval_moments.count() > events.saturating_sub(1) {
+        if r.interval_series.count() > events.saturating_sub(1) {
             return Err(corrupt(format!(
                 "{} intervals between {events} events",
-                r.interval_moments.count()
+                r.interval_series.count()
             )));
         }
         if r.heights.total() > 0 && r.heights.count_at_least(1) != r.heights.total() {
             return Err(corrupt("a slip event of height 0".to_string()));
         }
         // The intervals add up to at most the time of the last event.
-        let count = r.interval_moments.count() as f64;
-        let span = r.interval_moments.mean() * count;
-        if count > 0.0 && span > r.last.unwrap_or(0) as f64 * (1.0 + 1e-9) + 1.0 {
+        let span: f64 = r
+            .intervals
+            .bins()
+            .map(|b| b.lower as f64 * b.count as f64)
+            .sum();
+        if span > r.last.unwrap_or(0) as f64 * (1.0 + 1e-9) + 1.0 {
             return Err(corrupt(format!(
-                "intervals adding up to {span}, beyond the last event's time {:?}",
+                "intervals adding up to at least {span}, beyond the last event's time {:?}",
                 r.last
             )));
         }
         Ok(SlipStats {
             heights: r.heights,
-            height_moments: r.height_moments,
+            height_series: r.height_series,
             intervals: r.intervals,
-            interval_moments: r.interval_moments,
+            interval_series: r.interval_series,
             last: r.last,
         })
     }
@@ -956,7 +971,7 @@ impl SlipStats {
     /// The number of slip events.
     #[must_use]
     pub fn events(&self) -> u64 {
-        self.height_moments.count()
+        self.height_series.count()
     }
 
     /// Histogram of slip heights.
@@ -965,10 +980,11 @@ impl SlipStats {
         &self.heights
     }
 
-    /// Mean slip height with its standard error.
+    /// Mean slip height with its batch-means standard error over the sequence of
+    /// events (after a burn-in chosen from the data; see [`BatchMeans`]).
     #[must_use]
     pub fn mean_height(&self) -> Estimate {
-        self.height_moments.estimate()
+        self.height_series.estimate()
     }
 
     /// Histogram of intervals (in units of `t`) between consecutive slip events.
@@ -977,20 +993,21 @@ impl SlipStats {
         &self.intervals
     }
 
-    /// Mean interval between slip events with its standard error.
+    /// Mean interval between slip events with its batch-means standard error over the
+    /// sequence of intervals (after a burn-in chosen from the data).
     #[must_use]
     pub fn mean_interval(&self) -> Estimate {
-        self.interval_moments.estimate()
+        self.interval_series.estimate()
     }
 }
 
 impl Observer for SlipStats {
     fn on_slip_event_end(&mut self, event: &SlipEvent) {
         self.heights.add(event.height);
-        self.height_moments.add(event.height as f64);
+        self.height_series.add(event.height as f64);
         if let Some(dt) = self.last.and_then(|last| event.t.checked_sub(last)) {
             self.intervals.add(dt);
-            self.interval_moments.add(dt as f64);
+            self.interval_series.add(dt as f64);
         }
         self.last = Some(event.t);
     }

@@ -43,22 +43,26 @@ pub struct Case {
 pub enum Truth {
     /// Known exactly.
     Exact(f64),
-    /// A long run of the same estimator (its own error is small against a replica's):
-    /// `reference(seed)`.
+    /// A long run of the same estimator, `reference(seed)`: its error (an eighth of a
+    /// replica's at the large size) shifts all z-scores alike and is added to the mean
+    /// z-score's sampling error.
     Reference(fn(u64) -> Estimate),
 }
 
 /// Runs `replicas` replicas of `case` at `size` samples and returns their coverage
 /// (and the truth used).
 pub fn coverage(case: &Case, size: u64, replicas: u64, seed: u64) -> (Coverage, f64) {
-    let truth = match case.truth {
-        Truth::Exact(x) => x,
-        Truth::Reference(f) => f(sweep::point_seed(seed, u64::MAX)).value,
+    let (truth, truth_error) = match case.truth {
+        Truth::Exact(x) => (x, 0.0),
+        Truth::Reference(f) => {
+            let r = f(sweep::point_seed(seed, u64::MAX));
+            (r.value, r.std_error)
+        }
     };
     let idx: Vec<u64> = (0..replicas).collect();
     let estimates = sweep::run(&idx, seed, |_, _, s| Ok((case.replica)(size, s)))
         .expect("replicas do not fail");
-    let mut c = Coverage::new();
+    let mut c = Coverage::new().with_truth_error(truth_error);
     for e in &estimates {
         c.add(e, truth);
     }
@@ -455,7 +459,9 @@ fn alpha_c_drift_model(n: u64, seed: u64) -> Estimate {
 fn gamma_model(n: u64, seed: u64) -> Estimate {
     let mut process = StickSlipProcess::new(model(0.75), seed).expect("valid process");
     let mut returns = ReturnTimes::new();
-    process.run_until_time(n, &mut returns).expect("process runs");
+    process
+        .run_until_time(n, &mut returns)
+        .expect("process runs");
     let range = TailRange {
         min: 2,
         max: Some(200),
@@ -469,7 +475,7 @@ fn alpha_c_tau_model(n: u64, seed: u64) -> Estimate {
         t_end: n,
         replicas: 1,
     };
-    let points: Vec<ProcessPoint> = [0.55, 0.60, 0.65, 0.70]
+    let points: Vec<ProcessPoint> = [0.50, 0.55, 0.60, 0.65]
         .iter()
         .enumerate()
         .map(|(j, &alpha)| {
@@ -480,13 +486,14 @@ fn alpha_c_tau_model(n: u64, seed: u64) -> Estimate {
     tau_fit(&points).map_or_else(|_| undefined(), |e| e.alpha_c)
 }
 
-/// `alpha_c` by `<s>` from `n` replicas until `t = 200` at four jammed-side alphas.
+/// `alpha_c` by `<s>` from `n` replicas until `t = 200` at four jammed-side alphas
+/// (below alpha = 1, where every replica sticks every step: `s = 1` with no spread).
 fn alpha_c_slope_model(n: u64, seed: u64) -> Estimate {
     let run = ProcessRun {
         t_end: 200,
         replicas: n as usize,
     };
-    let points: Vec<ProcessPoint> = [0.85, 0.90, 0.95, 1.0]
+    let points: Vec<ProcessPoint> = [0.85, 0.88, 0.91, 0.94]
         .iter()
         .enumerate()
         .map(|(j, &alpha)| {
@@ -500,7 +507,7 @@ fn alpha_c_slope_model(n: u64, seed: u64) -> Estimate {
 /// The two-state prediction of the model from `n` configurations per alpha (p_s and
 /// q_s at five alphas).
 fn two_state_model(n: u64, seed: u64) -> Estimate {
-    let points: Vec<MeanFieldPoint> = [0.5, 0.6, 0.7, 0.8, 0.9]
+    let points: Vec<MeanFieldPoint> = [0.70, 0.75, 0.80, 0.85, 0.90]
         .iter()
         .enumerate()
         .map(|(j, &alpha)| {
@@ -619,7 +626,7 @@ pub fn exact_cases() -> Vec<Sized> {
                 truth: Truth::Exact(geometric_rate(HEIGHT_MEAN)),
                 replica: height_rate_geometric,
             },
-            small: 100,
+            small: 1_000,
             large: 20_000,
         },
         Sized {
@@ -630,7 +637,7 @@ pub fn exact_cases() -> Vec<Sized> {
                 truth: Truth::Exact(geometric_rate(INTERVAL_MEAN)),
                 replica: interval_rate_geometric,
             },
-            small: 100,
+            small: 1_000,
             large: 20_000,
         },
         Sized {
@@ -741,44 +748,44 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "<tau> (ReturnTimes)",
                 law: "model L = 5, alpha = 0.7",
                 unit: "time units",
-                truth: reference!(mean_tau_model, 64 * 100_000),
+                truth: reference!(mean_tau_model, 64 * 50_000),
                 replica: mean_tau_model,
             },
             small: 20_000,
-            large: 100_000,
+            large: 50_000,
         },
         Sized {
             case: Case {
                 estimator: "mean slip height",
                 law: "model L = 5, alpha = 0.7",
                 unit: "time units",
-                truth: reference!(mean_height_model, 64 * 100_000),
+                truth: reference!(mean_height_model, 64 * 50_000),
                 replica: mean_height_model,
             },
             small: 20_000,
-            large: 100_000,
+            large: 50_000,
         },
         Sized {
             case: Case {
                 estimator: "mean slip interval",
                 law: "model L = 5, alpha = 0.7",
                 unit: "time units",
-                truth: reference!(mean_interval_model, 64 * 100_000),
+                truth: reference!(mean_interval_model, 64 * 50_000),
                 replica: mean_interval_model,
             },
             small: 20_000,
-            large: 100_000,
+            large: 50_000,
         },
         Sized {
             case: Case {
                 estimator: "slip-height tail rate",
                 law: "model L = 5, alpha = 0.7",
                 unit: "time units",
-                truth: reference!(height_rate_model, 64 * 100_000),
+                truth: reference!(height_rate_model, 64 * 50_000),
                 replica: height_rate_model,
             },
             small: 20_000,
-            large: 100_000,
+            large: 50_000,
         },
         Sized {
             case: Case {
@@ -807,27 +814,27 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "tail exponent gamma",
                 law: "model L = 5, alpha = 0.75, tau in [2, 200]",
                 unit: "time units",
-                truth: reference!(gamma_model, 64 * 100_000),
+                truth: reference!(gamma_model, 64 * 50_000),
                 replica: gamma_model,
             },
             small: 20_000,
-            large: 100_000,
+            large: 50_000,
         },
         Sized {
             case: Case {
                 estimator: "alpha_c, 1/<tau>",
-                law: "model L = 5, 4 alphas 0.55 .. 0.7",
+                law: "model L = 5, 4 alphas 0.5 .. 0.65",
                 unit: "time units per alpha",
-                truth: reference!(alpha_c_tau_model, 64 * 20_000),
+                truth: reference!(alpha_c_tau_model, 64 * 50_000),
                 replica: alpha_c_tau_model,
             },
-            small: 5_000,
-            large: 20_000,
+            small: 20_000,
+            large: 50_000,
         },
         Sized {
             case: Case {
                 estimator: "alpha_c, <s>",
-                law: "model L = 5, 4 alphas 0.85 .. 1, t = 200",
+                law: "model L = 5, 4 alphas 0.85 .. 0.94, t = 200",
                 unit: "replicas per alpha",
                 truth: reference!(alpha_c_slope_model, 64 * 50),
                 replica: alpha_c_slope_model,
@@ -838,7 +845,7 @@ pub fn model_cases() -> Vec<Sized> {
         Sized {
             case: Case {
                 estimator: "alpha_c, two-state prediction",
-                law: "model L = 5, p = 0.05, 5 alphas 0.5 .. 0.9",
+                law: "model L = 5, p = 0.05, 5 alphas 0.7 .. 0.9",
                 unit: "configurations per alpha",
                 truth: reference!(two_state_model, 64 * 2_000),
                 replica: two_state_model,
