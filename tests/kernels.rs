@@ -146,8 +146,10 @@ fn every_kernel_gives_the_scalar_bits_on_the_edge_cases() {
             })
             .collect();
         let lattice = Lattice::from_parts(&params, UniformQ, q, walls).expect("valid lattice");
-        // 5e-324 and 1e-300: subnormal and tiny loads once scaled by F / W.
-        let force = [1.0, 61.0, 5e-324, 1e-300, 1e300, 0.0][trial % 6];
+        // The smallest positive force the propagator accepts (`MIN_FORCE`, 1e-300) and a
+        // few times it: tiny loads once scaled by F / W, subnormal after a few splits by
+        // the edge laws' tiny q.
+        let force = [1.0, 61.0, arching::propagator::MIN_FORCE, 3e-300, 1e300, 0.0][trial % 6];
         let what = format!("trial {trial}, R_c = {rc:e}, L = {half_width}, H = {height}");
         check_every_kernel(&params, &AnchoringWall, &lattice, force, &what);
         check_every_kernel(&params, &ReflectingWall, &lattice, force, &what);
