@@ -79,6 +79,7 @@ pub mod model {
 }
 pub mod coefficients;
 pub mod error;
+pub mod events;
 pub mod lattice;
 pub mod observables;
 pub mod params;

@@ -29,70 +29,7 @@ pub type DefaultRng = crate::rng::Xoshiro256PlusPlusX8;
 /// so results of another stream are never mixed with new ones.
 pub const STREAM_VERSION: u32 = 1;
 
-/// Whether a step stuck or slipped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub enum Phase {
-    /// No load reached the free surface: the force grows.
-    Stick,
-    /// Some load reached the free surface: the force drops.
-    Slip,
-}
-
-/// What one step did, reported by [`StickSlipProcess::step`] and given to observers.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct Step {
-    /// Stick or slip.
-    pub phase: Phase,
-    /// Whether the configuration decided the phase: `true` when the force was positive
-    /// before the step; a step taken at `k = 0` sticks without looking.
-    pub tested: bool,
-    /// The phase of the previous step when both it and this step were tested (the
-    /// transitions that estimate `q_s` and `p_s`); `None` otherwise.
-    pub previous: Option<Phase>,
-    /// The force index `k` after the step (`F = k dF`).
-    pub k: u64,
-    /// The time index `t` after the step.
-    pub t: u64,
-    /// The force `k dF` after the step.
-    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
-    pub force: f64,
-    /// The time `t dt` after the step.
-    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
-    pub time: f64,
-    /// Whether this step was a slip that brought the force back to exactly zero.
-    pub returned_to_zero: bool,
-    /// The slip event that this step ended: by sticking after slips, or by reaching
-    /// `k = 0`.
-    pub ended_slip_event: Option<SlipEvent>,
-    /// The return time `tau` (in units of `t`) when the force came back to zero.
-    pub return_time: Option<u64>,
-}
-
-/// A run of consecutive slip steps.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct SlipEvent {
-    /// Its height: the number of `dF` decrements.
-    pub height: u64,
-    /// The time index at which it happened (slips take no time).
-    pub t: u64,
-    /// The force index just before it.
-    pub k_before: u64,
-    /// Whether it ended by reaching `k = 0`.
-    pub reached_zero: bool,
-}
-
-/// A return of the force to zero.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct Return {
-    /// The time index of the return.
-    pub t: u64,
-    /// The time since the previous return (or since `t = 0` for the first one).
-    pub tau: u64,
-}
+pub use crate::events::{Phase, Return, SlipEvent, Step};
 
 /// The stick-slip dynamics over random configurations.
 ///

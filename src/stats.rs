@@ -56,7 +56,7 @@
 
 use core::fmt;
 
-use crate::observables::{Estimate, Moments};
+use crate::error::{Error, Result};
 
 /// The fewest batches (of at least [`BATCH_TAUS`] autocorrelation times each) from which
 /// a batch-means error is reported as reliable.
@@ -741,9 +741,494 @@ impl Coverage {
     }
 }
 
+/// A value with its standard error, the effective number of independent samples behind
+/// it, and whether the error bar can be trusted.
+///
+/// `Display` prints `value +- std_error` for a reliable estimate (with `{:#}`, also the
+/// effective sample size), and otherwise the value with the reason there is no error bar
+/// (for example `0.5945 (no error bar: not enough samples: 2 batches ...)`), never a
+/// small number that only looks like one.
+///
+/// # Example
+///
+/// ```
+/// use arching::Estimate;
+/// use arching::stats::Reliability;
+///
+/// let e = Estimate::new(0.25, 0.01).with_effective_samples(1875.0);
+/// assert_eq!(format!("{e:.2}"), "0.25 +- 0.01");
+/// assert_eq!(format!("{e:#.2}"), "0.25 +- 0.01 (n_eff = 1875)");
+/// let short = e.with_reliability(Reliability::TooFewBatches { batches: 2, needed: 20 });
+/// assert!(format!("{short:.2}").starts_with("0.25 (no error bar: not enough samples"));
+/// ```
+///
+/// Two estimates are equal (`==`) when they are the same numbers bit for bit, NaN
+/// included, and equally reliable: the same seed gives equal estimates even where the
+/// effective sample size or the error is undefined (NaN).
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Estimate {
+    /// The estimate.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
+    pub value: f64,
+    /// Its standard error (NaN when it cannot be estimated from the data; when
+    /// [`reliability`](Self::reliability) is not reliable, a lower bound at best).
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
+    pub std_error: f64,
+    /// The effective number of independent samples behind the estimate,
+    /// `variance of one sample / std_error^2` (the number of samples for independent
+    /// ones, `n / (2 tau)` for a correlated series); NaN where it has no meaning (a
+    /// fitted root, a propagated quantity).
+    #[cfg_attr(feature = "serde", serde(default = "nan", with = "crate::serde_f64"))]
+    pub effective_samples: f64,
+    /// Whether the error bar can be trusted, and why not.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub reliability: Reliability,
+}
+
+#[cfg(feature = "serde")]
+fn nan() -> f64 {
+    f64::NAN
+}
+
+impl Estimate {
+    /// `value +- std_error`, reliable when both are finite ([`Reliability::Undefined`]
+    /// otherwise), with no effective sample size (NaN).
+    #[must_use]
+    pub fn new(value: f64, std_error: f64) -> Self {
+        let reliability = if value.is_finite() && std_error.is_finite() {
+            Reliability::Reliable
+        } else {
+            Reliability::Undefined
+        };
+        Self {
+            value,
+            std_error,
+            effective_samples: f64::NAN,
+            reliability,
+        }
+    }
+
+    /// With the effective sample size `n`.
+    #[must_use]
+    pub fn with_effective_samples(mut self, n: f64) -> Self {
+        self.effective_samples = n;
+        self
+    }
+
+    /// With the reliability `r`.
+    #[must_use]
+    pub fn with_reliability(mut self, r: Reliability) -> Self {
+        self.reliability = r;
+        self
+    }
+
+    /// Whether the error bar can be trusted.
+    #[must_use]
+    pub fn is_reliable(&self) -> bool {
+        self.reliability.is_reliable()
+    }
+
+    /// `a + b x` of the estimate `x`: the error scaled by `|b|`, the effective sample
+    /// size and the reliability kept.
+    #[must_use]
+    pub fn affine(self, a: f64, b: f64) -> Self {
+        Self {
+            value: a + b * self.value,
+            std_error: b.abs() * self.std_error,
+            ..self
+        }
+    }
+}
+
+impl PartialEq for Estimate {
+    fn eq(&self, other: &Self) -> bool {
+        self.value.to_bits() == other.value.to_bits()
+            && self.std_error.to_bits() == other.std_error.to_bits()
+            && self.effective_samples.to_bits() == other.effective_samples.to_bits()
+            && self.reliability == other.reliability
+    }
+}
+
+impl fmt::Display for Estimate {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let value = |f: &mut fmt::Formatter<'_>, x: f64| match f.precision() {
+            Some(p) => write!(f, "{x:.p$}"),
+            None => write!(f, "{x}"),
+        };
+        if self.value.is_nan() {
+            return match self.reliability {
+                Reliability::Reliable | Reliability::Undefined => write!(f, "undefined (NaN)"),
+                r => write!(f, "undefined ({r})"),
+            };
+        }
+        value(f, self.value)?;
+        match self.reliability {
+            Reliability::Reliable => {
+                write!(f, " +- ")?;
+                value(f, self.std_error)?;
+                if f.alternate() && self.effective_samples.is_finite() {
+                    write!(f, " (n_eff = {:.0})", self.effective_samples)?;
+                }
+                Ok(())
+            }
+            Reliability::NoSpread => write!(f, " (no error bar: {})", self.reliability),
+            r => write!(f, " (no error bar: {r})"),
+        }
+    }
+}
+
+/// Streaming mean, variance and skewness (Welford's algorithm, with Pebay's update of
+/// the third moment).
+///
+/// A saved `Moments` is checked on the way in: no values means mean, `m2` and `m3` are
+/// 0, and `m2` (the sum of squared deviations) is not negative.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "MomentsRepr"))]
+pub struct Moments {
+    count: u64,
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
+    mean: f64,
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
+    m2: f64,
+    /// The sum of cubed deviations (absent in files written before it existed: 0).
+    #[cfg_attr(feature = "serde", serde(default, with = "crate::serde_f64"))]
+    m3: f64,
+}
+
+/// The serialized form of [`Moments`], checked on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct MomentsRepr {
+    count: u64,
+    #[serde(with = "crate::serde_f64")]
+    mean: f64,
+    #[serde(with = "crate::serde_f64")]
+    m2: f64,
+    #[serde(default, with = "crate::serde_f64")]
+    m3: f64,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<MomentsRepr> for Moments {
+    type Error = Error;
+    fn try_from(r: MomentsRepr) -> Result<Self> {
+        if r.count == 0 && (r.mean != 0.0 || r.m2 != 0.0 || r.m3 != 0.0) {
+            return Err(Error::corrupt(
+                "moments",
+                format!("no values but mean {}, m2 {} and m3 {}", r.mean, r.m2, r.m3),
+            ));
+        }
+        if r.m2 < 0.0 {
+            return Err(Error::corrupt(
+                "moments",
+                format!("negative sum of squared deviations m2 = {}", r.m2),
+            ));
+        }
+        Ok(Moments {
+            count: r.count,
+            mean: r.mean,
+            m2: r.m2,
+            m3: r.m3,
+        })
+    }
+}
+
+impl Moments {
+    /// No data yet.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds one value. (The count saturates at `u64::MAX`, which no run reaches.)
+    pub fn add(&mut self, x: f64) {
+        self.count = self.count.saturating_add(1);
+        let delta = x - self.mean;
+        let n = self.count as f64;
+        let delta_n = delta / n;
+        self.m3 += delta * delta_n * delta_n * (n - 1.0) * (n - 2.0) - 3.0 * delta_n * self.m2;
+        self.mean += delta / self.count as f64;
+        self.m2 += delta * (x - self.mean);
+    }
+
+    /// The number of values.
+    #[must_use]
+    pub fn count(&self) -> u64 {
+        self.count
+    }
+
+    /// The mean (NaN with no data).
+    #[must_use]
+    pub fn mean(&self) -> f64 {
+        if self.count == 0 { f64::NAN } else { self.mean }
+    }
+
+    /// The unbiased sample variance (NaN with fewer than two values).
+    #[must_use]
+    pub fn variance(&self) -> f64 {
+        if self.count < 2 {
+            f64::NAN
+        } else {
+            self.m2 / (self.count - 1) as f64
+        }
+    }
+
+    /// The sample skewness `g1 = sqrt(n) m3 / m2^(3/2)` (NaN with fewer than three
+    /// values or no spread).
+    #[must_use]
+    pub fn skewness(&self) -> f64 {
+        if self.count < 3 || self.m2 <= 0.0 {
+            f64::NAN
+        } else {
+            (self.count as f64).sqrt() * self.m3 / self.m2.powf(1.5)
+        }
+    }
+
+    /// The standard error of the mean, `sqrt(variance / count)`, for independent values.
+    #[must_use]
+    pub fn std_error(&self) -> f64 {
+        (self.variance() / self.count as f64).sqrt()
+    }
+
+    /// Adds every value `other` holds (Chan's parallel formula): the result is as if
+    /// the values of both had been added to one.
+    pub fn merge(&mut self, other: &Moments) {
+        if other.count == 0 {
+            return;
+        }
+        if self.count == 0 {
+            *self = *other;
+            return;
+        }
+        let (na, nb) = (self.count as f64, other.count as f64);
+        let n = na + nb;
+        let d = other.mean - self.mean;
+        self.m3 += other.m3
+            + d * d * d * na * nb * (na - nb) / (n * n)
+            + 3.0 * d * (na * other.m2 - nb * self.m2) / n;
+        self.mean += d * nb / n;
+        self.m2 += other.m2 + d * d * na * nb / n;
+        self.count += other.count;
+    }
+
+    /// The mean with its standard error for independent values, the effective sample
+    /// size `count`, and its reliability ([`Reliability::of_mean`]: at least
+    /// [`MIN_SAMPLES`](crate::stats::MIN_SAMPLES) values, with some spread, and enough
+    /// of them for their skewness).
+    #[must_use]
+    pub fn estimate(&self) -> Estimate {
+        Estimate {
+            value: self.mean(),
+            std_error: self.std_error(),
+            effective_samples: self.count as f64,
+            reliability: Reliability::of_mean(self.count, self.variance(), self.skewness()),
+        }
+    }
+}
+
+/// Values below this are counted exactly, one bin each.
+const LINEAR_BINS: u64 = 1024;
+/// Above [`LINEAR_BINS`], each octave `[2^o, 2^(o+1))` is split into this many bins.
+const SUB_BINS: u64 = 64;
+const LINEAR_OCTAVE: u32 = 10; // 2^10 = LINEAR_BINS
+const SUB_BITS: u32 = 6; // 2^6 = SUB_BINS
+
+/// A histogram of non-negative integers (return times, slip heights, intervals) with
+/// bounded memory.
+///
+/// Values below 1024 have a bin each; above, each octave `[2^o, 2^(o+1))` has 64
+/// equal bins (a relative resolution better than 1/64). At most 4,480 bins exist
+/// whatever the data, and [`survival`](Self::survival) is exact at every bin's lower
+/// edge.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "HistogramRepr"))]
+pub struct Histogram {
+    counts: Vec<u64>,
+    total: u64,
+}
+
+/// One bin of a [`Histogram`]: the values `lower ..= upper` and how many fell in it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Bin {
+    /// The smallest value in the bin.
+    pub lower: u64,
+    /// The largest value in the bin.
+    pub upper: u64,
+    /// The number of values in the bin.
+    pub count: u64,
+}
+
+/// The serialized form of a [`Histogram`], checked on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct HistogramRepr {
+    counts: Vec<u64>,
+    total: u64,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<HistogramRepr> for Histogram {
+    type Error = Error;
+    fn try_from(r: HistogramRepr) -> Result<Self> {
+        let max = Histogram::bin_of(u64::MAX) + 1;
+        if r.counts.len() > max {
+            return Err(Error::corrupt(
+                "histogram",
+                format!("{} bins: at most {max}", r.counts.len()),
+            ));
+        }
+        let sum = r.counts.iter().try_fold(0u64, |a, &c| a.checked_add(c));
+        if sum != Some(r.total) {
+            return Err(Error::corrupt(
+                "histogram",
+                format!(
+                    "total {} is not the sum of the bin counts ({})",
+                    r.total,
+                    sum.map_or_else(|| "over u64::MAX".to_string(), |s| s.to_string())
+                ),
+            ));
+        }
+        if r.counts.last() == Some(&0) {
+            return Err(Error::corrupt(
+                "histogram",
+                "the last bin is empty (bins are kept only up to the last value added)",
+            ));
+        }
+        Ok(Histogram {
+            counts: r.counts,
+            total: r.total,
+        })
+    }
+}
+
+impl Histogram {
+    /// An empty histogram.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn bin_of(v: u64) -> usize {
+        if v < LINEAR_BINS {
+            v as usize
+        } else {
+            let o = 63 - v.leading_zeros(); // >= 10
+            let sub = (v >> (o - SUB_BITS)) & (SUB_BINS - 1);
+            (LINEAR_BINS + u64::from(o - LINEAR_OCTAVE) * SUB_BINS + sub) as usize
+        }
+    }
+
+    fn lower_of(bin: usize) -> u64 {
+        let b = bin as u64;
+        if b < LINEAR_BINS {
+            b
+        } else {
+            let o = (b - LINEAR_BINS) / SUB_BINS + u64::from(LINEAR_OCTAVE);
+            let sub = (b - LINEAR_BINS) % SUB_BINS;
+            (1u64 << o) + (sub << (o - u64::from(SUB_BITS)))
+        }
+    }
+
+    fn upper_of(bin: usize) -> u64 {
+        let b = bin as u64;
+        if b < LINEAR_BINS {
+            b
+        } else {
+            let o = (b - LINEAR_BINS) / SUB_BINS + u64::from(LINEAR_OCTAVE);
+            // width - 1 first: the last bin ends exactly at u64::MAX.
+            Self::lower_of(bin) + ((1u64 << (o - u64::from(SUB_BITS))) - 1)
+        }
+    }
+
+    /// Adds one value. (A histogram holding `u64::MAX` values, which no run reaches,
+    /// takes no more.)
+    pub fn add(&mut self, v: u64) {
+        if self.total == u64::MAX {
+            return;
+        }
+        let b = Self::bin_of(v);
+        if b >= self.counts.len() {
+            self.counts.resize(b + 1, 0);
+        }
+        self.counts[b] += 1;
+        self.total += 1;
+    }
+
+    /// The number of values added.
+    #[must_use]
+    pub fn total(&self) -> u64 {
+        self.total
+    }
+
+    /// The non-empty bins, in increasing order.
+    pub fn bins(&self) -> impl Iterator<Item = Bin> + '_ {
+        self.counts
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| **c > 0)
+            .map(|(b, &count)| Bin {
+                lower: Self::lower_of(b),
+                upper: Self::upper_of(b),
+                count,
+            })
+    }
+
+    /// The number of values `>= x`: exact when `x` is the lower edge of a bin (every
+    /// `x < 1024` is); otherwise the values of `x`'s own bin are left out, a lower bound
+    /// off by at most that bin's count.
+    #[must_use]
+    pub fn count_at_least(&self, x: u64) -> u64 {
+        // Bins entirely at or above x, plus the part of x's own bin that is exact.
+        let b = Self::bin_of(x);
+        let above: u64 = self.counts.iter().skip(b + 1).sum();
+        let own = self.counts.get(b).copied().unwrap_or(0);
+        if Self::lower_of(b) == x {
+            above + own
+        } else {
+            above
+        }
+    }
+
+    /// The integrated histogram `P(X >= x)` at the lower edge `x` of every non-empty
+    /// bin, in increasing `x` (exact there).
+    #[must_use]
+    pub fn survival(&self) -> Vec<(u64, f64)> {
+        let mut remaining = self.total;
+        let n = self.total as f64;
+        let mut out = Vec::new();
+        for (b, &c) in self.counts.iter().enumerate() {
+            if c > 0 {
+                out.push((Self::lower_of(b), remaining as f64 / n));
+                remaining -= c;
+            }
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn histogram_bins_cover_every_value_once() {
+        let mut prev_upper = None;
+        for b in 0..4000usize {
+            let (lo, hi) = (Histogram::lower_of(b), Histogram::upper_of(b));
+            assert!(lo <= hi);
+            if let Some(u) = prev_upper {
+                assert_eq!(lo, u + 1, "bin {b}");
+            }
+            assert_eq!(Histogram::bin_of(lo), b);
+            assert_eq!(Histogram::bin_of(hi), b);
+            prev_upper = Some(hi);
+        }
+        assert!(Histogram::bin_of(u64::MAX) < 4480);
+    }
 
     fn xorshift(mut u: u64) -> impl FnMut() -> f64 {
         move || {
