@@ -51,6 +51,10 @@
 //!
 //! Randomness always comes in explicitly: a `u64` seed for the default generator
 //! [`DefaultRng`] (Xoshiro256++, a stable stream), or any [`rand::Rng`].
+//!
+//! The same seed gives the same numbers on every CPU: the hot loops have copies for
+//! AVX2, AVX-512 and NEON, chosen once per process ([`Kernel::detected`]), and every
+//! copy gives the bits of the plain-Rust one ([`Propagator::with_kernel`] picks a path).
 
 // `deny`, not `forbid`: the one audited exception is `simd`, the CPU detection, the
 // calls of the copies compiled for an instruction set, and vector loads and stores of

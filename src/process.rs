@@ -204,7 +204,7 @@ impl<R: Rng, D: Distribution<f64> + 'static, W: WallRule> StickSlipProcess<R, D,
     ///
     /// # Errors
     ///
-    /// [`Error::Kernel`](crate::Error::Kernel) if this CPU cannot run `kernel`.
+    /// [`Error::Kernel`] if this CPU cannot run `kernel`.
     pub fn with_kernel(mut self, kernel: crate::Kernel) -> Result<Self> {
         self.chain = self.chain.with_kernel(kernel)?;
         Ok(self)
@@ -580,7 +580,7 @@ impl<R: Rng, D: Distribution<f64> + 'static, W: WallRule> ConfigurationChain<R, 
     ///
     /// # Errors
     ///
-    /// [`Error::Kernel`](crate::Error::Kernel) if this CPU cannot run `kernel`.
+    /// [`Error::Kernel`] if this CPU cannot run `kernel`.
     pub fn with_kernel(mut self, kernel: crate::Kernel) -> Result<Self> {
         self.propagator = self.propagator.with_kernel(kernel)?;
         Ok(self)

@@ -13,9 +13,10 @@ use crate::lattice::LANES;
 use crate::propagator::kernel::{self, RowIn};
 use crate::rng::simd::Block;
 
-/// Proof that this CPU has NEON: made only by [`Neon::new`], after the check.
+/// Proof that this CPU has NEON: made only by [`Neon::new`], after the check, and from
+/// the cache of that check (`Simd::detected`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) struct Neon(());
+pub(crate) struct Neon(pub(super) ());
 
 impl Neon {
     /// The token, if this CPU has NEON.

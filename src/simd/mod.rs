@@ -10,9 +10,9 @@
 //!
 //! - The CPU is asked once per process ([`Kernel::detected`], cached in an atomic);
 //!   no call re-runs a feature ladder.
-//! - An instruction set is handed to a copy as a *token* ([`Simd`]): a value that can
-//!   only be made after the check that the CPU has the instruction set (the model is
-//!   pulp's `Arch`, and multiversion's cached dispatcher). A copy compiled with
+//! - An instruction set is handed to a copy as a *token* (the crate-internal `Simd`): a
+//!   value that can only be made after the check that the CPU has the instruction set
+//!   (the models are pulp's `Arch` and multiversion's cached dispatcher). A copy compiled with
 //!   `#[target_feature]` is safe Rust inside (its arithmetic intrinsics are safe there);
 //!   calling it needs `unsafe`, done here, once per copy, by a method of the token,
 //!   whose existence is the whole safety argument.
@@ -160,22 +160,42 @@ impl Simd {
         })
     }
 
-    /// The fastest path this CPU has, detected on the first call and cached.
+    /// The fastest path this CPU has, detected on the first call and cached: later calls
+    /// are one atomic load, and make the token without asking the CPU again.
     #[inline]
     pub(crate) fn detected() -> Simd {
-        let index = match DETECTED.load(Ordering::Relaxed) {
+        match DETECTED.load(Ordering::Relaxed) {
             0 => {
                 let fastest = Kernel::ALL
-                    .iter()
-                    .rposition(|k| k.is_available())
+                    .into_iter()
+                    .rev()
+                    .find_map(Simd::new)
                     .expect("the scalar path is always available");
+                let index = Kernel::ALL
+                    .iter()
+                    .position(|&k| k == fastest.kernel())
+                    .expect("a listed kernel");
                 // Any thread storing this stores the same value.
-                DETECTED.store(fastest as u8 + 1, Ordering::Relaxed);
+                DETECTED.store(index as u8 + 1, Ordering::Relaxed);
                 fastest
             }
-            i => usize::from(i - 1),
-        };
-        Simd::new(Kernel::ALL[index]).expect("detected on this CPU")
+            i => Simd::cached(Kernel::ALL[usize::from(i - 1)]),
+        }
+    }
+
+    /// The token of `kernel`, which [`detected`](Self::detected) found on this CPU (the
+    /// only caller: `DETECTED` holds a path only after `Simd::new` made its token).
+    #[inline]
+    fn cached(kernel: Kernel) -> Simd {
+        match kernel {
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => Simd::Avx2(x86::Avx2(())),
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx512 => Simd::Avx512(x86::Avx512(())),
+            #[cfg(target_arch = "aarch64")]
+            Kernel::Neon => Simd::Neon(aarch64::Neon(())),
+            _ => Simd::Scalar,
+        }
     }
 
     /// The path's name for users.

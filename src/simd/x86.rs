@@ -16,13 +16,15 @@ use crate::lattice::LANES;
 use crate::propagator::kernel::{self, RowFeed, RowIn, RowsIn, RowsOut};
 use crate::rng::simd::Block;
 
-/// Proof that this CPU has AVX2: made only by [`Avx2::new`], after the check.
+/// Proof that this CPU has AVX2: made only by [`Avx2::new`], after the check, and from
+/// the cache of that check (`Simd::detected`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) struct Avx2(());
+pub(crate) struct Avx2(pub(super) ());
 
-/// Proof that this CPU has AVX-512 F, DQ and VL: made only by [`Avx512::new`].
+/// Proof that this CPU has AVX-512 F, DQ and VL: made only by [`Avx512::new`], after the
+/// check, and from the cache of that check (`Simd::detected`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) struct Avx512(());
+pub(crate) struct Avx512(pub(super) ());
 
 impl Avx2 {
     /// The token, if this CPU has AVX2.
