@@ -150,7 +150,7 @@ impl<R: Rng, D: Distribution<f64> + 'static, W: WallRule> StickSlipProcess<D, W,
     ///
     /// # Errors
     ///
-    /// [`Error::Kernel`](crate::Error::Kernel) if this CPU cannot run `kernel`.
+    /// [`Error::Kernel`] if this CPU cannot run `kernel`.
     pub fn with_kernel(mut self, kernel: crate::Kernel) -> Result<Self> {
         self.chain = self.chain.with_kernel(kernel)?;
         Ok(self)
@@ -685,7 +685,7 @@ impl<R: Rng, D: Distribution<f64> + 'static, W: WallRule> ConfigurationChain<D, 
     ///
     /// # Errors
     ///
-    /// [`Error::Kernel`](crate::Error::Kernel) if this CPU cannot run `kernel`.
+    /// [`Error::Kernel`] if this CPU cannot run `kernel`.
     pub fn with_kernel(mut self, kernel: crate::Kernel) -> Result<Self> {
         self.propagator = self.propagator.with_kernel(kernel)?;
         Ok(self)
