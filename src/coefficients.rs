@@ -1,16 +1,202 @@
 //! Laws for the coefficients `q`.
 //!
 //! A grain sends the fraction `q` of its load to its upper-left neighbour and `1 - q`
-//! to its upper-right one. Any `'static` [`rand_distr::Distribution<f64>`] with values
-//! in `[0, 1]` serves as the law of `q` (for example [`rand_distr::Beta`]); the default is
-//! [`UniformQ`]. Every value a law produces is checked: one outside `[0, 1]`, or NaN,
-//! stops the draw with [`Error::Coefficient`] instead of
-//! being used.
+//! to its upper-right one. The law of `q` is any [`QLaw`]: the default [`UniformQ`],
+//! [`ConstantQ`], the laws of `rand_distr` on `[0, 1]` ([`rand_distr::Beta`],
+//! [`rand_distr::Uniform`], [`rand_distr::Triangular`], [`rand_distr::Pert`]), any other
+//! [`rand_distr::Distribution<f64>`] wrapped in [`AnyLaw`], or a law of your own after
+//! one line, `impl QLaw for MyLaw {}`. Every value a law produces is checked: one outside
+//! `[0, 1]`, or NaN, stops the draw with [`Error::Coefficient`] instead of being used.
 
 use rand::Rng;
-use rand_distr::Distribution;
+use rand_distr::{Beta, Distribution, Exp1, Pert, Triangular, Uniform};
 
 use crate::error::{Error, Result};
+use crate::lattice::{Batch, Skip};
+
+/// A law for the coefficients `q`: a [`Distribution<f64>`] with values in `[0, 1]` that
+/// also knows how to fill a lattice's rows.
+///
+/// # Model
+///
+/// Every grain's `q` is drawn independently from the law, and every value is checked to
+/// lie in `[0, 1]` ([docs/MODEL.md section 2](crate::model)). The two methods fill whole
+/// rows, and a fraction of the numbers of the rows drawn so far, in the order
+/// [`Lattice`](crate::Lattice) documents: for each row, its `2L + 1` coefficients from
+/// left to right, each by one [`sample`](Distribution::sample) call, then its two wall
+/// numbers from one 64-bit output each ([`open01`]). The defaults do exactly that, so
+/// that a law of your own needs no code beyond its `Distribution<f64>`:
+/// `impl QLaw for MyLaw {}`. [`UniformQ`] overrides both with its bulk fill (two
+/// coefficients per 64-bit output, many rows per call of the generator, its `# Stream`),
+/// which is why it is the fastest law, and why the trait has methods at all.
+///
+/// # Example
+///
+/// A law of one's own: `q` uniform on `[a, 1 - a]`, symmetric about one half.
+///
+/// ```
+/// use arching::{Lattice, Params, QLaw};
+/// use rand::{Rng, RngExt, SeedableRng};
+/// use rand_distr::Distribution;
+///
+/// #[derive(Debug, Clone, Copy)]
+/// struct Narrow(f64);
+///
+/// impl Distribution<f64> for Narrow {
+///     fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+///         self.0 + (1.0 - 2.0 * self.0) * rng.random::<f64>()
+///     }
+/// }
+///
+/// impl QLaw for Narrow {}
+///
+/// let params = Params::builder().with_half_width(4).with_height(6).build()?;
+/// let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+/// let lattice = Lattice::new(&params, Narrow(0.25), &mut rng)?;
+/// let q = lattice.q(2, 3).unwrap();
+/// assert!((0.25..=0.75).contains(&q));
+/// # Ok::<(), arching::Error>(())
+/// ```
+///
+/// # Notes
+///
+/// - A law need not be `'static`: it may borrow its data, for example a table of
+///   measured coefficients.
+/// - A law whose values may leave `[0, 1]` (a normal law, say) is refused at the first
+///   such value with [`Error::Coefficient`]; clamp or truncate it in its `sample`.
+/// - Any `Distribution<f64>` of another crate becomes a law through [`AnyLaw`].
+/// - Overriding a method gives the law its own random stream; an override must fill
+///   the same numbers with the same law, and check every `q` with [`check`].
+pub trait QLaw: Distribution<f64> {
+    /// Draws the coefficients and wall numbers of a run of rows: row `r` is
+    /// `q[r * stride..r * stride + width]` and `walls[r]`, for `r < walls.len()`
+    /// (`q.len() == walls.len() * stride`). Rows are drawn one after another, in the
+    /// stream order of the trait's `# Model`.
+    ///
+    /// Returns the number of rows drawn completely, and the first error: on an error
+    /// ([`Error::Coefficient`] for a value outside `[0, 1]`) the rows before the failing
+    /// one are drawn and the others are not.
+    fn draw_rows<R: Rng + ?Sized>(
+        &self,
+        q: &mut [f64],
+        stride: usize,
+        width: usize,
+        walls: &mut [[f64; 2]],
+        rng: &mut R,
+    ) -> (usize, Result<()>) {
+        let rows = walls.len();
+        for (done, (row, wall)) in q.chunks_exact_mut(stride).zip(walls).enumerate() {
+            for q in &mut row[..width] {
+                match draw(self, rng) {
+                    Ok(value) => *q = value,
+                    Err(e) => return (done, Err(e)),
+                }
+            }
+            let left = open01(rng.next_u64());
+            let right = open01(rng.next_u64());
+            *wall = [left, right];
+        }
+        (rows, Ok(()))
+    }
+
+    /// Redraws each number of the rows given (laid out as in
+    /// [`draw_rows`](Self::draw_rows)) independently with probability `p`, `0 < p < 1`,
+    /// by the geometric skipping [`Lattice::redraw_fraction`](crate::Lattice::redraw_fraction)
+    /// documents: for each redrawn index, in index order, one exponential variate for
+    /// the gap, then one new value (a `q` by one [`sample`](Distribution::sample) call,
+    /// a wall number from one 64-bit output).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Coefficient`] if the law produces a value outside `[0, 1]`; the numbers
+    /// redrawn before it stay redrawn.
+    fn redraw_fraction<R: Rng + ?Sized>(
+        &self,
+        p: f64,
+        q: &mut [f64],
+        stride: usize,
+        width: usize,
+        walls: &mut [[f64; 2]],
+        rng: &mut R,
+    ) -> Result<()> {
+        let mut skip = Skip::new(p, width + 2, walls.len());
+        while let Some((n, k)) = skip.next(Exp1.sample(rng)) {
+            if k < width {
+                q[n * stride + k] = draw(self, rng)?;
+            } else {
+                walls[n][k - width] = open01(rng.next_u64());
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Any [`Distribution<f64>`] as a q law, drawn by the trait's default methods (one
+/// [`sample`](Distribution::sample) call per coefficient, every value checked to lie in
+/// `[0, 1]`).
+///
+/// For a law of another crate, which cannot implement [`QLaw`] itself; for a type of
+/// your own, `impl QLaw for MyLaw {}` is shorter.
+///
+/// # Example
+///
+/// ```
+/// use arching::{AnyLaw, Lattice, Params};
+/// use rand::SeedableRng;
+///
+/// // The Kumaraswamy-like law q = u^2, as a closure-made distribution.
+/// let law = AnyLaw(rand_distr::StandardUniform.map(|u: f64| u * u));
+/// let params = Params::builder().with_half_width(3).with_height(4).build()?;
+/// let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+/// let lattice = Lattice::new(&params, law, &mut rng)?;
+/// assert!(lattice.q(0, 0).is_some());
+/// # Ok::<(), arching::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(transparent))]
+pub struct AnyLaw<D>(pub D);
+
+impl<D: Distribution<f64>> Distribution<f64> for AnyLaw<D> {
+    #[inline]
+    fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+        self.0.sample(rng)
+    }
+}
+
+impl<D: Distribution<f64>> QLaw for AnyLaw<D> {}
+
+impl QLaw for ConstantQ {}
+impl QLaw for Beta<f64> {}
+impl QLaw for Uniform<f64> {}
+impl QLaw for Triangular<f64> {}
+impl QLaw for Pert<f64> {}
+
+/// A borrowed law draws as the law itself (the same stream).
+impl<L: QLaw + ?Sized> QLaw for &L {
+    fn draw_rows<R: Rng + ?Sized>(
+        &self,
+        q: &mut [f64],
+        stride: usize,
+        width: usize,
+        walls: &mut [[f64; 2]],
+        rng: &mut R,
+    ) -> (usize, Result<()>) {
+        (**self).draw_rows(q, stride, width, walls, rng)
+    }
+
+    fn redraw_fraction<R: Rng + ?Sized>(
+        &self,
+        p: f64,
+        q: &mut [f64],
+        stride: usize,
+        width: usize,
+        walls: &mut [[f64; 2]],
+        rng: &mut R,
+    ) -> Result<()> {
+        (**self).redraw_fraction(p, q, stride, width, walls, rng)
+    }
+}
 
 /// Converts 64 random bits to a double in the open interval `(0, 1)`.
 ///
@@ -84,6 +270,44 @@ impl Distribution<f64> for UniformQ {
     #[inline]
     fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
         open01_u32((rng.next_u64() >> 32) as u32)
+    }
+}
+
+/// The bulk fill: two coefficients per 64-bit output and many rows per call of the
+/// generator (its `# Stream`); the fraction-p redraw reads the generator's outputs 32
+/// at a time. Neither can fail (every value is in `(0, 1)`).
+impl QLaw for UniformQ {
+    fn draw_rows<R: Rng + ?Sized>(
+        &self,
+        q: &mut [f64],
+        stride: usize,
+        width: usize,
+        walls: &mut [[f64; 2]],
+        rng: &mut R,
+    ) -> (usize, Result<()>) {
+        Self::fill_rows(q, stride, width, walls, rng);
+        (walls.len(), Ok(()))
+    }
+
+    fn redraw_fraction<R: Rng + ?Sized>(
+        &self,
+        p: f64,
+        q: &mut [f64],
+        stride: usize,
+        width: usize,
+        walls: &mut [[f64; 2]],
+        rng: &mut R,
+    ) -> Result<()> {
+        let mut skip = Skip::new(p, width + 2, walls.len());
+        let mut batch = Batch::new(rng);
+        while let Some((n, k)) = skip.next(Exp1.sample(&mut batch)) {
+            if k < width {
+                q[n * stride + k] = open01_u32((batch.next() >> 32) as u32);
+            } else {
+                walls[n][k - width] = open01(batch.next());
+            }
+        }
+        Ok(())
     }
 }
 

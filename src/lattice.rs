@@ -1,12 +1,11 @@
 //! The lattice: geometry plus one configuration of random numbers.
 
 use rand::{Rng, TryRng};
-use rand_distr::{Distribution, Exp1};
+use rand_distr::Distribution;
 
-use core::any::TypeId;
 use core::convert::Infallible;
 
-use crate::coefficients::{self, UniformQ, open01, open01_u32};
+use crate::coefficients::{QLaw, UniformQ};
 use crate::error::{Error, Result};
 use crate::params::Params;
 
@@ -101,10 +100,10 @@ pub enum Drawing {
 ///
 /// # The q law
 ///
-/// Any `'static` [`Distribution<f64>`] with values in `[0, 1]` (it owns its data, as
-/// `rand_distr`'s laws do): the draws recognise the default law [`UniformQ`] by its type
-/// and draw its rows two coefficients per 64-bit output (see its `# Stream`); every
-/// other law draws one value after another through [`Distribution::sample`].
+/// Any [`QLaw`]: the rows are drawn by the law's [`QLaw::draw_rows`] and
+/// [`QLaw::redraw_fraction`]. The default law [`UniformQ`] draws its rows two
+/// coefficients per 64-bit output (see its `# Stream`); every other law draws one value
+/// after another through [`Distribution::sample`], in the order above.
 ///
 /// While rows are not drawn yet, [`q`](Self::q) and [`wall_number`](Self::wall_number)
 /// return `None` for them and the setters refuse them.
@@ -210,7 +209,7 @@ fn pad_rows(q: &[f64], w: usize, stride: usize) -> Vec<f64> {
 
 /// The walk of the fraction-p redraw over the indices `0..total` (row `n`, place `k`
 /// of index `n * per_row + k`): geometric gaps `floor(E / lambda)`, `E` exponential.
-struct Skip {
+pub(crate) struct Skip {
     /// `1 / lambda = -1 / ln(1 - p)`.
     inv_lambda: f64,
     per_row: usize,
@@ -223,7 +222,7 @@ struct Skip {
 }
 
 impl Skip {
-    fn new(p: f64, per_row: usize, rows: usize) -> Self {
+    pub(crate) fn new(p: f64, per_row: usize, rows: usize) -> Self {
         let total = per_row * rows;
         // Lattices hold at most 2^27 grains, so indices stay far below 2^32.
         assert!(
@@ -242,7 +241,7 @@ impl Skip {
     /// The next index to redraw as `(row, place)`, its gap `floor(e / lambda)` from the
     /// exponential variate `e`; `None` once the gap passes the end.
     #[inline]
-    fn next(&mut self, e: f64) -> Option<(usize, usize)> {
+    pub(crate) fn next(&mut self, e: f64) -> Option<(usize, usize)> {
         // `as` saturates; a gap past the end ends the sweep.
         let gap = (e * self.inv_lambda) as usize;
         let i = self.next.checked_add(gap).filter(|&i| i < self.total)?;
@@ -255,7 +254,7 @@ impl Skip {
 }
 
 /// A generator's 64-bit outputs, read `BATCH` at a time with one `fill_bytes` call.
-struct Batch<'a, R: ?Sized> {
+pub(crate) struct Batch<'a, R: ?Sized> {
     rng: &'a mut R,
     bytes: [u8; 8 * Batch::<()>::LEN],
     /// Outputs `pos..LEN` of `bytes` are still to be served.
@@ -263,7 +262,7 @@ struct Batch<'a, R: ?Sized> {
 }
 
 impl<'a, R: Rng + ?Sized> Batch<'a, R> {
-    fn new(rng: &'a mut R) -> Self {
+    pub(crate) fn new(rng: &'a mut R) -> Self {
         Self {
             rng,
             bytes: [0; 8 * Batch::<()>::LEN],
@@ -272,7 +271,7 @@ impl<'a, R: Rng + ?Sized> Batch<'a, R> {
     }
 
     #[inline]
-    fn next(&mut self) -> u64 {
+    pub(crate) fn next(&mut self) -> u64 {
         if self.pos == Batch::<()>::LEN {
             self.rng.fill_bytes(&mut self.bytes);
             self.pos = 0;
@@ -288,7 +287,7 @@ impl Batch<'_, ()> {
     const LEN: usize = 32;
 }
 
-/// The batch as a generator, for [`Exp1`]: each call takes whole outputs, in order.
+/// The batch as a generator, for [`rand_distr::Exp1`]: each call takes whole outputs, in order.
 impl<R: Rng + ?Sized> TryRng for Batch<'_, R> {
     type Error = Infallible;
 
@@ -323,7 +322,7 @@ impl Lattice<UniformQ> {
     }
 }
 
-impl<D: Distribution<f64> + 'static> Lattice<D> {
+impl<D: QLaw> Lattice<D> {
     /// A lattice of the geometry of `params` whose `q` follow `law`, with a fresh
     /// configuration drawn from `rng`.
     ///
@@ -432,32 +431,16 @@ impl<D: Distribution<f64> + 'static> Lattice<D> {
         if self.drawn >= rows {
             return Ok(());
         }
-        if TypeId::of::<D>() == TypeId::of::<UniformQ>() {
-            // The paper's law: two coefficients per 64-bit output, many rows per call of
-            // the generator (the same stream as row by row).
-            let (from, stride) = (self.drawn, self.stride);
-            UniformQ::fill_rows(
-                &mut self.q[from * stride..rows * stride],
-                stride,
-                w,
-                &mut self.walls[from..rows],
-                rng,
-            );
-            self.drawn = rows;
-            return Ok(());
-        }
-        while self.drawn < rows {
-            let n = self.drawn;
-            let start = n * self.stride;
-            for q in &mut self.q[start..start + w] {
-                *q = coefficients::draw(&self.law, rng)?;
-            }
-            let left = open01(rng.next_u64());
-            let right = open01(rng.next_u64());
-            self.walls[n] = [left, right];
-            self.drawn = n + 1;
-        }
-        Ok(())
+        let (from, stride) = (self.drawn, self.stride);
+        let (done, result) = self.law.draw_rows(
+            &mut self.q[from * stride..rows * stride],
+            stride,
+            w,
+            &mut self.walls[from..rows],
+            rng,
+        );
+        self.drawn = from + done;
+        result
     }
 
     /// Redraws each of the `N` numbers independently with probability `p` (what a stick
@@ -494,29 +477,15 @@ impl<D: Distribution<f64> + 'static> Lattice<D> {
         if p == 1.0 {
             return self.redraw_all(rng);
         }
-        let w = self.width();
-        let stride = self.stride;
-        let mut skip = Skip::new(p, w + 2, self.drawn);
-        if TypeId::of::<D>() == TypeId::of::<UniformQ>() {
-            // The paper's law: the generator's outputs 32 at a time.
-            let mut batch = Batch::new(rng);
-            while let Some((n, k)) = skip.next(Exp1.sample(&mut batch)) {
-                if k < w {
-                    self.q[n * stride + k] = open01_u32((batch.next() >> 32) as u32);
-                } else {
-                    self.walls[n][k - w] = open01(batch.next());
-                }
-            }
-        } else {
-            while let Some((n, k)) = skip.next(Exp1.sample(rng)) {
-                if k < w {
-                    self.q[n * stride + k] = coefficients::draw(&self.law, rng)?;
-                } else {
-                    self.walls[n][k - w] = open01(rng.next_u64());
-                }
-            }
-        }
-        Ok(())
+        let (w, stride, drawn) = (self.width(), self.stride, self.drawn);
+        self.law.redraw_fraction(
+            p,
+            &mut self.q[..drawn * stride],
+            stride,
+            w,
+            &mut self.walls[..drawn],
+            rng,
+        )
     }
 
     /// The mirror image: `i -> -i`, `q -> 1 - q`, the two walls swapped ([docs/MODEL.md section 7](crate::model)).

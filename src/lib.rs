@@ -94,7 +94,7 @@ pub use rand;
 /// `Distribution<f64>` that `arching`'s q laws take.
 pub use rand_distr;
 
-pub use coefficients::{ConstantQ, UniformQ};
+pub use coefficients::{AnyLaw, ConstantQ, QLaw, UniformQ};
 pub use error::{Error, Result};
 pub use lattice::{Drawing, Lattice, Side};
 pub use observables::{

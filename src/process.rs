@@ -3,7 +3,7 @@
 use rand::{Rng, SeedableRng};
 use rand_distr::Distribution;
 
-use crate::coefficients::UniformQ;
+use crate::coefficients::{QLaw, UniformQ};
 use crate::error::{Error, Result};
 use crate::lattice::{Drawing, Lattice};
 use crate::observables::Observer;
@@ -171,7 +171,7 @@ impl<R: Rng> StickSlipProcess<UniformQ, AnchoringWall, R> {
     }
 }
 
-impl<R: Rng, D: Distribution<f64> + 'static, W: WallRule> StickSlipProcess<D, W, R> {
+impl<R: Rng, D: QLaw, W: WallRule> StickSlipProcess<D, W, R> {
     /// A process with the q law `law`, the wall rule `wall` and the generator `rng`;
     /// the first configuration is drawn from `rng` at once.
     ///
@@ -386,7 +386,7 @@ impl<R, D, W> StickSlipProcess<D, W, R> {
     pub fn field(&mut self, force: f64) -> Result<LoadField>
     where
         R: Rng + Clone,
-        D: Distribution<f64> + Clone + 'static,
+        D: QLaw + Clone,
         W: WallRule,
     {
         let chain = &mut self.chain;
@@ -718,7 +718,7 @@ impl ConfigurationChain<UniformQ, AnchoringWall, DefaultRng> {
     }
 }
 
-impl<R: Rng, D: Distribution<f64> + 'static, W: WallRule> ConfigurationChain<D, W, R> {
+impl<R: Rng, D: QLaw, W: WallRule> ConfigurationChain<D, W, R> {
     /// A chain with the given q law, wall rule and generator.
     ///
     /// # Errors

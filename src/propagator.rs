@@ -1,8 +1,8 @@
 //! The propagator: pushes the piston's force up one configuration.
 
 use rand::Rng;
-use rand_distr::Distribution;
 
+use crate::coefficients::QLaw;
 use crate::error::{Error, Result};
 use crate::lattice::{Drawing, LANES, Lattice, Side, padded};
 use crate::params::Params;
@@ -507,7 +507,7 @@ struct DrawingRows<'a, D, R: ?Sized> {
     rng: &'a mut R,
 }
 
-impl<D: Distribution<f64> + 'static, R: Rng + ?Sized> DrawingRows<'_, D, R> {
+impl<D: QLaw, R: Rng + ?Sized> DrawingRows<'_, D, R> {
     /// Draws rows up to `n + LAZY_ROWS` (out of line: the register kernel's row loop
     /// keeps its registers when the row is drawn already).
     #[cold]
@@ -517,7 +517,7 @@ impl<D: Distribution<f64> + 'static, R: Rng + ?Sized> DrawingRows<'_, D, R> {
     }
 }
 
-impl<D: Distribution<f64> + 'static, R: Rng + ?Sized> RowSource for DrawingRows<'_, D, R> {
+impl<D: QLaw, R: Rng + ?Sized> RowSource for DrawingRows<'_, D, R> {
     #[inline]
     fn row(&mut self, n: usize) -> Result<(&[f64], [f64; 2])> {
         if n >= self.lattice.drawn_rows() {
@@ -621,7 +621,7 @@ impl<W: WallRule> Propagator<W> {
         rng: &mut R,
     ) -> Result<ForceBalance>
     where
-        D: Distribution<f64> + 'static,
+        D: QLaw,
         R: Rng + ?Sized,
     {
         check_force(force)?;
@@ -658,7 +658,7 @@ impl<W: WallRule> Propagator<W> {
     /// produces a value outside `[0, 1]`.
     pub fn transmits_drawing<D, R>(&mut self, lattice: &mut Lattice<D>, rng: &mut R) -> Result<bool>
     where
-        D: Distribution<f64> + 'static,
+        D: QLaw,
         R: Rng + ?Sized,
     {
         let width = lattice.width();
@@ -683,7 +683,7 @@ impl<W: WallRule> Propagator<W> {
         rng: &mut R,
     ) -> Result<bool>
     where
-        D: Distribution<f64> + 'static,
+        D: QLaw,
         R: Rng + ?Sized,
     {
         match drawing {

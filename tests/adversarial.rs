@@ -71,6 +71,8 @@ impl Distribution<f64> for Misbehaving {
     }
 }
 
+impl arching::QLaw for Misbehaving {}
+
 /// A wall rule answering an arbitrary fraction for one side.
 #[derive(Debug)]
 struct Arbitrary(f64);

@@ -203,6 +203,8 @@ impl Distribution<f64> for Switch {
     }
 }
 
+impl arching::QLaw for Switch {}
+
 #[test]
 fn coefficient() {
     let params = builder().with_half_width(3).with_height(5).build().unwrap();

@@ -62,6 +62,8 @@ impl Distribution<f64> for Law {
     }
 }
 
+impl arching::QLaw for Law {}
+
 /// The wall rules under test, each with its literal counterpart in the reference.
 #[derive(Debug, Clone, Copy)]
 enum Wall {

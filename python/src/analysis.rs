@@ -10,7 +10,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::params::PyParams;
-use crate::rules::{LawSpec, QLaw, Wall, WallSpec, WithRules, with_rules};
+use crate::rules::{LawSpec, Law, Wall, WallSpec, WithRules, with_rules};
 use crate::{PyEstimate, to_py_err};
 
 /// The settings of the critical-point search, as Python gives them.
@@ -166,7 +166,7 @@ struct StickFraction<'a> {
 
 impl WithRules for StickFraction<'_> {
     type Out = arching::Result<Estimate>;
-    fn call<D: QLaw, W: Wall>(self, law: D, wall: W) -> Self::Out {
+    fn call<D: Law, W: Wall>(self, law: D, wall: W) -> Self::Out {
         critical::stick_fraction_with(self.params, law, wall, &self.run, self.seed)
             .map(|d| d.stick_fraction)
     }

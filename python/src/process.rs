@@ -15,7 +15,7 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use crate::params::PyParams;
-use crate::rules::{LawSpec, QLaw, Wall, WallSpec, WithRules, with_rules};
+use crate::rules::{LawSpec, Law, Wall, WallSpec, WithRules, with_rules};
 use crate::{DefaultRng, to_py_err};
 
 /// Everything one call of `run` / `run_until` hands back, collected in Rust.
@@ -233,7 +233,7 @@ trait ProcessOps: Send + Sync + Debug {
     fn box_clone(&self) -> Box<dyn ProcessOps>;
 }
 
-impl<D: QLaw, W: Wall> ProcessOps for StickSlipProcess<D, W, DefaultRng> {
+impl<D: Law, W: Wall> ProcessOps for StickSlipProcess<D, W, DefaultRng> {
     fn run_steps(&mut self, steps: u64, c: &mut Collector) -> arching::Result<()> {
         StickSlipProcess::run_steps(self, steps, c)
     }
@@ -283,7 +283,7 @@ struct Build {
 
 impl WithRules for Build {
     type Out = arching::Result<Box<dyn ProcessOps>>;
-    fn call<D: QLaw, W: Wall>(self, law: D, wall: W) -> Self::Out {
+    fn call<D: Law, W: Wall>(self, law: D, wall: W) -> Self::Out {
         let rng = DefaultRng::seed_from_u64(self.seed);
         let p =
             StickSlipProcess::with_rules(self.params, law, wall, rng)?.with_drawing(self.drawing);
@@ -296,7 +296,7 @@ struct Restore<'a>(&'a str);
 
 impl WithRules for Restore<'_> {
     type Out = serde_json::Result<Box<dyn ProcessOps>>;
-    fn call<D: QLaw, W: Wall>(self, _law: D, _wall: W) -> Self::Out {
+    fn call<D: Law, W: Wall>(self, _law: D, _wall: W) -> Self::Out {
         let p: StickSlipProcess<D, W, DefaultRng> = serde_json::from_str(self.0)?;
         Ok(Box::new(p))
     }
@@ -728,7 +728,7 @@ pub fn load_field(
     }
     impl WithRules for Fresh {
         type Out = arching::Result<FieldData>;
-        fn call<D: QLaw, W: Wall>(self, law: D, wall: W) -> Self::Out {
+        fn call<D: Law, W: Wall>(self, law: D, wall: W) -> Self::Out {
             let mut rng = DefaultRng::seed_from_u64(self.seed);
             let lattice = Lattice::new(&self.params, law, &mut rng)?;
             field_data(&self.params, &lattice, wall, self.force)

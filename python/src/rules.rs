@@ -4,7 +4,8 @@
 use std::fmt::Debug;
 
 use arching::{
-    AnchoringWall, ConstantQ, FrictionWall, PeriodicSides, ReflectingWall, UniformQ, WallRule,
+    AnchoringWall, ConstantQ, FrictionWall, PeriodicSides, QLaw, ReflectingWall, UniformQ,
+    WallRule,
 };
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -15,14 +16,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::to_py_err;
 
-/// What the generic code needs of a q law: a `Distribution<f64>` that is cheap to copy
-/// between threads and saves with a checkpoint.
-pub(crate) trait QLaw:
-    Distribution<f64> + Clone + Debug + Send + Sync + Serialize + DeserializeOwned + 'static
+/// What the generic code needs of a q law: an [`arching::QLaw`] that is cheap to copy
+/// between threads, saves with a checkpoint and lives in a Python object (`'static`).
+pub(crate) trait Law:
+    QLaw + Clone + Debug + Send + Sync + Serialize + DeserializeOwned + 'static
 {
 }
-impl<T> QLaw for T where
-    T: Distribution<f64> + Clone + Debug + Send + Sync + Serialize + DeserializeOwned + 'static
+impl<T> Law for T where
+    T: QLaw + Clone + Debug + Send + Sync + Serialize + DeserializeOwned + 'static
 {
 }
 
@@ -82,6 +83,8 @@ impl Distribution<f64> for BetaLaw {
         self.law.sample(rng)
     }
 }
+
+impl QLaw for BetaLaw {}
 
 /// The paper's law: q uniform on (0, 1) (the default).
 #[pyclass(module = "arching", name = "UniformQ", frozen, eq, from_py_object)]
@@ -321,7 +324,7 @@ impl WallSpec {
 /// run-time choice by [`with_rules`].
 pub(crate) trait WithRules {
     type Out;
-    fn call<D: QLaw, W: Wall>(self, law: D, wall: W) -> Self::Out;
+    fn call<D: Law, W: Wall>(self, law: D, wall: W) -> Self::Out;
 }
 
 /// Calls `f` with the Rust types of `law` and `wall`: the one run-time switch; the
@@ -334,7 +337,7 @@ pub(crate) fn with_rules<F: WithRules>(law: &LawSpec, wall: WallSpec, f: F) -> F
     }
 }
 
-fn with_wall<D: QLaw, F: WithRules>(law: D, wall: WallSpec, f: F) -> F::Out {
+fn with_wall<D: Law, F: WithRules>(law: D, wall: WallSpec, f: F) -> F::Out {
     match wall {
         WallSpec::Anchoring => f.call(law, AnchoringWall),
         WallSpec::Friction(w) => f.call(law, w),

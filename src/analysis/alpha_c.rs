@@ -47,14 +47,13 @@
 use std::fmt;
 use std::time::{Duration, Instant};
 
-use rand_distr::Distribution;
 
 use crate::analysis::critical::{
     ChainRun, CriticalEstimate, DriftPoint, DriftZero, DriftZeroSearch, drift_zero_fit,
     find_drift_zero_with, stick_fraction_with,
 };
 use crate::analysis::sweep::{self, point_seed};
-use crate::coefficients::UniformQ;
+use crate::coefficients::{QLaw, UniformQ};
 use crate::error::{Error, Result};
 use crate::observables::Estimate;
 use crate::params::Params;
@@ -104,7 +103,7 @@ pub fn alpha_c(params: &Params) -> AlphaCSearch<'static, UniformQ, AnchoringWall
 /// ```
 pub fn alpha_c_with<D, W>(params: &Params, law: D, wall: W) -> AlphaCSearch<'static, D, W>
 where
-    D: Distribution<f64> + Clone + Send + Sync + 'static,
+    D: QLaw + Clone + Send + Sync,
     W: WallRule + Clone,
 {
     AlphaCSearch {
@@ -233,7 +232,7 @@ impl<D: fmt::Debug, W: fmt::Debug> fmt::Debug for AlphaCSearch<'_, D, W> {
 
 impl<'a, D, W> AlphaCSearch<'a, D, W>
 where
-    D: Distribution<f64> + Clone + Send + Sync + 'static,
+    D: QLaw + Clone + Send + Sync,
     W: WallRule + Clone,
 {
     /// Stop when the standard error of `alpha_c` is at most `target` (finite, > 0;

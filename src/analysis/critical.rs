@@ -19,7 +19,7 @@
 
 use crate::analysis::fit::{LinearFit, Point, fit_line};
 use crate::analysis::sweep::{self, point_seed};
-use crate::coefficients::UniformQ;
+use crate::coefficients::{QLaw, UniformQ};
 use crate::error::{Error, Result};
 use crate::observables::{Estimate, Moments, ReturnTimes, Slope, StickFraction};
 use crate::params::Params;
@@ -27,7 +27,6 @@ use crate::process::{ConfigurationChain, DefaultRng, StickSlipProcess};
 use crate::stats::Reliability;
 use crate::wall::{AnchoringWall, WallRule};
 use rand::SeedableRng;
-use rand_distr::Distribution;
 
 /// How long to run the configuration chain at one `alpha`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -138,7 +137,7 @@ pub fn stick_fraction_with<D, W>(
     seed: u64,
 ) -> Result<DriftPoint>
 where
-    D: Distribution<f64> + 'static,
+    D: QLaw,
     W: WallRule,
 {
     run.validate()?;
@@ -389,7 +388,7 @@ pub fn find_drift_zero_with<D, W>(
     seed: u64,
 ) -> Result<DriftZero>
 where
-    D: Distribution<f64> + Clone + Send + Sync + 'static,
+    D: QLaw + Clone + Send + Sync,
     W: WallRule + Clone,
 {
     search.validate()?;
