@@ -10,7 +10,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::params::PyParams;
-use crate::rules::{LawSpec, Law, Wall, WallSpec, WithRules, with_rules};
+use crate::rules::{Law, LawSpec, Wall, WallSpec, WithRules, with_rules};
 use crate::{PyEstimate, to_py_err};
 
 /// The settings of the critical-point search, as Python gives them.

@@ -15,7 +15,7 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use crate::params::PyParams;
-use crate::rules::{LawSpec, Law, Wall, WallSpec, WithRules, with_rules};
+use crate::rules::{Law, LawSpec, Wall, WallSpec, WithRules, with_rules};
 use crate::{DefaultRng, to_py_err};
 
 /// Everything one call of `run` / `run_until` hands back, collected in Rust.

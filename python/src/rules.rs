@@ -4,8 +4,7 @@
 use std::fmt::Debug;
 
 use arching::{
-    AnchoringWall, ConstantQ, FrictionWall, PeriodicSides, QLaw, ReflectingWall, UniformQ,
-    WallRule,
+    AnchoringWall, ConstantQ, FrictionWall, PeriodicSides, QLaw, ReflectingWall, UniformQ, WallRule,
 };
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;

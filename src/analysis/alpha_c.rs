@@ -47,7 +47,6 @@
 use std::fmt;
 use std::time::{Duration, Instant};
 
-
 use crate::analysis::critical::{
     ChainRun, CriticalEstimate, DriftPoint, DriftZero, DriftZeroSearch, drift_zero_fit,
     find_drift_zero_with, stick_fraction_with,
