@@ -90,8 +90,8 @@ pub mod wall;
 /// The `rand` this crate is built against (0.10): use it for generators and seeds, so
 /// that your `Rng` and `SeedableRng` are the ones `arching` accepts.
 pub use rand;
-/// The `rand_distr` this crate is built against: its laws (`Beta`, ...) implement the
-/// `Distribution<f64>` that `arching`'s q laws take.
+/// The `rand_distr` this crate is built against: its laws on `[0, 1]` (`Beta`, ...) are
+/// q laws ([`QLaw`]), and any of its `Distribution<f64>` is one through [`AnyLaw`].
 pub use rand_distr;
 
 pub use coefficients::{AnyLaw, ConstantQ, QLaw, UniformQ};
