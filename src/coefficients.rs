@@ -143,6 +143,7 @@ pub trait QLaw: Distribution<f64> {
 /// ```
 /// use arching::{AnyLaw, Lattice, Params};
 /// use rand::SeedableRng;
+/// use rand_distr::Distribution;
 ///
 /// // q = u^2 for u uniform (density 1 / (2 sqrt(q))), made by `Distribution::map`.
 /// let law = AnyLaw(rand_distr::StandardUniform.map(|u: f64| u * u));
