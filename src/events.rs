@@ -17,7 +17,7 @@ pub enum Phase {
     Slip,
 }
 
-/// What one step did, reported by [`StickSlipProcess::step`] and given to observers.
+/// What one step did, reported by [`StickSlipProcess::step`](crate::StickSlipProcess::step) and given to observers.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Step {

@@ -566,7 +566,7 @@ impl Observer for Transitions {
 /// redrawn, and near the critical point the memory is long), and a chain started from a
 /// fresh configuration is not yet typical. So the estimate discards a burn-in of 20 to
 /// 40 integrated autocorrelation times `tau`, takes batches of at least `10 tau`, and
-/// says it is not reliable ([`Reliability::TooFewBatches`], "not enough samples") with
+/// says it is not reliable ([`Reliability::TooFewBatches`](crate::stats::Reliability::TooFewBatches), "not enough samples") with
 /// fewer than 20 such batches; `tau`, the burn-in and the effective sample size are all
 /// reported.
 #[derive(Debug, Clone, PartialEq)]

@@ -1015,7 +1015,7 @@ impl Moments {
 
     /// The mean with its standard error for independent values, the effective sample
     /// size `count`, and its reliability ([`Reliability::of_mean`]: at least
-    /// [`MIN_SAMPLES`](crate::stats::MIN_SAMPLES) values, with some spread, and enough
+    /// [`MIN_SAMPLES`] values, with some spread, and enough
     /// of them for their skewness).
     #[must_use]
     pub fn estimate(&self) -> Estimate {

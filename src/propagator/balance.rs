@@ -262,7 +262,7 @@ impl LoadField {
 
     /// Every load `w(i, n)` in one flat vector of `(2L + 1)(H + 1)` values, row by row:
     /// `w(i, n)` at index `n (2L + 1) + (i + L)` (the layout of
-    /// [`Lattice::from_parts`]). Loads too small for an `f64` read 0 here; use
+    /// [`Lattice::from_parts`](crate::Lattice::from_parts)). Loads too small for an `f64` read 0 here; use
     /// [`is_loaded`](Self::is_loaded) or [`log2_load`](Self::log2_load) for the exact
     /// support.
     #[must_use]
