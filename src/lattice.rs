@@ -1,7 +1,6 @@
 //! The lattice: geometry plus one configuration of random numbers.
 
 use rand::{Rng, TryRng};
-use rand_distr::Distribution;
 
 use core::convert::Infallible;
 
@@ -103,7 +102,7 @@ pub enum Drawing {
 /// Any [`QLaw`]: the rows are drawn by the law's [`QLaw::draw_rows`] and
 /// [`QLaw::redraw_fraction`]. The default law [`UniformQ`] draws its rows two
 /// coefficients per 64-bit output (see its `# Stream`); every other law draws one value
-/// after another through [`Distribution::sample`], in the order above.
+/// after another through [`Distribution::sample`](rand_distr::Distribution::sample), in the order above.
 ///
 /// While rows are not drawn yet, [`q`](Self::q) and [`wall_number`](Self::wall_number)
 /// return `None` for them and the setters refuse them.
@@ -137,7 +136,7 @@ pub enum Drawing {
         try_from = "serde_repr::LatticeRepr<D>",
         bound(
             serialize = "D: serde::Serialize",
-            deserialize = "D: serde::Deserialize<'de> + Distribution<f64>"
+            deserialize = "D: serde::Deserialize<'de> + rand_distr::Distribution<f64>"
         )
     )
 )]
@@ -743,7 +742,8 @@ impl<D> Lattice<D> {
 /// kept, so a resumed process draws the same rows from the same generator state.
 #[cfg(feature = "serde")]
 mod serde_repr {
-    use super::{Distribution, Error, Lattice, Params, Result, padded};
+    use super::{Error, Lattice, Params, Result, padded};
+    use rand_distr::Distribution;
 
     #[derive(serde::Deserialize)]
     pub(super) struct LatticeRepr<D> {

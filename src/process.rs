@@ -1,7 +1,6 @@
 //! The stick-slip process: the state machine over configurations ([docs/MODEL.md section 4](crate::model)).
 
 use rand::{Rng, SeedableRng};
-use rand_distr::Distribution;
 
 use crate::coefficients::{QLaw, UniformQ};
 use crate::error::{Error, Result};
@@ -381,9 +380,10 @@ mod checkpoint {
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
     use super::{
-        ConfigurationChain, Distribution, Drawing, Error, Lattice, Params, Phase, Propagator,
-        StickSlipProcess, WallRule,
+        ConfigurationChain, Drawing, Error, Lattice, Params, Phase, Propagator, StickSlipProcess,
+        WallRule,
     };
+    use rand_distr::Distribution;
 
     #[derive(Serialize)]
     struct ProcessRef<'a, R, D, W> {
@@ -543,7 +543,7 @@ mod checkpoint {
 impl<R, D, W> StickSlipProcess<D, W, R>
 where
     R: serde::Serialize + serde::de::DeserializeOwned,
-    D: serde::Serialize + serde::de::DeserializeOwned + Distribution<f64>,
+    D: serde::Serialize + serde::de::DeserializeOwned + rand_distr::Distribution<f64>,
     W: serde::Serialize + serde::de::DeserializeOwned + WallRule,
 {
     /// The process as a JSON checkpoint: parameters, configuration, wall rule,

@@ -56,6 +56,7 @@
 
 use core::fmt;
 
+#[cfg(feature = "serde")]
 use crate::error::{Error, Result};
 
 /// The fewest batches (of at least [`BATCH_TAUS`] autocorrelation times each) from which
