@@ -273,7 +273,8 @@ impl TryFrom<MomentsRepr> for Moments {
                 format!("no values but mean {}, m2 {} and m3 {}", r.mean, r.m2, r.m3),
             ));
         }
-        if r.m2 < 0.0 {
+        // Only an overflowing mean (values near f64::MAX) makes `add` leave m2 < 0.
+        if r.m2 < 0.0 && r.mean.is_finite() {
             return Err(Error::corrupt(
                 "moments",
                 format!("negative sum of squared deviations m2 = {}", r.m2),
@@ -939,6 +940,17 @@ impl TryFrom<SlipStatsRepr> for SlipStats {
         if r.heights.total() > 0 && r.heights.count_at_least(1) != r.heights.total() {
             return Err(corrupt("a slip event of height 0".to_string()));
         }
+        // Each series holds the values its histogram counts: its means lie in their range.
+        for (hist, series, what) in [
+            (&r.heights, &r.height_series, "heights"),
+            (&r.intervals, &r.interval_series, "intervals"),
+        ] {
+            if let (Some(first), Some(last)) = (hist.bins().next(), hist.bins().last()) {
+                series
+                    .check_within(first.lower as f64, last.upper as f64)
+                    .map_err(|m| corrupt(format!("the series of {what}: {m}")))?;
+            }
+        }
         // The intervals add up to at most the time of the last event.
         let span: f64 = r
             .intervals
@@ -1118,11 +1130,45 @@ impl Observer for Transitions {
 /// says it is not reliable ([`Reliability::TooFewBatches`], "not enough samples") with
 /// fewer than 20 such batches; `tau`, the burn-in and the effective sample size are all
 /// reported.
+///
+/// A saved `StickFraction` is checked on the way in: its shortest batch is its series'
+/// base, and the series holds only stick indicators (every mean in `0..=1`).
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "StickFractionRepr"))]
 pub struct StickFraction {
     batch: u64,
     series: BatchMeans,
+}
+
+/// The serialized form of [`StickFraction`], checked on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct StickFractionRepr {
+    batch: u64,
+    series: BatchMeans,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<StickFractionRepr> for StickFraction {
+    type Error = Error;
+    fn try_from(r: StickFractionRepr) -> Result<Self> {
+        let corrupt = |m: String| Error::corrupt("stick fraction", m);
+        if r.batch != r.series.base() {
+            return Err(corrupt(format!(
+                "batch {} but its series' base {} (expected equal, >= 1)",
+                r.batch,
+                r.series.base()
+            )));
+        }
+        r.series
+            .check_within(0.0, 1.0)
+            .map_err(|m| corrupt(format!("stick indicators (0 or 1): {m}")))?;
+        Ok(StickFraction {
+            batch: r.batch,
+            series: r.series,
+        })
+    }
 }
 
 impl StickFraction {

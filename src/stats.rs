@@ -57,6 +57,8 @@
 use core::fmt;
 
 use crate::observables::{Estimate, Moments};
+#[cfg(feature = "serde")]
+use crate::{Error, Result};
 
 /// The fewest batches (of at least [`BATCH_TAUS`] autocorrelation times each) from which
 /// a batch-means error is reported as reliable.
@@ -79,8 +81,13 @@ pub const SOKAL_WINDOW: f64 = 6.0;
 ///
 /// Every estimator of the crate sets it; [`Estimate`]'s `Display` prints the reason
 /// instead of a misleading error bar.
+///
+/// A saved `Reliability` (`serde` feature) is checked on the way in as every estimator
+/// makes it: a count short of what is `needed` (so below it, and `needed >= 1`), and at
+/// least one unreliable input.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "ReliabilityRepr"))]
 #[non_exhaustive]
 pub enum Reliability {
     /// The error bar is a standard error that can be trusted.
@@ -118,6 +125,60 @@ pub enum Reliability {
     },
     /// The value or its error is not a finite number.
     Undefined,
+}
+
+/// The serialized form of [`Reliability`], checked on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+enum ReliabilityRepr {
+    Reliable,
+    TooFewSamples { samples: u64, needed: u64 },
+    TooFewEvents { events: u64, needed: u64 },
+    TooFewBatches { batches: u64, needed: u64 },
+    NoSpread,
+    UnreliableInputs { count: u64 },
+    Undefined,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<ReliabilityRepr> for Reliability {
+    type Error = Error;
+    fn try_from(r: ReliabilityRepr) -> Result<Self> {
+        let short = |what: &str, n: u64, needed: u64| {
+            if n < needed {
+                Ok(())
+            } else {
+                Err(Error::corrupt(
+                    "reliability",
+                    format!("{n} {what} but {needed} needed (expected fewer than needed)"),
+                ))
+            }
+        };
+        Ok(match r {
+            ReliabilityRepr::Reliable => Reliability::Reliable,
+            ReliabilityRepr::TooFewSamples { samples, needed } => {
+                short("samples", samples, needed)?;
+                Reliability::TooFewSamples { samples, needed }
+            }
+            ReliabilityRepr::TooFewEvents { events, needed } => {
+                short("events", events, needed)?;
+                Reliability::TooFewEvents { events, needed }
+            }
+            ReliabilityRepr::TooFewBatches { batches, needed } => {
+                short("batches", batches, needed)?;
+                Reliability::TooFewBatches { batches, needed }
+            }
+            ReliabilityRepr::NoSpread => Reliability::NoSpread,
+            ReliabilityRepr::UnreliableInputs { count: 0 } => {
+                return Err(Error::corrupt(
+                    "reliability",
+                    "0 unreliable inputs (expected at least 1)",
+                ));
+            }
+            ReliabilityRepr::UnreliableInputs { count } => Reliability::UnreliableInputs { count },
+            ReliabilityRepr::Undefined => Reliability::Undefined,
+        })
+    }
 }
 
 impl Reliability {
@@ -287,13 +348,96 @@ pub fn integrated_time(xs: &[f64]) -> Option<AutocorrelationTime> {
 /// One dyadic segment's blocking hierarchy: `levels[k]` holds the means of its
 /// consecutive blocks of `2^k` base batches; `pending[k]` the first block of a pair not
 /// yet complete.
+///
+/// A saved `Segment` is checked on the way in: one pending entry per level, level
+/// `k + 1` holding half (rounded down) of level `k`'s blocks, a pending block exactly
+/// where a level holds an odd number, and no more base batches than values.
 #[derive(Debug, Clone, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "SegmentRepr"))]
 struct Segment {
     /// Every single value of the segment.
     values: Moments,
     levels: Vec<Moments>,
+    #[cfg_attr(feature = "serde", serde(serialize_with = "serialize_pending"))]
     pending: Vec<Option<f64>>,
+}
+
+/// An `f64` saved through [`crate::serde_f64`] (NaN and infinities included).
+#[cfg(feature = "serde")]
+#[derive(Clone, Copy, serde::Serialize, serde::Deserialize)]
+#[serde(transparent)]
+struct SavedF64(#[serde(with = "crate::serde_f64")] f64);
+
+/// Writes the pending block means, `null` for none and every `f64` through
+/// [`crate::serde_f64`].
+#[cfg(feature = "serde")]
+fn serialize_pending<S: serde::Serializer>(
+    pending: &[Option<f64>],
+    serializer: S,
+) -> core::result::Result<S::Ok, S::Error> {
+    serializer.collect_seq(pending.iter().map(|x| x.map(SavedF64)))
+}
+
+/// The serialized form of a `Segment`, checked on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct SegmentRepr {
+    values: Moments,
+    levels: Vec<Moments>,
+    pending: Vec<Option<SavedF64>>,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<SegmentRepr> for Segment {
+    type Error = Error;
+    fn try_from(r: SegmentRepr) -> Result<Self> {
+        let corrupt = |m: String| Error::corrupt("batch means segment", m);
+        if r.pending.len() != r.levels.len() {
+            return Err(corrupt(format!(
+                "{} pending blocks for {} levels (expected one per level)",
+                r.pending.len(),
+                r.levels.len()
+            )));
+        }
+        if let Some(k) = r.levels.iter().position(|l| l.count() == 0) {
+            return Err(corrupt(format!("level {k} holds no blocks")));
+        }
+        for (k, (level, pending)) in r.levels.iter().zip(&r.pending).enumerate() {
+            let n = level.count();
+            if pending.is_some() != (n % 2 == 1) {
+                return Err(corrupt(format!(
+                    "level {k} holds {n} blocks but {} pending (expected one exactly \
+                     when odd)",
+                    if pending.is_some() { "one" } else { "none" }
+                )));
+            }
+            if let Some(up) = r.levels.get(k + 1)
+                && up.count() != n / 2
+            {
+                return Err(corrupt(format!(
+                    "level {} holds {} blocks, level {k} {n} (expected {})",
+                    k + 1,
+                    up.count(),
+                    n / 2
+                )));
+            }
+        }
+        if let Some(first) = r.levels.first()
+            && first.count() > r.values.count()
+        {
+            return Err(corrupt(format!(
+                "{} base batches of {} values",
+                first.count(),
+                r.values.count()
+            )));
+        }
+        Ok(Segment {
+            values: r.values,
+            levels: r.levels,
+            pending: r.pending.into_iter().map(|x| x.map(|v| v.0)).collect(),
+        })
+    }
 }
 
 impl Segment {
@@ -338,16 +482,167 @@ struct Analysis {
 /// The mean of a correlated series with a batch-means error that needs no tuning: the
 /// batch length and the burn-in are chosen from the data (see the
 /// [module docs](self)). Memory grows like `(log2 n)^2`, not with `n`.
+///
+/// A saved `BatchMeans` (`serde` feature) is checked on the way in against everything
+/// [`with_base`](Self::with_base) and [`add`](Self::add) keep: a base of at least 1, a
+/// partial batch shorter than the base, one segment per dyadic range of base batches
+/// reached, each holding exactly its share of the values, batches and blocks, and sums
+/// that are not NaN (or infinite) where the values they add up are finite.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "BatchMeansRepr"))]
 pub struct BatchMeans {
     /// Values per base batch (the shortest batch considered).
     base: u64,
     count: u64,
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     partial_sum: f64,
     partial_count: u64,
     /// Segment 0 holds base batch 0; segment `s >= 1` the base batches `[2^(s-1), 2^s)`.
     segments: Vec<Segment>,
+}
+
+/// The serialized form of [`BatchMeans`], checked on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct BatchMeansRepr {
+    base: u64,
+    count: u64,
+    #[serde(with = "crate::serde_f64")]
+    partial_sum: f64,
+    partial_count: u64,
+    segments: Vec<Segment>,
+}
+
+/// Whether the sums of a segment's values can be infinite or NaN although its moments
+/// are finite: only when some value is within a factor `4 base` of `f64::MAX` (then
+/// the moments bound no sum).
+#[cfg(feature = "serde")]
+fn sums_must_be_finite(values: &Moments, base: u64) -> bool {
+    let n = values.count();
+    let m2 = if n < 2 {
+        0.0
+    } else {
+        values.variance() * (n - 1) as f64
+    };
+    // Every value lies within sqrt(m2) of the mean.
+    let largest = values.mean().abs() + m2.sqrt();
+    let cap = 4.0 * base as f64 * largest;
+    n > 0 && cap.is_finite() && cap < f64::MAX
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<BatchMeansRepr> for BatchMeans {
+    type Error = Error;
+    fn try_from(r: BatchMeansRepr) -> Result<Self> {
+        let corrupt = |m: String| Error::corrupt("batch means", m);
+        if r.base == 0 {
+            return Err(corrupt("base 0 (expected >= 1)".to_string()));
+        }
+        if r.partial_count >= r.base {
+            return Err(corrupt(format!(
+                "partial batch of {} values with base {} (expected fewer than the base)",
+                r.partial_count, r.base
+            )));
+        }
+        let base = u128::from(r.base);
+        let batches = u128::from(r.count / r.base);
+        if u128::from(r.count) != batches * base + u128::from(r.partial_count) {
+            return Err(corrupt(format!(
+                "{} values with base {} but a partial batch of {} (expected {})",
+                r.count,
+                r.base,
+                r.partial_count,
+                r.count % r.base
+            )));
+        }
+        if r.partial_count == 0 && r.partial_sum != 0.0 {
+            return Err(corrupt(format!(
+                "partial sum {} of no values (expected 0)",
+                r.partial_sum
+            )));
+        }
+        let expected = if r.count == 0 {
+            0
+        } else {
+            Self::segment_of((r.count - 1) / r.base) + 1
+        };
+        if r.segments.len() != expected {
+            return Err(corrupt(format!(
+                "{} segments for {} values with base {} (expected {expected})",
+                r.segments.len(),
+                r.count,
+                r.base
+            )));
+        }
+        for (s, seg) in r.segments.iter().enumerate() {
+            // Base batches [first, end) of segment s (at most 65 segments: u128 holds
+            // 2^64 * base).
+            let (first, end) = if s == 0 {
+                (0u128, 1u128)
+            } else {
+                (1u128 << (s - 1), 1u128 << s)
+            };
+            let values = (u128::from(r.count).min(end * base) - first * base) as u64;
+            if seg.values.count() != values {
+                return Err(corrupt(format!(
+                    "segment {s} holds {} values (expected {values})",
+                    seg.values.count()
+                )));
+            }
+            let complete = (batches.min(end) - first.min(batches)) as u64;
+            let levels = (64 - complete.leading_zeros()) as usize;
+            if seg.levels.len() != levels {
+                return Err(corrupt(format!(
+                    "segment {s} has {} levels for {complete} base batches (expected \
+                     {levels})",
+                    seg.levels.len()
+                )));
+            }
+            // The segment's own check makes the other levels follow from level 0.
+            if let Some(level) = seg.levels.first()
+                && level.count() != complete
+            {
+                return Err(corrupt(format!(
+                    "segment {s} holds {} base batches (expected {complete})",
+                    level.count()
+                )));
+            }
+            if sums_must_be_finite(&seg.values, r.base) {
+                let bad = seg.levels.iter().any(|l| !l.mean().is_finite())
+                    || seg.pending.iter().flatten().any(|x| !x.is_finite());
+                if bad {
+                    return Err(corrupt(format!(
+                        "segment {s} has a batch mean that is not finite although its \
+                         values are (mean {}, variance {})",
+                        seg.values.mean(),
+                        seg.values.variance()
+                    )));
+                }
+            }
+        }
+        if r.partial_count > 0
+            && let Some(last) = r.segments.last()
+            && !r.partial_sum.is_finite()
+            && (r.partial_sum.is_nan() && last.values.mean().is_finite()
+                || sums_must_be_finite(&last.values, r.base))
+        {
+            return Err(corrupt(format!(
+                "partial sum {} although the last segment's values are finite (mean {}, \
+                 variance {})",
+                r.partial_sum,
+                last.values.mean(),
+                last.values.variance()
+            )));
+        }
+        Ok(BatchMeans {
+            base: r.base,
+            count: r.count,
+            partial_sum: r.partial_sum,
+            partial_count: r.partial_count,
+            segments: r.segments,
+        })
+    }
 }
 
 impl Default for BatchMeans {
@@ -452,6 +747,42 @@ impl BatchMeans {
             effective_samples: a.effective_samples,
             reliability: a.reliability,
         }
+    }
+
+    /// Checks, for a saved accumulator, that the values it holds could all lie in
+    /// `lo ..= hi`: every mean it keeps (of the values, of the batches and blocks, and
+    /// the partial batch's sum) lies in that range, to a relative `1e-9` of rounding.
+    /// Returns what lies outside.
+    #[cfg(feature = "serde")]
+    pub(crate) fn check_within(&self, lo: f64, hi: f64) -> core::result::Result<(), String> {
+        let slack = 1e-9 * lo.abs().max(hi.abs()).max(1.0);
+        let inside = |x: f64| x >= lo - slack && x <= hi + slack;
+        for (s, seg) in self.segments.iter().enumerate() {
+            let means = core::iter::once(&seg.values)
+                .chain(&seg.levels)
+                .map(Moments::mean)
+                .chain(seg.pending.iter().flatten().copied());
+            for x in means {
+                if !inside(x) {
+                    return Err(format!(
+                        "segment {s} has a mean {x} outside the range {lo}..={hi} of the values"
+                    ));
+                }
+            }
+        }
+        let n = self.partial_count as f64;
+        if self.partial_count > 0
+            && !(self.partial_sum >= n * (lo - slack) && self.partial_sum <= n * (hi + slack))
+        {
+            return Err(format!(
+                "the partial batch of {} values adds up to {}, outside {}..={}",
+                self.partial_count,
+                self.partial_sum,
+                n * lo,
+                n * hi
+            ));
+        }
+        Ok(())
     }
 
     /// The start (in values) of segment `s`.

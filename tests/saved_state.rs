@@ -14,6 +14,7 @@ use arching::analysis::fit::{LinearFit, Point};
 use arching::analysis::mean_field::MeanFieldPoint;
 use arching::analysis::shard::{self, Fingerprint, SavedSweep, Shard};
 use arching::observables::Bin;
+use arching::stats::{BatchMeans, Reliability};
 use arching::{
     AnchoringWall, ConstantQ, DefaultRng, Drawing, Error, Estimate, ForceTrace, FrictionWall,
     Histogram, Lattice, Moments, Observables, Observer, Params, PeriodicSides, Phase,
@@ -392,25 +393,39 @@ fn observables_that_no_run_produces_are_refused() {
     let good = observed();
     let _: Observables = serde_json::from_value(good.clone()).unwrap();
     let sf = good["stick_fraction"].clone();
-    let steps = sf["steps"].as_u64().unwrap();
+    assert_eq!(sf["batch"], json!(7));
     // On main: pi_J = 3.
-    refused::<StickFraction>(
-        with(sf.clone(), &[("sticks", json!(3 * steps))]),
-        &["sticks"],
+    let mut bad = sf.clone();
+    bad["series"]["segments"][0]["values"]["mean"] = json!(3.0);
+    refused::<StickFraction>(bad, &["stick indicators", "outside the range"]);
+    let mut bad = sf.clone();
+    bad["series"]["segments"][1]["levels"][0]["mean"] = json!(-0.5);
+    refused::<StickFraction>(bad, &["stick indicators", "-0.5"]);
+    refused::<StickFraction>(with(sf.clone(), &[("batch", json!(0))]), &["batch 0"]);
+    refused::<StickFraction>(with(sf.clone(), &[("batch", json!(3))]), &["base 7"]);
+    let mut bad = sf.clone();
+    bad["series"]["count"] = json!(sf["series"]["count"].as_u64().unwrap() + 7);
+    refused::<StickFraction>(bad, &["segment"]);
+    let mut bad = sf;
+    bad["series"]["partial_count"] = json!(7);
+    refused::<StickFraction>(bad, &["partial batch of 7"]);
+    batch_means_that_no_series_produces_are_refused();
+    refused::<Reliability>(
+        json!({"TooFewSamples": {"samples": 20, "needed": 20}}),
+        &["20 samples but 20 needed"],
     );
-    refused::<StickFraction>(
-        with(sf.clone(), &[("steps", json!(steps + 7))]),
-        &["batches"],
+    refused::<Reliability>(
+        json!({"TooFewEvents": {"events": 11, "needed": 10}}),
+        &["11 events"],
     );
-    refused::<StickFraction>(with(sf.clone(), &[("in_batch", json!(7))]), &["batches"]);
-    refused::<StickFraction>(with(sf.clone(), &[("batch", json!(0))]), &["batch"]);
-    refused::<StickFraction>(
-        with(
-            sf.clone(),
-            &[("batch_sticks", json!(sf["in_batch"].as_u64().unwrap() + 1))],
-        ),
-        &["sticks"],
+    refused::<Reliability>(
+        json!({"TooFewBatches": {"batches": 0, "needed": 0}}),
+        &["0 batches"],
     );
+    refused::<Reliability>(json!({"UnreliableInputs": {"count": 0}}), &["0 unreliable"]);
+    let r: Reliability =
+        serde_json::from_value(json!({"TooFewBatches": {"batches": 19, "needed": 20}})).unwrap();
+    assert!(!r.is_reliable());
 
     let tr = good["trace"].clone();
     let n = tr["samples"].as_array().unwrap().len();
@@ -444,11 +459,17 @@ fn observables_that_no_run_produces_are_refused() {
         &["last event"],
     );
     let mut bad = slips.clone();
-    bad["height_moments"]["count"] = json!(1);
+    let mut one = BatchMeans::new();
+    one.add(1.0);
+    bad["height_series"] = serde_json::to_value(&one).unwrap();
     refused::<SlipStats>(bad, &["holds"]);
+    let mut bad = slips.clone();
+    bad["interval_series"]["segments"][0]["values"]["mean"] = json!(1e12);
+    refused::<SlipStats>(bad, &["intervals", "outside the range"]);
+    // Heights are at least 1: a series of smaller ones is not theirs.
     let mut bad = slips;
-    bad["interval_moments"]["mean"] = json!(1e12);
-    refused::<SlipStats>(bad, &["outside the range"]);
+    bad["height_series"]["segments"][1]["levels"][0]["mean"] = json!(0.5);
+    refused::<SlipStats>(bad, &["heights", "outside the range"]);
 
     let ret = good["returns"].clone();
     let mut bad = ret.clone();
@@ -479,6 +500,103 @@ fn observables_that_no_run_produces_are_refused() {
     refused::<Histogram>(json!({"counts": [1, 2], "total": 4}), &["not the sum"]);
 }
 
+/// A `BatchMeans` of 20 values with base 3: 6 base batches and a partial one of 2, in
+/// segments of 1, 1, 2 and 2 base batches (the last with the partial one).
+fn batch_means() -> Value {
+    let mut b = BatchMeans::with_base(3);
+    (0..20).for_each(|i| b.add(0.5 * f64::from(i)));
+    let v = serde_json::to_value(&b).unwrap();
+    assert_eq!(v["segments"].as_array().unwrap().len(), 4, "{v}");
+    v
+}
+
+fn batch_means_that_no_series_produces_are_refused() {
+    let good = batch_means();
+    let back: BatchMeans = serde_json::from_value(good.clone()).unwrap();
+    assert_eq!(back.count(), 20);
+    let edit = |path: &[&str], x: Value| {
+        let mut v = good.clone();
+        let mut at = &mut v;
+        for p in path {
+            at = match p.parse::<usize>() {
+                Ok(i) => &mut at[i],
+                Err(_) => &mut at[*p],
+            };
+        }
+        *at = x;
+        v
+    };
+    refused::<BatchMeans>(edit(&["base"], json!(0)), &["base 0"]);
+    refused::<BatchMeans>(edit(&["partial_count"], json!(3)), &["partial batch of 3"]);
+    refused::<BatchMeans>(edit(&["count"], json!(21)), &["21 values", "expected 0"]);
+    refused::<BatchMeans>(edit(&["partial_sum"], json!("NaN")), &["partial sum NaN"]);
+    refused::<BatchMeans>(edit(&["partial_sum"], json!("-inf")), &["partial sum -inf"]);
+    let mut bad = good.clone();
+    bad["segments"].as_array_mut().unwrap().pop();
+    refused::<BatchMeans>(bad, &["3 segments", "expected 4"]);
+    refused::<BatchMeans>(
+        edit(&["segments", "3", "values", "count"], json!(7)),
+        &["segment 3 holds 7 values"],
+    );
+    let mut bad = good.clone();
+    bad["segments"][3]["levels"].as_array_mut().unwrap().pop();
+    bad["segments"][3]["pending"].as_array_mut().unwrap().pop();
+    refused::<BatchMeans>(bad, &["segment 3 has 1 levels", "expected 2"]);
+    let mut bad = good.clone();
+    bad["segments"][3]["pending"].as_array_mut().unwrap().pop();
+    refused::<BatchMeans>(bad, &["1 pending blocks for 2 levels"]);
+    refused::<BatchMeans>(
+        edit(&["segments", "3", "pending", "1"], Value::Null),
+        &["level 1 holds 1 blocks but none pending"],
+    );
+    refused::<BatchMeans>(
+        edit(&["segments", "3", "pending", "0"], json!(1.0)),
+        &["level 0 holds 2 blocks but one pending"],
+    );
+    let mut bad = good.clone();
+    bad["segments"][3]["levels"][1] = json!({"count": 0, "mean": 0.0, "m2": 0.0});
+    bad["segments"][3]["pending"][1] = Value::Null;
+    refused::<BatchMeans>(bad, &["level 1 holds no blocks"]);
+    let mut bad = good.clone();
+    bad["segments"][3]["levels"][0]["count"] = json!(4);
+    refused::<BatchMeans>(bad, &["level 1 holds 1 blocks, level 0 4 (expected 2)"]);
+    refused::<BatchMeans>(
+        edit(&["segments", "3", "values", "count"], json!(1)),
+        &["2 base batches of 1 values"],
+    );
+    refused::<BatchMeans>(
+        edit(&["segments", "1", "levels", "0", "count"], json!(3)),
+        &["segment 1 holds 3 base batches (expected 1)"],
+    );
+    refused::<BatchMeans>(
+        edit(&["segments", "2", "levels", "0", "mean"], json!("NaN")),
+        &["segment 2", "not finite"],
+    );
+    refused::<BatchMeans>(
+        edit(&["segments", "3", "pending", "1"], json!("inf")),
+        &["segment 3", "not finite"],
+    );
+    // No partial batch: its sum is 0.
+    let mut b = BatchMeans::with_base(4);
+    (0..20).for_each(|i| b.add(f64::from(i)));
+    let mut bad = serde_json::to_value(&b).unwrap();
+    bad["partial_sum"] = json!(1.0);
+    refused::<BatchMeans>(bad, &["partial sum 1 of no values"]);
+    // Huge finite values may overflow the sums: those still load.
+    let mut b = BatchMeans::with_base(2);
+    [f64::MAX, f64::MAX, 1.0, f64::MAX, f64::MAX].map(|x| b.add(x));
+    // (NaN third moments: `round_trip` compares the text.)
+    assert_eq!(round_trip(&b).count(), 5);
+    // -MAX then MAX overflow the running mean to inf and m2 to -inf: that loads too.
+    let mut m = Moments::new();
+    [-f64::MAX, f64::MAX].map(|x| m.add(x));
+    assert_eq!(m.mean(), f64::INFINITY);
+    assert_eq!(round_trip(&m).mean(), f64::INFINITY);
+    let mut b = BatchMeans::new();
+    [-f64::MAX, f64::MAX, 1.0].map(|x| b.add(x));
+    round_trip(&b);
+}
+
 #[test]
 fn loaded_accumulators_never_panic_or_wrap_when_fed() {
     // Moments at count = u64::MAX wrapped on main (a panic with overflow checks).
@@ -489,11 +607,13 @@ fn loaded_accumulators_never_panic_or_wrap_when_fed() {
     assert!(m.mean().is_finite());
     // A SlipStats whose last event lies beyond the process feeding it (on main: an
     // overflow panic, or a huge interval).
+    let mut one = BatchMeans::new();
+    one.add(1.0);
     let mut s: SlipStats = serde_json::from_value(json!({
         "heights": {"counts": [0, 1], "total": 1},
-        "height_moments": {"count": 1, "mean": 1.0, "m2": 0.0},
+        "height_series": one,
         "intervals": {"counts": [], "total": 0},
-        "interval_moments": {"count": 0, "mean": 0.0, "m2": 0.0},
+        "interval_series": BatchMeans::new(),
         "last": 1_000_000_000_000_000u64
     }))
     .unwrap();
@@ -594,7 +714,38 @@ proptest! {
     fn plain_values_round_trip(
         a in any_f64(), b in any_f64(), xs in proptest::collection::vec(any_f64(), 0..6),
         k in any_u64(), t in any_u64(), h in any_u64(), tested in any::<bool>(),
+        ys in proptest::collection::vec(any_f64(), 0..40),
     ) {
+        // Streaming batch means fed NaN, +-inf, 0, -0, subnormals and extremes, in
+        // several segments and with a partial batch: the same text back, the same
+        // estimate, and the same state after one more value.
+        let mut bm = BatchMeans::with_base(1 + h % 3);
+        let mut sf = StickFraction::new(1 + k % 3).unwrap();
+        for &y in &ys {
+            bm.add(y);
+            sf.record(if y > 0.0 { Phase::Stick } else { Phase::Slip });
+        }
+        let mut back = round_trip(&bm);
+        let (e, eb) = (bm.estimate(), back.estimate());
+        prop_assert!(same_f64(e.value, eb.value) && same_f64(e.std_error, eb.std_error));
+        prop_assert_eq!(e.reliability, eb.reliability);
+        prop_assert_eq!(back.count(), bm.count());
+        let mut more = bm.clone();
+        more.add(a);
+        back.add(a);
+        prop_assert_eq!(serde_json::to_string(&back).unwrap(), serde_json::to_string(&more).unwrap());
+        let sf_back = round_trip(&sf);
+        prop_assert_eq!(&sf_back, &sf);
+        prop_assert_eq!(sf_back.estimate(), sf.estimate());
+        let mut slips = SlipStats::new();
+        let mut times = [k, t, h];
+        times.sort_unstable();
+        for (i, &time) in times.iter().enumerate() {
+            let height = [h, t, k][i].max(1);
+            slips.on_slip_event_end(&SlipEvent { height, t: time, k_before: k, reached_zero: tested });
+        }
+        let slips_back = round_trip(&slips);
+        prop_assert_eq!(&slips_back, &slips);
         let saved = Estimate::new(a, b).with_effective_samples(xs.first().copied().unwrap_or(f64::NAN));
         let e = round_trip(&saved);
         prop_assert!(same_f64(e.value, a) && same_f64(e.std_error, b));
