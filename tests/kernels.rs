@@ -149,14 +149,7 @@ fn every_kernel_gives_the_scalar_bits_on_the_edge_cases() {
         // The smallest positive force the propagator accepts (`MIN_FORCE`, 1e-300) and a
         // few times it: tiny loads once scaled by F / W, subnormal after a few splits by
         // the edge laws' tiny q.
-        let force = [
-            1.0,
-            61.0,
-            arching::propagator::MIN_FORCE,
-            3e-300,
-            1e300,
-            0.0,
-        ][trial % 6];
+        let force = [1.0, 61.0, arching::propagator::MIN_FORCE, 3e-300, 1e300, 0.0][trial % 6];
         let what = format!("trial {trial}, R_c = {rc:e}, L = {half_width}, H = {height}");
         check_every_kernel(&params, &AnchoringWall, &lattice, force, &what);
         check_every_kernel(&params, &ReflectingWall, &lattice, force, &what);

@@ -57,10 +57,7 @@ fn tied_row_splits_just_above_the_tiny_range() {
     let (params, lattice) = tied_lattice(rc);
     let mut propagator = Propagator::with_wall(&params, ReflectingWall);
     let field = propagator.field(&lattice, 7.0).expect("valid force");
-    assert_eq!(
-        field.row(2).collect::<Vec<_>>(),
-        vec![0.0, 1.0, 2.0, 1.0, 2.0, 1.0, 0.0]
-    );
+    assert_eq!(field.row(2).collect::<Vec<_>>(), vec![0.0, 1.0, 2.0, 1.0, 2.0, 1.0, 0.0]);
 }
 
 /// The process: L = 8, alpha = 0.6, R_c = 1e-300, `ConstantQ(0.5)`, anchoring
