@@ -584,16 +584,20 @@ fn batch_means_that_no_series_produces_are_refused() {
     refused::<BatchMeans>(bad, &["partial sum 1 of no values"]);
     // Huge finite values may overflow the sums: those still load.
     let mut b = BatchMeans::with_base(2);
-    [f64::MAX, f64::MAX, 1.0, f64::MAX, f64::MAX].map(|x| b.add(x));
+    [f64::MAX, f64::MAX, 1.0, f64::MAX, f64::MAX]
+        .into_iter()
+        .for_each(|x| b.add(x));
     // (NaN third moments: `round_trip` compares the text.)
     assert_eq!(round_trip(&b).count(), 5);
     // -MAX then MAX overflow the running mean to inf and m2 to -inf: that loads too.
     let mut m = Moments::new();
-    [-f64::MAX, f64::MAX].map(|x| m.add(x));
+    [-f64::MAX, f64::MAX].into_iter().for_each(|x| m.add(x));
     assert_eq!(m.mean(), f64::INFINITY);
     assert_eq!(round_trip(&m).mean(), f64::INFINITY);
     let mut b = BatchMeans::new();
-    [-f64::MAX, f64::MAX, 1.0].map(|x| b.add(x));
+    [-f64::MAX, f64::MAX, 1.0]
+        .into_iter()
+        .for_each(|x| b.add(x));
     round_trip(&b);
 }
 
