@@ -409,7 +409,6 @@ fn observables_that_no_run_produces_are_refused() {
     let mut bad = sf;
     bad["series"]["partial_count"] = json!(7);
     refused::<StickFraction>(bad, &["partial batch of 7"]);
-    batch_means_that_no_series_produces_are_refused();
     refused::<Reliability>(
         json!({"TooFewSamples": {"samples": 20, "needed": 20}}),
         &["20 samples but 20 needed"],
@@ -510,6 +509,7 @@ fn batch_means() -> Value {
     v
 }
 
+#[test]
 fn batch_means_that_no_series_produces_are_refused() {
     let good = batch_means();
     let back: BatchMeans = serde_json::from_value(good.clone()).unwrap();
