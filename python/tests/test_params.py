@@ -35,9 +35,9 @@ def test_height_from_aspect_ratio_or_given():
         ({"alpha": 1.5}, "jamming ability alpha = 1.5 is out of range: allowed 0 <= alpha <= 1"),
         ({"alpha": math.nan}, "jamming ability alpha = NaN"),
         ({"noise": -0.5}, "noise p = -0.5 is out of range: allowed 0 <= p <= 1"),
-        ({"force_step": 0.0}, "force step dF = 0 is out of range: allowed finite dF > 0"),
-        ({"time_step": math.inf}, "time step dt = inf is out of range: allowed finite dt > 0"),
-        ({"half_width": 10_000_000, "height": 100}, "lattice of (2L + 1)(H + 1) ="),
+        ({"force_step": 0.0}, "force step dF = 0 is out of range: allowed 1e-150 <= dF <= 1e150"),
+        ({"time_step": math.inf}, "time step dt = inf is out of range: allowed 1e-150 <= dt <= 1e150"),
+        ({"half_width": 1_000_000, "height": 1000}, "lattice of L = 1000000, H = 1000 would take"),
     ],
 )
 def test_bad_values_raise_the_crates_message(kwargs, words):
