@@ -62,7 +62,8 @@ pub use balance::{ForceBalance, LoadField};
 /// path the CPU has). With AVX-512 and rows of up to 64 padded grains, a register copy
 /// keeps the whole row in registers from row to row, with the pass's per-row
 /// bookkeeping (the lane totals that decide the early exit and the rescaling, the
-/// walls' sums) in registers too.
+/// walls' sums) in registers too; with AVX2 and rows of up to 256 padded grains, a
+/// copy does the same bookkeeping inline with the row kept in L1.
 ///
 /// The propagation is done at unit injection and scaled by `F / W` at the end, so
 /// `F_fs` is exactly linear in `F` up to one rounding. A row whose lane totals all drop
@@ -529,7 +530,7 @@ impl<W: WallRule> Propagator<W> {
         if rec.is_none()
             && let Some(rows_kernel) = kernel::RowsKernel::new(self.simd, stride)
         {
-            // The whole row in registers from row 1 up; the same arithmetic, in the
+            // The whole row in registers (or L1) from row 1 up; the same arithmetic, in the
             // same order.
             let mut feed = Feed {
                 rows,

@@ -46,6 +46,17 @@ impl Avx2 {
         unsafe { kernel::avx2::row(row, next_plus, next_minus, lanes) }
     }
 
+    /// [`kernel::avx2::rows`].
+    #[inline]
+    pub(crate) fn propagate_rows<const POSITIVE_RC: bool, F: RowFeed>(
+        self,
+        start: &RowsIn<'_>,
+        feed: &mut F,
+    ) -> crate::error::Result<RowsOut> {
+        // SAFETY: as in `propagate_row`.
+        unsafe { kernel::avx2::rows::<POSITIVE_RC, F>(start, feed) }
+    }
+
     /// [`crate::rng::simd::fill_avx2`].
     #[inline]
     pub(crate) fn fill<O: Block>(self, s: &mut crate::rng::State, out: &mut [O]) {

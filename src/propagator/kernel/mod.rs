@@ -192,15 +192,16 @@ pub(crate) struct RowsOut {
 }
 
 #[cfg(target_arch = "x86_64")]
-/// The register kernel: rows `1..n_rows` with the whole row kept in registers, the
-/// per-row bookkeeping of the pass done in registers too; the same results, bit for
-/// bit, as the row kernel called once per row by the pass. AVX-512 only, up to 64
-/// padded grains a row.
+/// The register kernel: rows `1..n_rows` with the row kept close (in registers with
+/// AVX-512, up to 64 padded grains a row; in L1 with AVX2, up to
+/// [`avx2::ROWS_MAX_STRIDE`]), the per-row bookkeeping of the pass done inline; the
+/// same results, bit for bit, as the row kernel called once per row by the pass.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct RowsKernel {
-    token: crate::simd::x86::Avx512,
-    /// Chunks of [`LANES`] grains a row, 1 to 8.
-    chunks: usize,
+pub(crate) enum RowsKernel {
+    /// [`avx512::rows`], with the chunks of [`LANES`] grains a row, 1 to 8.
+    Avx512(crate::simd::x86::Avx512, usize),
+    /// [`avx2::rows`].
+    Avx2(crate::simd::x86::Avx2),
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -208,14 +209,15 @@ impl RowsKernel {
     /// The register kernel of a path for a padded stride, if there is one.
     #[inline]
     pub(crate) fn new(simd: Simd, stride: usize) -> Option<Self> {
+        if !stride.is_multiple_of(LANES) {
+            return None;
+        }
         match simd {
-            Simd::Avx512(token)
-                if stride.is_multiple_of(LANES) && (1..=8).contains(&(stride / LANES)) =>
-            {
-                Some(RowsKernel {
-                    token,
-                    chunks: stride / LANES,
-                })
+            Simd::Avx512(token) if (1..=8).contains(&(stride / LANES)) => {
+                Some(RowsKernel::Avx512(token, stride / LANES))
+            }
+            Simd::Avx2(token) if (LANES..=avx2::ROWS_MAX_STRIDE).contains(&stride) => {
+                Some(RowsKernel::Avx2(token))
             }
             _ => None,
         }
@@ -224,10 +226,19 @@ impl RowsKernel {
     /// Rows `1..start.n_rows`.
     #[inline]
     pub(crate) fn run<F: RowFeed>(self, start: &RowsIn<'_>, feed: &mut F) -> Result<RowsOut> {
-        let t = self.token;
+        let (t, chunks) = match self {
+            RowsKernel::Avx2(t) => {
+                return if start.rc > 0.0 {
+                    t.propagate_rows::<true, F>(start, feed)
+                } else {
+                    t.propagate_rows::<false, F>(start, feed)
+                };
+            }
+            RowsKernel::Avx512(t, chunks) => (t, chunks),
+        };
         macro_rules! chunks {
             ($($c:literal)*) => {
-                match (self.chunks, start.rc > 0.0) {
+                match (chunks, start.rc > 0.0) {
                     $(
                         ($c, true) => t.propagate_rows::<$c, true, F>(start, feed),
                         ($c, false) => t.propagate_rows::<$c, false, F>(start, feed),
