@@ -8,6 +8,10 @@ use crate::coefficients::{QLaw, UniformQ};
 use crate::error::{Error, Result};
 use crate::params::Params;
 
+mod sparse;
+
+pub use sparse::SparseLattice;
+
 /// One of the two walls.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]

@@ -105,14 +105,14 @@ pub use rand_distr;
 
 pub use coefficients::{AnyLaw, ConstantQ, QLaw, UniformQ};
 pub use error::{Error, Result};
-pub use lattice::{Drawing, Lattice, Side};
+pub use lattice::{Drawing, Lattice, Side, SparseLattice};
 pub use observables::{
     Estimate, ForceTrace, Histogram, Moments, Observables, Observer, ReturnTimes, SlipStats, Slope,
     StickFraction, Transitions,
 };
 pub use params::{Params, ParamsBuilder};
 pub use process::{
-    ConfigurationChain, DefaultRng, Phase, Return, SlipEvent, Step, StickSlipProcess,
+    ConfigurationChain, DefaultRng, Phase, Return, SlipEvent, Step, Stepping, StickSlipProcess,
 };
 pub use propagator::{ForceBalance, LoadField, Propagator};
 pub use rng::Xoshiro256PlusPlusX8;

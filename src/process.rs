@@ -4,7 +4,7 @@ use rand::{Rng, SeedableRng};
 
 use crate::coefficients::{QLaw, UniformQ};
 use crate::error::{Error, Result};
-use crate::lattice::{Drawing, Lattice};
+use crate::lattice::{Drawing, Lattice, SparseLattice};
 use crate::observables::Observer;
 use crate::params::Params;
 use crate::propagator::{LoadField, Propagator};
@@ -29,6 +29,68 @@ pub type DefaultRng = crate::rng::Xoshiro256PlusPlusX8;
 pub const STREAM_VERSION: u32 = 1;
 
 pub use crate::events::{Phase, Return, SlipEvent, Step};
+
+/// How a process keeps its configuration and steps: every number stored and redrawn
+/// (dense), or only the numbers propagation reads (sparse).
+///
+/// Both are exact: the process observes the same law either way (see
+/// [`SparseLattice`]'s `# Exactness`). They differ in cost and in the random stream a
+/// seed gives. The default, [`Stepping::for_params`], depends on the parameters alone,
+/// so a seed gives the same numbers on every machine; it is part of the documented
+/// stream ([`STREAM_VERSION`]).
+///
+/// # Cost
+///
+/// - **Dense**: a step propagates over every row the load reaches, and redraws all `N`
+///   numbers after a slip and `p N` of them after a stick: `O(N)`.
+/// - **Sparse** ([`SparseLattice`]): a slip forgets every number in `O(1)`, a stick
+///   forgets each known number with probability `p`, and propagation runs the dense
+///   kernel only on the bottom rows, where most grains carry load, then visits the
+///   loaded grains only ([`Propagator::transmits_sparse`]): the cost follows the loaded
+///   grains, which are a shrinking share of the lattice as `L` grows (BENCHMARKS.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Stepping {
+    /// Every number stored; redraws as [`Drawing`] says.
+    Dense,
+    /// Numbers drawn when propagation first reads them ([`SparseLattice`]).
+    Sparse,
+}
+
+impl Stepping {
+    /// The smallest half-width at which [`for_params`](Self::for_params) chooses
+    /// sparse stepping.
+    pub const SPARSE_FROM_HALF_WIDTH: usize = 60;
+
+    /// The default for `params`: [`Sparse`](Self::Sparse) from
+    /// [`SPARSE_FROM_HALF_WIDTH`](Self::SPARSE_FROM_HALF_WIDTH) up, where it measured
+    /// faster (BENCHMARKS.md), [`Dense`](Self::Dense) below. It depends on the
+    /// geometry only, never on timing or the CPU.
+    #[must_use]
+    pub fn for_params(params: &Params) -> Self {
+        if params.half_width() >= Self::SPARSE_FROM_HALF_WIDTH {
+            Stepping::Sparse
+        } else {
+            Stepping::Dense
+        }
+    }
+}
+
+/// The configuration as the chain keeps it.
+#[derive(Debug, Clone)]
+enum Config<D> {
+    Dense(Lattice<D>),
+    Sparse(SparseLattice<D>),
+}
+
+impl<D> Config<D> {
+    fn lattice(&self) -> &Lattice<D> {
+        match self {
+            Config::Dense(l) => l,
+            Config::Sparse(s) => s.lattice(),
+        }
+    }
+}
 
 /// The stick-slip dynamics over random configurations.
 ///
@@ -137,10 +199,29 @@ impl<R: Rng, D: QLaw, W: WallRule> StickSlipProcess<D, W, R> {
         self
     }
 
-    /// How slips redraw the configuration.
+    /// How slips redraw the configuration (with [`Stepping::Dense`]).
     #[must_use]
     pub fn drawing(&self) -> Drawing {
         self.chain.drawing
+    }
+
+    /// Chooses dense or sparse stepping; the default is [`Stepping::for_params`]. The
+    /// current configuration is kept: to sparse, every number stays known; to dense,
+    /// the unknown numbers are drawn. The two give the same law for everything
+    /// observed but different numbers for the same seed.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Coefficient`] if the q law produces a value outside `[0, 1]`.
+    pub fn with_stepping(mut self, stepping: Stepping) -> Result<Self> {
+        self.chain = self.chain.with_stepping(stepping)?;
+        Ok(self)
+    }
+
+    /// Dense or sparse stepping.
+    #[must_use]
+    pub fn stepping(&self) -> Stepping {
+        self.chain.stepping()
     }
 
     /// Runs propagation on `kernel` instead of the fastest path of this CPU (see
@@ -292,10 +373,21 @@ impl<R, D, W> StickSlipProcess<D, W, R> {
         &self.chain.params
     }
 
-    /// The current configuration.
+    /// The current configuration. With [`Stepping::Sparse`] only the numbers read since
+    /// they were last redrawn are the configuration's, the others hold stale values:
+    /// see [`sparse_lattice`](Self::sparse_lattice).
     #[must_use]
     pub fn lattice(&self) -> &Lattice<D> {
-        &self.chain.lattice
+        self.chain.config.lattice()
+    }
+
+    /// The configuration with what is known of it, with [`Stepping::Sparse`].
+    #[must_use]
+    pub fn sparse_lattice(&self) -> Option<&SparseLattice<D>> {
+        match &self.chain.config {
+            Config::Sparse(s) => Some(s),
+            Config::Dense(_) => None,
+        }
     }
 
     /// The full load field of the current configuration under the force `force`
@@ -326,13 +418,19 @@ impl<R, D, W> StickSlipProcess<D, W, R> {
         W: WallRule,
     {
         let chain = &mut self.chain;
-        if chain.lattice.is_drawn() {
-            return chain.propagator.field(&chain.lattice, force);
-        }
-        let mut lattice = chain.lattice.clone();
         let mut rng = chain.rng.clone();
-        lattice.draw_rows(lattice.rows(), &mut rng)?;
-        chain.propagator.field(&lattice, force)
+        match &chain.config {
+            Config::Dense(lattice) if lattice.is_drawn() => chain.propagator.field(lattice, force),
+            Config::Dense(lattice) => {
+                let mut lattice = lattice.clone();
+                lattice.draw_rows(lattice.rows(), &mut rng)?;
+                chain.propagator.field(&lattice, force)
+            }
+            Config::Sparse(sparse) => {
+                let mut sparse = sparse.clone();
+                chain.propagator.field_sparse(&mut sparse, force, &mut rng)
+            }
+        }
     }
 
     /// The propagator (with its wall rule).
@@ -380,8 +478,8 @@ mod checkpoint {
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
     use super::{
-        ConfigurationChain, Drawing, Error, Lattice, Params, Phase, Propagator, StickSlipProcess,
-        WallRule,
+        Config, ConfigurationChain, Drawing, Error, Lattice, Params, Phase, Propagator,
+        SparseLattice, Stepping, StickSlipProcess, WallRule,
     };
     use rand_distr::Distribution;
 
@@ -398,6 +496,11 @@ mod checkpoint {
         last_return: u64,
         last_tested: Option<Phase>,
         drawing: Drawing,
+        stepping: Stepping,
+        /// With sparse stepping: the rows known whole, and the list of single known
+        /// numbers in its order.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        known: Option<(usize, &'a [u32])>,
     }
 
     #[derive(Deserialize)]
@@ -417,6 +520,15 @@ mod checkpoint {
         last_tested: Option<Phase>,
         #[serde(default)]
         drawing: Drawing,
+        /// Checkpoints from before sparse stepping are dense.
+        #[serde(default = "dense")]
+        stepping: Stepping,
+        #[serde(default)]
+        known: Option<(usize, Vec<u32>)>,
+    }
+
+    fn dense() -> Stepping {
+        Stepping::Dense
     }
 
     /// Every invariant of the state that the steps keep (the type's `# Model`): the
@@ -492,7 +604,7 @@ mod checkpoint {
             let chain = &self.chain;
             ProcessRef {
                 params: &chain.params,
-                lattice: &chain.lattice,
+                lattice: chain.config.lattice(),
                 wall: chain.propagator.wall(),
                 rng: &chain.rng,
                 k: self.k,
@@ -502,6 +614,11 @@ mod checkpoint {
                 last_return: self.last_return,
                 last_tested: self.last_tested,
                 drawing: chain.drawing,
+                stepping: chain.stepping(),
+                known: match &chain.config {
+                    Config::Sparse(s) => Some(s.known_state()),
+                    Config::Dense(_) => None,
+                },
             }
             .serialize(serializer)
         }
@@ -518,10 +635,25 @@ mod checkpoint {
             let bad = |e: Error| serde::de::Error::custom(e);
             check_counters(&r).map_err(bad)?;
             let propagator = Propagator::with_wall(&r.params, r.wall);
+            let config = match (r.stepping, r.known) {
+                (Stepping::Dense, None) => Config::Dense(r.lattice),
+                (Stepping::Sparse, Some((block, known))) => {
+                    Config::Sparse(SparseLattice::from_known(r.lattice, block, known).map_err(bad)?)
+                }
+                (stepping, known) => {
+                    return Err(bad(Error::corrupt(
+                        "process checkpoint",
+                        format!(
+                            "{stepping:?} stepping {} a list of known numbers",
+                            if known.is_some() { "with" } else { "without" }
+                        ),
+                    )));
+                }
+            };
             Ok(StickSlipProcess {
                 chain: ConfigurationChain {
                     params: r.params,
-                    lattice: r.lattice,
+                    config,
                     propagator,
                     rng: r.rng,
                     drawing: r.drawing,
@@ -633,7 +765,7 @@ impl StickSlipProcess<UniformQ, AnchoringWall, DefaultRng> {
 #[derive(Debug, Clone)]
 pub struct ConfigurationChain<D = UniformQ, W = AnchoringWall, R = DefaultRng> {
     params: Params,
-    lattice: Lattice<D>,
+    config: Config<D>,
     propagator: Propagator<W>,
     rng: R,
     drawing: Drawing,
@@ -656,21 +788,41 @@ impl ConfigurationChain<UniformQ, AnchoringWall, DefaultRng> {
 }
 
 impl<R: Rng, D: QLaw, W: WallRule> ConfigurationChain<D, W, R> {
-    /// A chain with the given q law, wall rule and generator.
+    /// A chain with the given q law, wall rule and generator, stepping as
+    /// [`Stepping::for_params`] says: with dense stepping the first configuration is
+    /// drawn from `rng` at once, with sparse stepping every number is drawn when first
+    /// read.
     ///
     /// # Errors
     ///
     /// [`Error::Coefficient`] if `law` produces a value outside `[0, 1]`.
     pub fn with_rules(params: Params, law: D, wall: W, mut rng: R) -> Result<Self> {
-        let lattice = Lattice::new(&params, law, &mut rng)?;
+        let config = match Stepping::for_params(&params) {
+            Stepping::Dense => Config::Dense(Lattice::new(&params, law, &mut rng)?),
+            Stepping::Sparse => Config::Sparse(SparseLattice::unknown(&params, law)?),
+        };
         let propagator = Propagator::with_wall(&params, wall);
         Ok(Self {
             params,
-            lattice,
+            config,
             propagator,
             rng,
             drawing: Drawing::default(),
         })
+    }
+
+    /// Chooses dense or sparse stepping (see [`StickSlipProcess::with_stepping`]).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Coefficient`] if the q law produces a value outside `[0, 1]`.
+    pub fn with_stepping(mut self, stepping: Stepping) -> Result<Self> {
+        self.config = match (self.config, stepping) {
+            (Config::Dense(l), Stepping::Sparse) => Config::Sparse(SparseLattice::from_lattice(l)),
+            (Config::Sparse(s), Stepping::Dense) => Config::Dense(s.into_lattice(&mut self.rng)?),
+            (config, _) => config,
+        };
+        Ok(self)
     }
 
     /// Chooses how slips redraw the configuration (default [`Drawing::Eager`]; see
@@ -709,18 +861,27 @@ impl<R: Rng, D: QLaw, W: WallRule> ConfigurationChain<D, W, R> {
 
     /// Whether the current configuration transmits ([docs/MODEL.md section 4](crate::model), rule 1 at `F > 0`).
     fn transmits(&mut self) -> Result<bool> {
-        self.propagator
-            .transmits_with(&mut self.lattice, self.drawing, &mut self.rng)
+        match &mut self.config {
+            Config::Dense(lattice) => {
+                self.propagator
+                    .transmits_with(lattice, self.drawing, &mut self.rng)
+            }
+            Config::Sparse(sparse) => self.propagator.transmits_sparse(sparse, &mut self.rng),
+        }
     }
 
     /// The redraw that follows a stick (each number with probability `p`) or a slip
     /// (every number; rules 2 and 3).
     fn redraw(&mut self, after: Phase) -> Result<()> {
-        match after {
-            Phase::Slip => self.lattice.redraw_all_with(self.drawing, &mut self.rng),
-            Phase::Stick => self
-                .lattice
-                .redraw_fraction(self.params.noise(), &mut self.rng),
+        let p = self.params.noise();
+        match (&mut self.config, after) {
+            (Config::Dense(l), Phase::Slip) => l.redraw_all_with(self.drawing, &mut self.rng),
+            (Config::Dense(l), Phase::Stick) => l.redraw_fraction(p, &mut self.rng),
+            (Config::Sparse(s), Phase::Slip) => {
+                s.forget_all();
+                Ok(())
+            }
+            (Config::Sparse(s), Phase::Stick) => s.forget_fraction(p, &mut self.rng),
         }
     }
 }
@@ -732,9 +893,19 @@ impl<R, D, W> ConfigurationChain<D, W, R> {
         &self.params
     }
 
-    /// The current configuration.
+    /// The current configuration (with sparse stepping, see
+    /// [`StickSlipProcess::lattice`]).
     #[must_use]
     pub fn lattice(&self) -> &Lattice<D> {
-        &self.lattice
+        self.config.lattice()
+    }
+
+    /// Dense or sparse stepping.
+    #[must_use]
+    pub fn stepping(&self) -> Stepping {
+        match self.config {
+            Config::Dense(_) => Stepping::Dense,
+            Config::Sparse(_) => Stepping::Sparse,
+        }
     }
 }

@@ -4,7 +4,7 @@ use rand::Rng;
 
 use crate::coefficients::QLaw;
 use crate::error::{Error, Result};
-use crate::lattice::{Drawing, LANES, Lattice, Side, padded};
+use crate::lattice::{Drawing, LANES, Lattice, Side, SparseLattice, padded};
 use crate::params::Params;
 use crate::simd::{Kernel, Simd};
 use crate::wall::{AnchoringWall, Boundary, WallGrain, WallRule, checked_fraction};
@@ -20,6 +20,7 @@ const RESCALE_BELOW: f64 = f64::from_bits(((1023 - RESCALE_BITS) as u64) << 52);
 const RESCALE_BY: f64 = f64::from_bits(((1023 + RESCALE_BITS) as u64) << 52);
 
 mod balance;
+mod sparse;
 
 use balance::scale_by_pow2;
 pub use balance::{ForceBalance, LoadField};
@@ -141,6 +142,8 @@ struct Scratch {
     keep: Vec<f64>,
     /// [`kernel::plain_grains`] of `bulk` and `keep`.
     plain: core::ops::Range<usize>,
+    /// The loaded grains of the sparse rows ([`sparse::finish`]).
+    frontier: sparse::Lists,
 }
 
 impl Scratch {
@@ -197,8 +200,20 @@ struct Recorder<'a> {
 /// Where a pass gets each row's numbers: a drawn lattice, or a lattice whose rows are
 /// drawn as the pass reaches them.
 trait RowSource {
+    /// Whether the pass finishes grain by grain once few grains carry load
+    /// ([`sparse::finish`]): a source whose numbers are drawn when read.
+    const SPARSE: bool = false;
     /// Row `n` of `q` with its padding, and the row's wall numbers.
     fn row(&mut self, n: usize) -> Result<(&[f64], [f64; 2])>;
+    /// `q` of grain `j` of row `n`.
+    fn q(&mut self, n: usize, j: usize) -> Result<f64>;
+    /// The wall number of `side` (0 left, 1 right) in row `n`, and the wall grain's `q`.
+    fn wall(&mut self, n: usize, side: usize) -> Result<(f64, f64)>;
+    /// A hint that `q` of grain `j` of row `n` will be read soon.
+    #[inline(always)]
+    fn prefetch(&self, n: usize, j: usize) {
+        let _ = (n, j);
+    }
 }
 
 /// Rows of a lattice as they are; a row not drawn yet is an error.
@@ -211,6 +226,16 @@ impl<D> RowSource for AsDrawn<'_, D> {
         self.0
             .padded_row(n)
             .ok_or(Error::RowNotDrawn { row: n, drawn })
+    }
+
+    fn q(&mut self, n: usize, j: usize) -> Result<f64> {
+        Ok(self.row(n)?.0[j])
+    }
+
+    fn wall(&mut self, n: usize, side: usize) -> Result<(f64, f64)> {
+        let width = self.0.width();
+        let (q, a) = self.row(n)?;
+        Ok((a[side], q[if side == 0 { 0 } else { width - 1 }]))
     }
 }
 
@@ -248,6 +273,16 @@ impl<D: QLaw, R: Rng + ?Sized> RowSource for DrawingRows<'_, D, R> {
             row: n,
             height: self.lattice.height(),
         })
+    }
+
+    fn q(&mut self, n: usize, j: usize) -> Result<f64> {
+        Ok(self.row(n)?.0[j])
+    }
+
+    fn wall(&mut self, n: usize, side: usize) -> Result<(f64, f64)> {
+        let width = self.lattice.width();
+        let (q, a) = self.row(n)?;
+        Ok((a[side], q[if side == 0 { 0 } else { width - 1 }]))
     }
 }
 
@@ -419,15 +454,100 @@ impl<W: WallRule> Propagator<W> {
     ///
     /// As [`propagate`](Self::propagate).
     pub fn field<D>(&mut self, lattice: &Lattice<D>, force: f64) -> Result<LoadField> {
+        let (l, h) = (lattice.half_width(), lattice.height());
+        self.field_from(l, h, AsDrawn(lattice), force)
+    }
+
+    /// Whether `lattice` transmits, reading (and drawing when unknown) only the numbers
+    /// of the grains that carry load, once few do: sparse stepping's test
+    /// ([`SparseLattice`]; [`Stepping::Sparse`](crate::Stepping::Sparse)). The rows at
+    /// the bottom, where most grains carry load, run on the dense kernel with all their
+    /// numbers drawn; from the first row where fewer than one grain in eight carries load,
+    /// the pass visits the loaded grains only. On a lattice whose numbers are all known
+    /// the result, and every sum of the pass, has the bits of
+    /// [`transmits`](Self::transmits) on the same numbers.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Coefficient`] if the q law produces a value outside `[0, 1]`;
+    /// [`Error::WallFraction`] for a misbehaving wall rule.
+    pub fn transmits_sparse<D, R>(
+        &mut self,
+        lattice: &mut SparseLattice<D>,
+        rng: &mut R,
+    ) -> Result<bool>
+    where
+        D: QLaw,
+        R: Rng + ?Sized,
+    {
+        let width = lattice.lattice().width();
+        let n_rows = lattice.lattice().rows();
+        let rows = sparse::SparseRows { lattice, rng };
+        Ok(self.pass(width, n_rows, rows, None)?.free_mantissa > 0.0)
+    }
+
+    /// The balance of `lattice` under `force`, reading numbers as
+    /// [`transmits_sparse`](Self::transmits_sparse) does.
+    ///
+    /// # Errors
+    ///
+    /// As [`transmits_sparse`](Self::transmits_sparse), and [`Error::Force`] as
+    /// [`propagate`](Self::propagate).
+    pub fn propagate_sparse<D, R>(
+        &mut self,
+        lattice: &mut SparseLattice<D>,
+        force: f64,
+        rng: &mut R,
+    ) -> Result<ForceBalance>
+    where
+        D: QLaw,
+        R: Rng + ?Sized,
+    {
         check_force(force)?;
-        let width = lattice.width();
-        let mut mantissa = vec![0.0; lattice.grains()];
-        let mut wall = vec![[0.0; 2]; lattice.rows()];
-        let mut row_exp = vec![0; lattice.rows()];
+        let width = lattice.lattice().width();
+        let n_rows = lattice.lattice().rows();
+        let pass = self.pass(width, n_rows, sparse::SparseRows { lattice, rng }, None)?;
+        Ok(balance(width, force, &pass))
+    }
+
+    /// The full load field of `lattice` under `force`, reading numbers as
+    /// [`transmits_sparse`](Self::transmits_sparse) does.
+    ///
+    /// # Errors
+    ///
+    /// As [`propagate_sparse`](Self::propagate_sparse).
+    pub fn field_sparse<D, R>(
+        &mut self,
+        lattice: &mut SparseLattice<D>,
+        force: f64,
+        rng: &mut R,
+    ) -> Result<LoadField>
+    where
+        D: QLaw,
+        R: Rng + ?Sized,
+    {
+        let (l, h) = (lattice.lattice().half_width(), lattice.lattice().height());
+        self.field_from(l, h, sparse::SparseRows { lattice, rng }, force)
+    }
+
+    /// The load field of the lattice of half-width `l` and height `h` whose numbers
+    /// `rows` gives.
+    fn field_from<S: RowSource>(
+        &mut self,
+        l: usize,
+        h: usize,
+        rows: S,
+        force: f64,
+    ) -> Result<LoadField> {
+        check_force(force)?;
+        let width = 2 * l + 1;
+        let mut mantissa = vec![0.0; width * (h + 1)];
+        let mut wall = vec![[0.0; 2]; h + 1];
+        let mut row_exp = vec![0; h + 1];
         let pass = self.pass(
             width,
-            lattice.rows(),
-            AsDrawn(lattice),
+            h + 1,
+            rows,
             Some(Recorder {
                 mantissa: &mut mantissa,
                 wall: &mut wall,
@@ -436,8 +556,8 @@ impl<W: WallRule> Propagator<W> {
         )?;
         let balance = balance(width, force, &pass);
         Ok(LoadField {
-            half_width: lattice.half_width(),
-            height: lattice.height(),
+            half_width: l,
+            height: h,
             unit: force / width as f64,
             mantissa,
             wall,
@@ -528,6 +648,7 @@ impl<W: WallRule> Propagator<W> {
 
         #[cfg(target_arch = "x86_64")]
         if rec.is_none()
+            && !S::SPARSE
             && let Some(rows_kernel) = kernel::RowsKernel::new(self.simd, stride)
         {
             // The whole row in registers (or L1) from row 1 up; the same arithmetic, in the
@@ -564,6 +685,19 @@ impl<W: WallRule> Propagator<W> {
             // and below 16 times the threshold when every lane is below it.
             if total == 0.0 {
                 // No load beyond this row: the rest is never read (nor drawn).
+                break;
+            }
+            if S::SPARSE && !periodic && sparse::few_loaded(&s.next_plus, &s.next_minus, width) {
+                let mut state = sparse::State {
+                    lanes,
+                    wall_lanes,
+                    walls_total,
+                    exp,
+                    total,
+                };
+                sparse::finish(s, &walls, &mut rows, rc, n..n_rows, &mut state, rec)?;
+                (lanes, wall_lanes, walls_total, exp) =
+                    (state.lanes, state.wall_lanes, state.walls_total, state.exp);
                 break;
             }
             if total < 16.0 * RESCALE_BELOW && lanes.iter().all(|&v| v < RESCALE_BELOW) {
@@ -760,6 +894,23 @@ impl<W: WallRule> WallSplitter<'_, W> {
             },
         )?;
         Ok([fl, fr])
+    }
+
+    /// The wall rule's fraction for the wall grain of `side` (0 left, 1 right) of row
+    /// `n`, with wall number `a` and coefficient `q`.
+    #[inline]
+    fn fraction(&self, side: usize, n: usize, a: f64, q: f64) -> Result<f64> {
+        checked_fraction(
+            self.rule,
+            &WallGrain {
+                side: if side == 0 { Side::Left } else { Side::Right },
+                row: n,
+                height: self.height,
+                a,
+                q,
+                alpha: self.alpha,
+            },
+        )
     }
 
     /// Splits the loads `[wl, wr]` of the two wall grains of row `n` (coefficients `q`,
