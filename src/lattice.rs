@@ -10,6 +10,7 @@ use crate::params::Params;
 
 mod sparse;
 
+pub(crate) use sparse::SparseGrains;
 pub use sparse::SparseLattice;
 
 /// One of the two walls.

@@ -60,7 +60,7 @@ pub enum Stepping {
 impl Stepping {
     /// The smallest half-width at which [`for_params`](Self::for_params) chooses
     /// sparse stepping.
-    pub const SPARSE_FROM_HALF_WIDTH: usize = 60;
+    pub const SPARSE_FROM_HALF_WIDTH: usize = 150;
 
     /// The default for `params`: [`Sparse`](Self::Sparse) from
     /// [`SPARSE_FROM_HALF_WIDTH`](Self::SPARSE_FROM_HALF_WIDTH) up, where it measured
@@ -497,10 +497,11 @@ mod checkpoint {
         last_tested: Option<Phase>,
         drawing: Drawing,
         stepping: Stepping,
-        /// With sparse stepping: the rows known whole, and the list of single known
-        /// numbers in its order.
+        /// With sparse stepping: the rows known whole, the list of single known numbers
+        /// in its order with their values, and the generator outputs buffered for
+        /// single draws.
         #[serde(skip_serializing_if = "Option::is_none")]
-        known: Option<(usize, &'a [u32])>,
+        known: Option<(usize, &'a [u32], Vec<f64>, &'a [u64])>,
     }
 
     #[derive(Deserialize)]
@@ -524,7 +525,7 @@ mod checkpoint {
         #[serde(default = "dense")]
         stepping: Stepping,
         #[serde(default)]
-        known: Option<(usize, Vec<u32>)>,
+        known: Option<(usize, Vec<u32>, Vec<f64>, Vec<u64>)>,
     }
 
     fn dense() -> Stepping {
@@ -637,9 +638,10 @@ mod checkpoint {
             let propagator = Propagator::with_wall(&r.params, r.wall);
             let config = match (r.stepping, r.known) {
                 (Stepping::Dense, None) => Config::Dense(r.lattice),
-                (Stepping::Sparse, Some((block, known))) => {
-                    Config::Sparse(SparseLattice::from_known(r.lattice, block, known).map_err(bad)?)
-                }
+                (Stepping::Sparse, Some((block, known, values, pending))) => Config::Sparse(
+                    SparseLattice::from_known(r.lattice, block, known, &values, &pending)
+                        .map_err(bad)?,
+                ),
                 (stepping, known) => {
                     return Err(bad(Error::corrupt(
                         "process checkpoint",

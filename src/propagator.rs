@@ -20,7 +20,7 @@ const RESCALE_BELOW: f64 = f64::from_bits(((1023 - RESCALE_BITS) as u64) << 52);
 const RESCALE_BY: f64 = f64::from_bits(((1023 + RESCALE_BITS) as u64) << 52);
 
 mod balance;
-mod sparse;
+pub(crate) mod sparse;
 
 use balance::scale_by_pow2;
 pub use balance::{ForceBalance, LoadField};
@@ -205,14 +205,23 @@ trait RowSource {
     const SPARSE: bool = false;
     /// Row `n` of `q` with its padding, and the row's wall numbers.
     fn row(&mut self, n: usize) -> Result<(&[f64], [f64; 2])>;
-    /// `q` of grain `j` of row `n`.
-    fn q(&mut self, n: usize, j: usize) -> Result<f64>;
+    /// Row `n`'s coefficients one grain at a time (for the sparse rows).
+    type Grains<'a>: sparse::Grains
+    where
+        Self: 'a;
+    /// Row `n`'s coefficients one grain at a time.
+    fn grains(&mut self, n: usize) -> Result<Self::Grains<'_>>;
     /// The wall number of `side` (0 left, 1 right) in row `n`, and the wall grain's `q`.
     fn wall(&mut self, n: usize, side: usize) -> Result<(f64, f64)>;
-    /// A hint that `q` of grain `j` of row `n` will be read soon.
-    #[inline(always)]
-    fn prefetch(&self, n: usize, j: usize) {
-        let _ = (n, j);
+}
+
+/// A drawn row's coefficients, one grain at a time.
+struct DrawnGrains<'a>(&'a [f64]);
+
+impl sparse::Grains for DrawnGrains<'_> {
+    #[inline]
+    fn q(&mut self, j: usize) -> Result<f64> {
+        Ok(self.0[j])
     }
 }
 
@@ -228,8 +237,13 @@ impl<D> RowSource for AsDrawn<'_, D> {
             .ok_or(Error::RowNotDrawn { row: n, drawn })
     }
 
-    fn q(&mut self, n: usize, j: usize) -> Result<f64> {
-        Ok(self.row(n)?.0[j])
+    type Grains<'b>
+        = DrawnGrains<'b>
+    where
+        Self: 'b;
+
+    fn grains(&mut self, n: usize) -> Result<DrawnGrains<'_>> {
+        Ok(DrawnGrains(self.row(n)?.0))
     }
 
     fn wall(&mut self, n: usize, side: usize) -> Result<(f64, f64)> {
@@ -275,8 +289,13 @@ impl<D: QLaw, R: Rng + ?Sized> RowSource for DrawingRows<'_, D, R> {
         })
     }
 
-    fn q(&mut self, n: usize, j: usize) -> Result<f64> {
-        Ok(self.row(n)?.0[j])
+    type Grains<'b>
+        = DrawnGrains<'b>
+    where
+        Self: 'b;
+
+    fn grains(&mut self, n: usize) -> Result<DrawnGrains<'_>> {
+        Ok(DrawnGrains(self.row(n)?.0))
     }
 
     fn wall(&mut self, n: usize, side: usize) -> Result<(f64, f64)> {

@@ -1,7 +1,9 @@
 //! A configuration whose numbers are drawn when first read: the state of sparse
 //! stepping ([`Stepping::Sparse`](crate::Stepping::Sparse)).
 
-use rand::Rng;
+use core::convert::Infallible;
+
+use rand::{Rng, TryRng};
 use rand_distr::{Distribution, Exp1};
 
 use super::{Batch, Lattice, Side};
@@ -42,24 +44,47 @@ use crate::error::{Error, Result};
 /// sticks and slips, and everything computed from it, has the law of the dense process.
 /// Only the random stream differs: a seed gives other numbers than with dense stepping.
 ///
+/// # Storage
+///
+/// The numbers are known in two ways. The rows of a **dense block** at the bottom, rows
+/// `0..dense_rows()`, are known whole, in the lattice's dense rows: they are the rows
+/// propagation runs on the dense kernel, where most grains carry load. Above the block,
+/// single numbers are known one by one: a bit in the row's bitmap (valid while the
+/// row's epoch is the current one), a place in the list of known numbers, and, for a
+/// `q`, an entry in one of the row's two sorted lists (one per parity of the column).
+/// Propagation visits a row's loaded grains of one parity in increasing column order,
+/// so it reads the row's list from start to end: neighbouring memory, whatever the
+/// lattice's size.
+///
 /// # Stream
 ///
 /// - An unknown `q` is drawn, when read, by one [`sample`](Distribution::sample) call of
-///   the law (checked to lie in `[0, 1]`); a wall number by [`open01`] of one 64-bit
-///   output. A row that propagation runs densely (its load reaches most of its grains)
-///   first draws all its unknown numbers in the lattice's order (row-major, `q` from
-///   `i = -L` to `L`, then the left and the right wall number); a row with every number
-///   unknown is drawn by the law's [`QLaw::draw_rows`], as a dense lattice draws it.
-/// - [`forget_all`](Self::forget_all) uses no random number.
-/// - [`forget_fraction`](Self::forget_fraction) walks the list of known numbers, in the
-///   order they became known (a forgotten number's slot is taken by the last one), by
-///   geometric skipping: one exponential variate ([`Exp1`], from 64-bit outputs read 32
-///   at a time) per gap, exactly as [`Lattice::redraw_fraction`] does over all numbers.
+///   the law (checked to lie in `[0, 1]`), a wall number by [`open01`] of one 64-bit
+///   output; both from the generator's outputs read 32 at a time by one
+///   [`Rng::fill_bytes`] call (the outputs left over are kept for the next draw).
+/// - The dense block grows by one row when propagation runs that row densely: the row's
+///   unknown numbers are drawn in the lattice's order (`q` from `i = -L` to `L`, then the
+///   left and the right wall number) as single draws, or, if all are unknown, the row is
+///   drawn straight from the generator by the law's [`QLaw::draw_rows`], as a dense
+///   lattice draws it.
+/// - [`forget_all`](Self::forget_all) uses no random number: the block is emptied and
+///   the epoch counter goes up.
+/// - [`forget_fraction`](Self::forget_fraction) first redraws the dense block's numbers,
+///   each with probability `p`, as [`Lattice::redraw_fraction`] does (a redrawn number of
+///   the block is fresh, hence as good as unknown, and the block stays whole), then
+///   walks the list of single known numbers in its order (a forgotten number's slot is
+///   taken by the last one) by geometric skipping: one exponential variate ([`Exp1`],
+///   from 64-bit outputs read 32 at a time) per gap. The list may hold numbers that have
+///   since joined the block; a gap that lands on one removes it and nothing else, so
+///   every single known number is still forgotten with probability `p`.
 ///
 /// # Memory
 ///
-/// On top of the lattice's storage, 4 bytes per number for the epoch stamps and at most
-/// 4 bytes per number for the list of known ones: about 16 bytes per number in all
+/// The lattice's storage (8 bytes per number) holds the block and the wall numbers;
+/// above it, a known `q` takes 16 bytes in its row's list (up to 32 with the list's
+/// spare capacity), every number one bit of bitmap and at most 4 bytes in the list of
+/// known numbers, every row 4 bytes of epoch: at most about 45 bytes per number if all
+/// were known singly, about 12 bytes per number plus 20 per known single in practice
 /// ([`memory_bytes`](Self::memory_bytes)).
 ///
 /// # Example
@@ -84,39 +109,157 @@ use crate::error::{Error, Result};
 /// ```
 #[derive(Debug, Clone)]
 pub struct SparseLattice<D> {
-    /// The values; only those of known numbers mean anything.
+    /// The dense block's rows and every wall number; only known numbers' values mean
+    /// anything.
     lattice: Lattice<D>,
     /// Rows `0..block` are known whole.
     block: usize,
-    /// Above the block, `stamp[k] == epoch` exactly when number `k` is known; numbers
-    /// are indexed `q` at `n * stride + j`, then wall number `(side, n)` at
-    /// `rows * stride + 2 n + side`.
-    stamp: Vec<u32>,
+    /// Above the block, number `b` of row `n` (`q` of column `b` for `b < W`, then the
+    /// left and the right wall number) is known exactly when `row_epoch[n] == epoch` and
+    /// bit `b` of the row's bitmap `bits[n * words..(n + 1) * words]` is set.
+    bits: Vec<u64>,
+    words: usize,
+    row_epoch: Vec<u32>,
     epoch: u32,
-    /// The single known numbers, each once, in the order they became known (up to the
-    /// swaps of `forget_fraction`), and `stale` numbers that have since joined the block.
+    /// The single known `q` of row `n` and columns of parity `e`, as `(column, q)`
+    /// sorted by column, at `rows_q[2 n + e]` (valid while the row's epoch is current).
+    rows_q: Vec<Vec<(u32, f64)>>,
+    /// The single known numbers, each once, as `n * (W + 2) + b`, in the order they
+    /// became known (up to the swaps of `forget_fraction`), and `stale` numbers that
+    /// have since joined the block.
     known: Vec<u32>,
     stale: usize,
+    /// The generator's outputs for single draws.
+    draws: Draws,
+    /// The list a row's list is rebuilt into when propagation draws in it.
+    spare: Vec<(u32, f64)>,
+}
+
+/// 64-bit outputs of the generator, read [`Draws::LEN`] at a time by one
+/// [`Rng::fill_bytes`] call and served in order, the rest kept for the next draw: single
+/// draws cost a fraction of a call of the generator.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Draws {
+    words: [u64; Draws::LEN],
+    /// Words `pos..LEN` are still to be served.
+    pos: usize,
+}
+
+impl Draws {
+    const LEN: usize = 32;
+
+    fn new() -> Self {
+        Self {
+            words: [0; Self::LEN],
+            pos: Self::LEN,
+        }
+    }
+
+    #[inline(always)]
+    fn next<R: Rng + ?Sized>(&mut self, rng: &mut R) -> u64 {
+        if self.pos == Self::LEN {
+            self.refill(rng);
+        }
+        let x = self.words[self.pos];
+        self.pos += 1;
+        x
+    }
+
+    #[cold]
+    fn refill<R: Rng + ?Sized>(&mut self, rng: &mut R) {
+        let mut bytes = [0u8; 8 * Self::LEN];
+        rng.fill_bytes(&mut bytes);
+        for (w, b) in self.words.iter_mut().zip(bytes.as_chunks::<8>().0) {
+            *w = u64::from_le_bytes(*b);
+        }
+        self.pos = 0;
+    }
+
+    /// The words not served yet (for checkpoints).
+    #[cfg(feature = "serde")]
+    pub(crate) fn pending(&self) -> &[u64] {
+        &self.words[self.pos..]
+    }
+
+    /// Draws with `pending` still to be served.
+    #[cfg(feature = "serde")]
+    fn with_pending(pending: &[u64]) -> Result<Self> {
+        let mut d = Self::new();
+        if pending.len() > Self::LEN {
+            return Err(Error::corrupt(
+                "sparse configuration",
+                format!(
+                    "{} buffered generator outputs, at most {}",
+                    pending.len(),
+                    Self::LEN
+                ),
+            ));
+        }
+        d.pos = Self::LEN - pending.len();
+        d.words[d.pos..].copy_from_slice(pending);
+        Ok(d)
+    }
+}
+
+/// [`Draws`] as a generator: every call takes whole outputs, in order.
+struct Buffered<'a, R: ?Sized> {
+    draws: &'a mut Draws,
+    rng: &'a mut R,
+}
+
+impl<R: Rng + ?Sized> TryRng for Buffered<'_, R> {
+    type Error = Infallible;
+
+    #[inline(always)]
+    fn try_next_u32(&mut self) -> core::result::Result<u32, Infallible> {
+        Ok((self.draws.next(self.rng) >> 32) as u32)
+    }
+
+    #[inline(always)]
+    fn try_next_u64(&mut self) -> core::result::Result<u64, Infallible> {
+        Ok(self.draws.next(self.rng))
+    }
+
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> core::result::Result<(), Infallible> {
+        for piece in dst.chunks_mut(8) {
+            let n = piece.len();
+            piece.copy_from_slice(&self.draws.next(self.rng).to_le_bytes()[..n]);
+        }
+        Ok(())
+    }
+}
+
+/// The entry of column `j` in a sorted row list: `Ok(place)` or `Err(insertion place)`.
+#[inline]
+fn find(list: &[(u32, f64)], j: usize) -> core::result::Result<usize, usize> {
+    list.binary_search_by_key(&(j as u32), |&(c, _)| c)
 }
 
 impl<D> SparseLattice<D> {
     /// Every number of the geometry of `lattice` unknown, `lattice`'s storage reused.
     fn with_storage(lattice: Lattice<D>) -> Self {
-        let count = lattice.q.len() + 2 * lattice.walls.len();
+        let (rows, per_row) = (lattice.rows(), lattice.width() + 2);
         // Lattices hold at most 2^27 grains (`params::MAX_GRAINS`), so indices fit u32.
-        assert!(u32::try_from(count).is_ok(), "number index range");
+        assert!(u32::try_from(rows * per_row).is_ok(), "number index range");
+        let words = per_row.div_ceil(64);
         Self {
             lattice,
             block: 0,
-            stamp: vec![0; count],
+            bits: vec![0; rows * words],
+            words,
+            row_epoch: vec![0; rows],
             epoch: 1,
+            rows_q: vec![Vec::new(); 2 * rows],
             known: Vec::new(),
             stale: 0,
+            draws: Draws::new(),
+            spare: Vec::new(),
         }
     }
 
-    /// The storage: every number's slot, of which only the known ones hold the
-    /// configuration (see [`is_known`](Self::is_known)); the others hold stale values.
+    /// The storage: the dense block's rows and the wall numbers; the single known `q`
+    /// above the block are elsewhere (read them with [`q`](Self::q)), and unknown numbers
+    /// hold stale values.
     #[must_use]
     pub fn lattice(&self) -> &Lattice<D> {
         &self.lattice
@@ -128,19 +271,23 @@ impl<D> SparseLattice<D> {
         self.block * (self.lattice.width() + 2) + self.known.len() - self.stale
     }
 
-    /// The rows known whole, `0..dense_rows()` (the type's `# Stream`).
+    /// The rows known whole, `0..dense_rows()` (the type's `# Storage`).
     #[must_use]
     pub fn dense_rows(&self) -> usize {
         self.block
     }
 
-    /// The bytes this configuration takes (storage, stamps, and the list of known
-    /// numbers at its current capacity).
+    /// The bytes this configuration takes (storage, bitmaps, epochs, row lists and the
+    /// list of known numbers at their current capacities).
     #[must_use]
     pub fn memory_bytes(&self) -> usize {
+        let lists: usize = self.rows_q.iter().map(|l| 24 + 16 * l.capacity()).sum();
         self.lattice.q.len() * 8
             + self.lattice.walls.len() * 16
-            + self.stamp.len() * 4
+            + self.bits.len() * 8
+            + self.row_epoch.len() * 4
+            + lists
+            + 16 * self.spare.capacity()
             + self.known.capacity() * 4
     }
 
@@ -148,23 +295,29 @@ impl<D> SparseLattice<D> {
     #[must_use]
     pub fn is_known(&self, i: isize, n: usize) -> Option<bool> {
         let j = self.lattice.column(i)?;
-        (n < self.lattice.rows())
-            .then(|| n < self.block || self.known_at(n * self.lattice.stride + j))
+        (n < self.lattice.rows()).then(|| self.known_at(n, j))
     }
 
     /// `q(i, n)` if it is known, `None` if it is unknown or outside the lattice.
     #[must_use]
     pub fn q(&self, i: isize, n: usize) -> Option<f64> {
         let j = self.lattice.column(i)?;
-        self.is_known(i, n)?
-            .then(|| self.lattice.q[n * self.lattice.stride + j])
+        if !self.is_known(i, n)? {
+            return None;
+        }
+        if n < self.block {
+            return Some(self.lattice.q[n * self.lattice.stride + j]);
+        }
+        let list = &self.rows_q[2 * n + j % 2];
+        find(list, j).ok().map(|k| list[k].1)
     }
 
     /// The wall number `a(side, n)` if it is known.
     #[must_use]
     pub fn wall_number(&self, side: Side, n: usize) -> Option<f64> {
-        let known = n < self.block || self.known_at(self.wall_index(n, side.index()));
-        (n < self.lattice.rows() && known).then(|| self.lattice.walls[n][side.index()])
+        let b = self.lattice.width() + side.index();
+        (n < self.lattice.rows() && self.known_at(n, b))
+            .then(|| self.lattice.walls[n][side.index()])
     }
 
     /// Forgets every number (what a slip does: all are redrawn), in `O(1)`.
@@ -173,35 +326,52 @@ impl<D> SparseLattice<D> {
         self.stale = 0;
         self.block = 0;
         if self.epoch == u32::MAX {
-            // Once in 2^32 slips: stamps of the old epochs could come round again.
-            self.stamp.fill(0);
+            // Once in 2^32 slips: the epochs of old rows could come round again.
+            self.row_epoch.fill(0);
             self.epoch = 0;
         }
         self.epoch += 1;
     }
 
-    #[inline]
-    fn known_at(&self, k: usize) -> bool {
-        self.stamp[k] == self.epoch
+    /// Whether number `b` of row `n` is known.
+    #[inline(always)]
+    fn known_at(&self, n: usize, b: usize) -> bool {
+        n < self.block || self.single_known(n, b)
     }
 
-    #[inline]
-    fn wall_index(&self, n: usize, side: usize) -> usize {
-        self.lattice.q.len() + 2 * n + side
+    /// Whether number `b` of row `n` is known singly (above the block).
+    #[inline(always)]
+    fn single_known(&self, n: usize, b: usize) -> bool {
+        self.row_epoch[n] == self.epoch && (self.bits[n * self.words + b / 64] >> (b % 64)) & 1 != 0
     }
 
+    /// Makes row `n`'s single knowledge current: an old epoch's bitmap and lists are
+    /// cleared.
     #[inline]
-    fn learn(&mut self, k: usize) {
-        self.stamp[k] = self.epoch;
-        // `k` < the number count, which fits u32 (checked at construction).
-        self.known.push(k as u32);
+    fn touch(&mut self, n: usize) {
+        if self.row_epoch[n] != self.epoch {
+            self.bits[n * self.words..(n + 1) * self.words].fill(0);
+            self.rows_q[2 * n].clear();
+            self.rows_q[2 * n + 1].clear();
+            self.row_epoch[n] = self.epoch;
+        }
     }
 
-    /// The indices of the numbers of row `n`.
-    fn row_numbers(&self, n: usize) -> impl Iterator<Item = usize> + use<D> {
-        let base = n * self.lattice.stride;
-        let walls = [self.wall_index(n, 0), self.wall_index(n, 1)];
-        (base..base + self.lattice.width()).chain(walls)
+    /// Number `b` of row `n` becomes known singly (its row touched already).
+    #[inline]
+    fn learn(&mut self, n: usize, b: usize) {
+        self.bits[n * self.words + b / 64] |= 1 << (b % 64);
+        // `< rows (W + 2)`, which fits u32 (checked at construction).
+        self.known.push((n * (self.lattice.width() + 2) + b) as u32);
+    }
+
+    /// How many numbers of row `n` are known singly.
+    fn single_known_in_row(&self, n: usize) -> usize {
+        if self.row_epoch[n] != self.epoch {
+            return 0;
+        }
+        let row = &self.bits[n * self.words..(n + 1) * self.words];
+        row.iter().map(|w| w.count_ones() as usize).sum()
     }
 }
 
@@ -263,6 +433,7 @@ impl<D: QLaw> SparseLattice<D> {
         if self.known.is_empty() {
             return Ok(());
         }
+        let (w, per_row) = (self.lattice.width(), self.lattice.width() + 2);
         let inv_lambda = -1.0 / (-p).ln_1p();
         let mut batch = Batch::new(rng);
         let mut pos = 0usize;
@@ -275,12 +446,19 @@ impl<D: QLaw> SparseLattice<D> {
             else {
                 return Ok(());
             };
-            let k = self.known.swap_remove(at) as usize;
-            if self.known_at(k) {
-                self.stamp[k] = 0;
-            } else {
+            let e = self.known.swap_remove(at) as usize;
+            let (n, b) = (e / per_row, e % per_row);
+            if n < self.block {
                 // A number that has joined the dense block since it became known.
                 self.stale -= 1;
+            } else {
+                self.bits[n * self.words + b / 64] &= !(1 << (b % 64));
+                if b < w {
+                    let list = &mut self.rows_q[2 * n + b % 2];
+                    if let Ok(k) = find(list, b) {
+                        list.remove(k);
+                    }
+                }
             }
             // The last listed number now sits at `at`, not visited yet: the next gap
             // counts from it.
@@ -293,47 +471,77 @@ impl<D: QLaw> SparseLattice<D> {
     /// # Errors
     ///
     /// [`Error::Coefficient`] if the law produces a value outside `[0, 1]`.
-    #[inline(always)]
     pub(crate) fn read_q<R: Rng + ?Sized>(
         &mut self,
         n: usize,
         j: usize,
         rng: &mut R,
     ) -> Result<f64> {
-        let k = n * self.lattice.stride + j;
-        if n >= self.block && !self.known_at(k) {
-            return self.draw_q(k, rng);
+        if n < self.block {
+            return Ok(self.lattice.q[n * self.lattice.stride + j]);
         }
-        Ok(self.lattice.q[k])
-    }
-
-    /// Asks for the cache lines of `q` of grain `j` of row `n` and of its stamp (a hint
-    /// for the row the pass reaches next).
-    #[inline(always)]
-    pub(crate) fn prefetch_q(&self, n: usize, j: usize) {
-        let k = n * self.lattice.stride + j;
-        crate::simd::prefetch(&self.lattice.q, k);
-        crate::simd::prefetch(&self.stamp, k);
-    }
-
-    /// Draws the unknown `q` of index `k` (out of line: the known case stays small).
-    #[inline(never)]
-    fn draw_q<R: Rng + ?Sized>(&mut self, k: usize, rng: &mut R) -> Result<f64> {
-        let q = draw(&self.lattice.law, rng)?;
-        self.lattice.q[k] = q;
-        self.learn(k);
-        Ok(q)
+        self.touch(n);
+        let place = find(&self.rows_q[2 * n + j % 2], j);
+        match place {
+            Ok(k) => Ok(self.rows_q[2 * n + j % 2][k].1),
+            Err(k) => {
+                let mut rng = Buffered {
+                    draws: &mut self.draws,
+                    rng,
+                };
+                let q = draw(&self.lattice.law, &mut rng)?;
+                self.rows_q[2 * n + j % 2].insert(k, (j as u32, q));
+                self.learn(n, j);
+                Ok(q)
+            }
+        }
     }
 
     /// The wall number `(side, n)`, drawn if unknown.
-    #[inline]
     pub(crate) fn read_wall<R: Rng + ?Sized>(&mut self, n: usize, side: usize, rng: &mut R) -> f64 {
-        let k = self.wall_index(n, side);
-        if n >= self.block && !self.known_at(k) {
-            self.lattice.walls[n][side] = open01(rng.next_u64());
-            self.learn(k);
+        let b = self.lattice.width() + side;
+        if !self.known_at(n, b) {
+            self.touch(n);
+            self.lattice.walls[n][side] = open01(self.draws.next(rng));
+            self.learn(n, b);
         }
         self.lattice.walls[n][side]
+    }
+
+    /// Row `n`'s coefficients one grain at a time, each drawn when first read.
+    #[inline]
+    pub(crate) fn grains<'a, R: Rng + ?Sized>(
+        &'a mut self,
+        n: usize,
+        rng: &'a mut R,
+    ) -> SparseGrains<'a, D, R> {
+        let (stride, words, per_row) = (self.lattice.stride, self.words, self.lattice.width() + 2);
+        let block = n < self.block;
+        if !block {
+            self.touch(n);
+        }
+        let block_row = if block {
+            &self.lattice.q[n * stride..(n + 1) * stride]
+        } else {
+            &[]
+        };
+        SparseGrains {
+            block_row,
+            block,
+            lists: &mut self.rows_q[2 * n..2 * n + 2],
+            parity: 0,
+            cursor: 0,
+            rebuilding: false,
+            spare: &mut self.spare,
+            bits: &mut self.bits[n * words..(n + 1) * words],
+            base: (n * per_row) as u32,
+            known: &mut self.known,
+            law: &self.lattice.law,
+            rng: Buffered {
+                draws: &mut self.draws,
+                rng,
+            },
+        }
     }
 
     /// Row `n` as the dense kernels read it, the dense block grown to hold it (its
@@ -360,7 +568,7 @@ impl<D: QLaw> SparseLattice<D> {
     fn join_block<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<()> {
         let n = self.block;
         let (w, stride) = (self.lattice.width(), self.lattice.stride);
-        let known = self.row_numbers(n).filter(|&k| self.known_at(k)).count();
+        let known = self.single_known_in_row(n);
         if known == 0 {
             let l = &mut self.lattice;
             let (_, result) = l.law.draw_rows(
@@ -372,18 +580,24 @@ impl<D: QLaw> SparseLattice<D> {
             );
             result?;
         } else {
-            for k in self.row_numbers(n) {
-                if !self.known_at(k) {
-                    if k < self.lattice.q.len() {
-                        self.lattice.q[k] = draw(&self.lattice.law, rng)?;
-                    } else {
-                        let side = k - self.wall_index(n, 0);
-                        self.lattice.walls[n][side] = open01(rng.next_u64());
-                    }
-                }
-                // Known through the block from now on; a listed number becomes stale.
-                self.stamp[k] = 0;
+            for &(j, q) in self.rows_q[2 * n].iter().chain(&self.rows_q[2 * n + 1]) {
+                self.lattice.q[n * stride + j as usize] = q;
             }
+            for j in 0..w {
+                if !self.single_known(n, j) {
+                    let mut rng = Buffered {
+                        draws: &mut self.draws,
+                        rng,
+                    };
+                    self.lattice.q[n * stride + j] = draw(&self.lattice.law, &mut rng)?;
+                }
+            }
+            for side in 0..2 {
+                if !self.single_known(n, w + side) {
+                    self.lattice.walls[n][side] = open01(self.draws.next(rng));
+                }
+            }
+            // Known through the block from now on; their list entries become stale.
             self.stale += known;
         }
         self.block = n + 1;
@@ -404,59 +618,204 @@ impl<D: QLaw> SparseLattice<D> {
     }
 }
 
+#[cfg(feature = "serde")]
 impl<D> SparseLattice<D> {
-    /// The checkpoint state: the dense block's rows and the list of single known
-    /// numbers, in its order.
-    pub(crate) fn known_state(&self) -> (usize, &[u32]) {
-        (self.block, &self.known)
+    /// The checkpoint state: the dense block's rows, the list of single known numbers
+    /// in its order with their values, and the buffered generator outputs not served
+    /// yet.
+    pub(crate) fn known_state(&self) -> (usize, &[u32], Vec<f64>, &[u64]) {
+        let (per_row, w) = (self.lattice.width() + 2, self.lattice.width());
+        let values = self
+            .known
+            .iter()
+            .map(|&e| {
+                let (n, b) = (e as usize / per_row, e as usize % per_row);
+                if b >= w {
+                    self.lattice.walls[n][b - w]
+                } else if n < self.block {
+                    // A stale entry: the value is the block's.
+                    self.lattice.q[n * self.lattice.stride + b]
+                } else {
+                    let list = &self.rows_q[2 * n + b % 2];
+                    find(list, b).map_or(0.5, |k| list[k].1)
+                }
+            })
+            .collect();
+        (self.block, &self.known, values, self.draws.pending())
     }
 
-    /// `lattice`'s storage with rows `0..block` known whole and the list `known` (a
-    /// checkpoint's state; listed numbers below `block` are the list's stale entries).
+    /// `lattice`'s storage with rows `0..block` known whole, the list `known` with its
+    /// `values` (listed numbers below `block` are the list's stale entries) and the
+    /// buffered outputs `pending`: a checkpoint's state.
     ///
     /// # Errors
     ///
-    /// [`Error::Corrupt`] if `block` is beyond the lattice, or an index is outside the
-    /// lattice's numbers or repeated.
-    pub(crate) fn from_known(lattice: Lattice<D>, block: usize, known: Vec<u32>) -> Result<Self> {
+    /// [`Error::Corrupt`] if `block` is beyond the lattice, an index is outside the
+    /// lattice's numbers or repeated, a value is outside `[0, 1]`, or more outputs are
+    /// pending than the buffer holds.
+    pub(crate) fn from_known(
+        lattice: Lattice<D>,
+        block: usize,
+        known: Vec<u32>,
+        values: &[f64],
+        pending: &[u64],
+    ) -> Result<Self> {
         let corrupt = |m: String| Error::corrupt("sparse configuration", m);
         let mut s = Self::with_storage(lattice);
-        if block > s.lattice.rows() {
+        s.draws = Draws::with_pending(pending)?;
+        let (rows, per_row, w) = (s.lattice.rows(), s.lattice.width() + 2, s.lattice.width());
+        if block > rows {
             return Err(corrupt(format!(
-                "dense block of {block} rows in a lattice of {} rows",
-                s.lattice.rows()
+                "dense block of {block} rows in a lattice of {rows} rows"
             )));
         }
         s.block = block;
-        let (count, q_len, stride, w) = (
-            s.stamp.len(),
-            s.lattice.q.len(),
-            s.lattice.stride,
-            s.lattice.width(),
-        );
-        let mut seen = vec![false; count];
-        for &k in &known {
-            let k = k as usize;
-            if k >= count || (k < q_len && k % stride >= w) {
+        if values.len() != known.len() {
+            return Err(corrupt(format!(
+                "{} known numbers but {} values",
+                known.len(),
+                values.len()
+            )));
+        }
+        let mut below = Vec::new();
+        for (&e, &value) in known.iter().zip(values) {
+            let e = e as usize;
+            let (n, b) = (e / per_row, e % per_row);
+            if n >= rows {
                 return Err(corrupt(format!(
-                    "number index {k} is not one of the lattice's numbers"
+                    "number index {e} is beyond the lattice's {} numbers",
+                    rows * per_row
                 )));
             }
-            if std::mem::replace(&mut seen[k], true) {
-                return Err(corrupt(format!("number index {k} is listed twice")));
-            }
-            let row = if k < q_len {
-                k / stride
-            } else {
-                (k - q_len) / 2
-            };
-            if row < block {
+            if n < block {
                 s.stale += 1;
-            } else {
-                s.stamp[k] = s.epoch;
+                below.push(e);
+                continue;
             }
+            if s.single_known(n, b) {
+                return Err(corrupt(format!("number index {e} is listed twice")));
+            }
+            if !(0.0..=1.0).contains(&value) {
+                return Err(corrupt(format!(
+                    "known number {e} has the value {value}, outside [0, 1]"
+                )));
+            }
+            s.touch(n);
+            s.bits[n * s.words + b / 64] |= 1 << (b % 64);
+            if b >= w {
+                s.lattice.walls[n][b - w] = value;
+            } else {
+                s.rows_q[2 * n + b % 2].push((b as u32, value));
+            }
+        }
+        for list in &mut s.rows_q {
+            list.sort_unstable_by_key(|&(j, _)| j);
+        }
+        // Stale entries (below the block) must not repeat either.
+        below.sort_unstable();
+        if let Some(pair) = below.windows(2).find(|pair| pair[0] == pair[1]) {
+            return Err(corrupt(format!("number index {} is listed twice", pair[0])));
         }
         s.known = known;
         Ok(s)
+    }
+}
+
+/// One row of a [`SparseLattice`], read grain by grain by sparse propagation, one
+/// parity of columns at a time in increasing column order: each `q` drawn when first
+/// read (the type's `# Stream`), the row's list walked from start to end.
+pub(crate) struct SparseGrains<'a, D, R: ?Sized> {
+    /// The row, if it is in the dense block.
+    block_row: &'a [f64],
+    block: bool,
+    /// The row's two sorted lists.
+    lists: &'a mut [Vec<(u32, f64)>],
+    parity: usize,
+    /// Entries `..cursor` of the current list are behind the walk.
+    cursor: usize,
+    /// Whether the walk has drawn: the list is then being rebuilt into `spare`.
+    rebuilding: bool,
+    spare: &'a mut Vec<(u32, f64)>,
+    bits: &'a mut [u64],
+    /// The row's first number index, `n (W + 2)`.
+    base: u32,
+    known: &'a mut Vec<u32>,
+    law: &'a D,
+    rng: Buffered<'a, R>,
+}
+
+impl<D: QLaw, R: Rng + ?Sized> crate::propagator::sparse::Grains for SparseGrains<'_, D, R> {
+    #[inline]
+    fn start(&mut self, parity: usize) {
+        self.parity = parity;
+        self.cursor = 0;
+        self.rebuilding = false;
+    }
+
+    #[inline(always)]
+    fn q(&mut self, j: usize) -> Result<f64> {
+        if self.block {
+            return Ok(self.block_row[j]);
+        }
+        let list = &self.lists[self.parity];
+        let jj = j as u32;
+        if self.rebuilding {
+            while let Some(&entry) = list.get(self.cursor).filter(|e| e.0 < jj) {
+                self.spare.push(entry);
+                self.cursor += 1;
+            }
+        } else {
+            while list.get(self.cursor).is_some_and(|e| e.0 < jj) {
+                self.cursor += 1;
+            }
+        }
+        match list.get(self.cursor) {
+            Some(&(c, q)) if c == jj => {
+                if self.rebuilding {
+                    self.spare.push((c, q));
+                }
+                self.cursor += 1;
+                Ok(q)
+            }
+            _ => self.draw(j),
+        }
+    }
+
+    #[inline]
+    fn finish(&mut self) {
+        if self.rebuilding {
+            let list = &mut self.lists[self.parity];
+            self.spare.extend_from_slice(&list[self.cursor..]);
+            core::mem::swap(list, self.spare);
+            self.spare.clear();
+            self.rebuilding = false;
+        }
+    }
+}
+
+impl<D: QLaw, R: Rng + ?Sized> SparseGrains<'_, D, R> {
+    /// Draws the unknown `q` of grain `j`, the walk's list rebuilt from here on (out of
+    /// line: the known case stays small).
+    #[inline(never)]
+    fn draw(&mut self, j: usize) -> Result<f64> {
+        let q = match draw(self.law, &mut self.rng) {
+            Ok(q) => q,
+            Err(e) => {
+                // The list keeps every number drawn before the error.
+                crate::propagator::sparse::Grains::finish(self);
+                return Err(e);
+            }
+        };
+        if !self.rebuilding {
+            self.rebuilding = true;
+            self.spare.clear();
+            self.spare
+                .extend_from_slice(&self.lists[self.parity][..self.cursor]);
+        }
+        self.spare.push((j as u32, q));
+        self.bits[j / 64] |= 1 << (j % 64);
+        // `j < W`: the index stays below the number count, which fits u32.
+        self.known.push(self.base + j as u32);
+        Ok(q)
     }
 }

@@ -24,6 +24,8 @@
 //! - the early exit, the rescaling (every loaded slot times `2^256`; the others are 0)
 //!   and the wall grains' parts are the dense pass's, from the same values.
 
+use core::hint::select_unpredictable;
+
 use super::kernel::{rule_constant, scalar::grain};
 use super::{
     LANES, RESCALE_BELOW, RESCALE_BITS, RESCALE_BY, Recorder, RowSource, Scratch, WallSplitter,
@@ -39,7 +41,7 @@ use rand::Rng;
 /// load: below that, visiting a loaded grain (a few nanoseconds, its number drawn one
 /// at a time) costs less than the dense kernel's row (a fraction of a nanosecond a
 /// grain, the whole row drawn).
-pub(crate) const SPARSE_SHARE: usize = 8;
+pub(crate) const SPARSE_SHARE: usize = 16;
 
 /// The pass's running sums, handed from the dense rows to the sparse ones and back.
 pub(super) struct State {
@@ -52,11 +54,18 @@ pub(super) struct State {
 
 /// Whether fewer than `W / SPARSE_SHARE` grains of the next row carry load.
 pub(super) fn few_loaded(plus: &[f64], minus: &[f64], width: usize) -> bool {
-    let loaded = plus[..width]
-        .iter()
-        .zip(&minus[..width])
-        .filter(|&(&p, &m)| p != 0.0 || m != 0.0)
-        .count();
+    // A load is never negative, so a slot carries load exactly when its bits are not
+    // all zero (`+0`); integer operations on whole chunks, which vectorise.
+    let count = |p: &[f64], m: &[f64]| -> usize {
+        p.iter()
+            .zip(m)
+            .map(|(p, m)| usize::from((p.to_bits() | m.to_bits()) != 0))
+            .sum()
+    };
+    let (p, m) = (&plus[..width], &minus[..width]);
+    let (pc, pt) = p.as_chunks::<LANES>();
+    let (mc, mt) = m.as_chunks::<LANES>();
+    let loaded = pc.iter().zip(mc).map(|(p, m)| count(p, m)).sum::<usize>() + count(pt, mt);
     loaded * SPARSE_SHARE < width
 }
 
@@ -83,8 +92,48 @@ pub(super) fn finish<S: RowSource, W: WallRule>(
 /// increasing.
 #[derive(Debug, Clone, Default)]
 pub(super) struct Lists {
-    cur: [Vec<u32>; 2],
-    next: [Vec<u32>; 2],
+    cur: [Frontier; 2],
+    next: [Frontier; 2],
+}
+
+/// An increasing list of columns, pushed to without branches.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Frontier {
+    /// `W + 2` slots: at most `W` columns, and the slot a push that is not kept writes.
+    buf: Vec<u32>,
+    len: usize,
+}
+
+impl Frontier {
+    fn reset(&mut self, width: usize) {
+        if self.buf.len() < width + 2 {
+            self.buf.resize(width + 2, 0);
+        }
+        self.len = 0;
+    }
+
+    fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    fn as_slice(&self) -> &[u32] {
+        &self.buf[..self.len]
+    }
+
+    fn first(&self) -> Option<u32> {
+        self.as_slice().first().copied()
+    }
+
+    fn last(&self) -> Option<u32> {
+        self.as_slice().last().copied()
+    }
+
+    /// Appends `x` if `keep` (the slot is written either way).
+    #[inline(always)]
+    fn push_if(&mut self, x: u32, keep: bool) {
+        self.buf[self.len] = x;
+        self.len += usize::from(keep);
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -103,13 +152,11 @@ fn run<S: RowSource, W: WallRule>(
     let last_lane = (width - 1) % LANES;
     let right_wall = (width - 1) as u32;
     for list in lists.next.iter_mut().chain(lists.cur.iter_mut()) {
-        list.clear();
+        list.reset(width);
     }
     for j in 0..width {
-        if s.next_plus[j] != 0.0 || s.next_minus[j] != 0.0 {
-            // `j < W < 2^32` (lattices hold at most 2^27 grains).
-            lists.next[j % 2].push(j as u32);
-        }
+        // `j < W < 2^32` (lattices hold at most 2^27 grains).
+        lists.next[j % 2].push_if(j as u32, s.next_plus[j] != 0.0 || s.next_minus[j] != 0.0);
     }
     // The inputs of the row the dense kernel ran last: from here on every slot of the
     // four buffers is zero except the loaded ones.
@@ -122,7 +169,7 @@ fn run<S: RowSource, W: WallRule>(
         if state.total < 16.0 * RESCALE_BELOW && state.lanes.iter().all(|&v| v < RESCALE_BELOW) {
             state.walls_total += scaled(lane_sum(state.wall_lanes), state.exp);
             state.wall_lanes = [0.0; LANES];
-            for &j in lists.next.iter().flatten() {
+            for &j in lists.next.iter().flat_map(Frontier::as_slice) {
                 s.next_plus[j as usize] *= RESCALE_BY;
                 s.next_minus[j as usize] *= RESCALE_BY;
             }
@@ -136,69 +183,82 @@ fn run<S: RowSource, W: WallRule>(
         // The wall rule's fractions for the wall grains that carry load (columns 0 and
         // W - 1, both even: the first and the last of the even list); an unloaded wall
         // grain's parts are 0 whatever its fraction.
-        let fl = if lists.cur[0].first() == Some(&0) {
+        let fl = if lists.cur[0].first() == Some(0) {
             let (a, q) = source.wall(n, 0)?;
             walls.fraction(0, n, a, q)?
         } else {
             0.0
         };
-        let fr = if lists.cur[0].last() == Some(&right_wall) {
+        let fr = if lists.cur[0].last() == Some(right_wall) {
             let (a, q) = source.wall(n, 1)?;
             walls.fraction(1, n, a, q)?
         } else {
             0.0
         };
-        let wall_q = [fl, 1.0 - fr];
-        let mut acc = [0.0f64; LANES];
-        let (mut wl, mut wr) = (0.0, 0.0);
-        for parity in 0..2 {
-            let (cur, next) = (&lists.cur[parity], &mut lists.next[1 - parity]);
-            for &jj in cur {
-                let j = jj as usize;
-                let (p, m) = (s.plus[j], s.minus[j]);
-                s.plus[j] = 0.0;
-                s.minus[j] = 0.0;
-                // The next row's grains `j - 1` and `j + 1` share these cache lines.
-                source.prefetch(n + 1, j);
-                let b = s.bulk[j];
-                let wall = b == 0.0;
-                let (q, qwall) = if wall {
-                    (
-                        0.5,
-                        if s.side[j] < 0.0 {
-                            wall_q[0]
-                        } else {
-                            wall_q[1]
-                        },
-                    )
-                } else {
-                    (source.q(n, j)?, 0.0)
-                };
-                // The dense kernel's arithmetic for this grain (`scalar::row`).
-                let (left, right, w) = grain(p, m, q, rc, c, wall, qwall);
-                acc[j % LANES] += w * b;
-                if j == 0 {
-                    wl = p + m;
-                } else {
-                    s.next_plus[j - 1] = left;
-                    if left != 0.0 && next.last() != Some(&(jj - 1)) {
-                        next.push(jj - 1);
-                    }
-                }
-                if j + 1 == width {
-                    wr = p + m;
-                }
-                let right = f64::from_bits(right.to_bits() & s.keep[j + 1].to_bits());
-                s.next_minus[j + 1] = right;
-                if right != 0.0 {
-                    next.push(jj + 1);
-                }
-                if let Some(r) = rec.as_mut() {
-                    r.mantissa[n * width + j] = p + m;
-                }
+        if let Some(r) = rec.as_mut() {
+            for &j in lists.cur.iter().flat_map(Frontier::as_slice) {
+                let j = j as usize;
+                r.mantissa[n * width + j] = s.plus[j] + s.minus[j];
             }
         }
-        state.lanes = acc;
+        let mut acc = [0.0f64; LANES];
+        let mut grains = source.grains(n)?;
+        let [even, odd] = &lists.cur;
+        let (even, odd) = (even.as_slice(), odd.as_slice());
+        let [next_even, next_odd] = &mut lists.next;
+        let mut b = Buffers {
+            plus: &mut s.plus,
+            minus: &mut s.minus,
+            next_plus: &mut s.next_plus,
+            next_minus: &mut s.next_minus,
+        };
+        // The wall grains add `w * 0 = +0` to their lanes in the dense kernel: nothing.
+        let (mut lo, mut hi) = (0, even.len());
+        let mut wl = 0.0;
+        if even.first() == Some(&0) {
+            let (p, m) = b.take(0);
+            wl = p + m;
+            // What it sends upper-left goes into the wall (the parts below).
+            let (_, right, _) = grain(p, m, 0.5, rc, c, true, fl);
+            // `keep[1]` is all ones: it goes on to grain 1 of the next row.
+            b.next_minus[1] = right;
+            next_odd.push_if(1, right != 0.0);
+            lo = 1;
+        }
+        let right_loaded = hi > lo && even[hi - 1] == right_wall;
+        if right_loaded {
+            hi -= 1;
+        }
+        grains.start(0);
+        interior(
+            &even[lo..hi],
+            &mut grains,
+            &mut acc,
+            &mut b,
+            next_odd,
+            rc,
+            c,
+        )?;
+        grains.finish();
+        let mut wr = 0.0;
+        if right_loaded {
+            let j = width - 1;
+            let (p, m) = b.take(j);
+            wr = p + m;
+            // What it sends upper-right goes into the wall (`keep[W]` is zero).
+            let (left, _, _) = grain(p, m, 0.5, rc, c, true, 1.0 - fr);
+            b.next_plus[j - 1] = left;
+            let a = right_wall - 1;
+            next_odd.push_if(a, left != 0.0 && next_odd.last() != Some(a));
+        }
+        grains.start(1);
+        interior(odd, &mut grains, &mut acc, &mut b, next_even, rc, c)?;
+        grains.finish();
+        // Lane by lane: the lanes were just stored one by one (an 8-byte store forwards
+        // to an 8-byte load, not to a wider one).
+        for (lane, &a) in state.lanes.iter_mut().zip(&acc) {
+            *lane = core::hint::black_box(a);
+        }
         state.total = lane_sum(acc);
         if let Some(r) = rec.as_mut() {
             r.row_exp[n] = state.exp;
@@ -222,6 +282,62 @@ fn run<S: RowSource, W: WallRule>(
     Ok(())
 }
 
+/// The four load buffers of the pass.
+struct Buffers<'a> {
+    plus: &'a mut [f64],
+    minus: &'a mut [f64],
+    next_plus: &'a mut [f64],
+    next_minus: &'a mut [f64],
+}
+
+impl Buffers<'_> {
+    /// The inputs of grain `j`, its slots cleared.
+    #[inline(always)]
+    fn take(&mut self, j: usize) -> (f64, f64) {
+        let pm = (self.plus[j], self.minus[j]);
+        self.plus[j] = 0.0;
+        self.minus[j] = 0.0;
+        pm
+    }
+}
+
+/// The bulk grains `list` of a row (increasing, one parity, none a wall grain): the
+/// dense kernel's arithmetic for each (`scalar::row`, with `bulk = 1` and `keep` all
+/// ones), the loads added to their lanes, the loaded grains of the next row pushed on
+/// `next` in increasing order.
+#[inline(always)]
+fn interior<G: Grains>(
+    list: &[u32],
+    grains: &mut G,
+    acc: &mut [f64; LANES],
+    b: &mut Buffers<'_>,
+    next: &mut Frontier,
+    rc: f64,
+    c: f64,
+) -> Result<()> {
+    let mut last = next.last().unwrap_or(u32::MAX);
+    for &jj in list {
+        let j = jj as usize;
+        let (p, m) = b.take(j);
+        let q = grains.q(j)?;
+        let (left, right, w) = grain(p, m, q, rc, c, false, 0.0);
+        // `w * 1`, as the dense kernel adds it.
+        acc[j % LANES] += w;
+        b.next_plus[j - 1] = left;
+        b.next_minus[j + 1] = right;
+        // Grain `j - 2` of this list may have pushed `j - 1` already. No branches: which
+        // way the load goes follows the numbers.
+        let (a, z) = (jj - 1, jj + 1);
+        let push_a = (left != 0.0) & (last != a);
+        next.push_if(a, push_a);
+        last = select_unpredictable(push_a, a, last);
+        let push_z = right != 0.0;
+        next.push_if(z, push_z);
+        last = select_unpredictable(push_z, z, last);
+    }
+    Ok(())
+}
+
 /// The rows of a [`SparseLattice`], each number drawn when first read; a row the pass
 /// runs densely has all its numbers drawn.
 pub(super) struct SparseRows<'a, D, R: ?Sized> {
@@ -232,19 +348,19 @@ pub(super) struct SparseRows<'a, D, R: ?Sized> {
 impl<D: QLaw, R: Rng + ?Sized> RowSource for SparseRows<'_, D, R> {
     const SPARSE: bool = true;
 
+    type Grains<'b>
+        = crate::lattice::SparseGrains<'b, D, R>
+    where
+        Self: 'b;
+
     #[inline]
     fn row(&mut self, n: usize) -> Result<(&[f64], [f64; 2])> {
         self.lattice.read_row(n, self.rng)
     }
 
     #[inline]
-    fn q(&mut self, n: usize, j: usize) -> Result<f64> {
-        self.lattice.read_q(n, j, self.rng)
-    }
-
-    #[inline(always)]
-    fn prefetch(&self, n: usize, j: usize) {
-        self.lattice.prefetch_q(n, j);
+    fn grains(&mut self, n: usize) -> Result<Self::Grains<'_>> {
+        Ok(self.lattice.grains(n, self.rng))
     }
 
     #[inline]
@@ -257,4 +373,18 @@ impl<D: QLaw, R: Rng + ?Sized> RowSource for SparseRows<'_, D, R> {
         };
         Ok((a, self.lattice.read_q(n, j, self.rng)?))
     }
+}
+
+/// A row's coefficients, one grain at a time.
+pub(crate) trait Grains {
+    /// Begins a walk over the grains of one parity of columns, in increasing order.
+    #[inline]
+    fn start(&mut self, parity: usize) {
+        let _ = parity;
+    }
+    /// `q` of grain `j` (columns increasing within a walk).
+    fn q(&mut self, j: usize) -> Result<f64>;
+    /// Ends the walk.
+    #[inline]
+    fn finish(&mut self) {}
 }

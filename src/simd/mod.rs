@@ -228,22 +228,6 @@ pub(crate) fn u64s_as_bytes_mut(a: &mut [u64; 8]) -> &mut [u8; 64] {
     unsafe { &mut *a.as_mut_ptr().cast::<[u8; 64]>() }
 }
 
-/// Asks the CPU to bring the cache line holding `a[i]` closer (a hint: it changes no
-/// value, and does nothing where there is no prefetch instruction or `i` is outside).
-/// Sparse propagation asks for the next row's numbers while it works on this one.
-#[inline(always)]
-pub(crate) fn prefetch<T>(a: &[T], i: usize) {
-    #[cfg(target_arch = "x86_64")]
-    if let Some(x) = a.get(i) {
-        use core::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        // SAFETY: a prefetch reads nothing into the program's state and cannot fault;
-        // the pointer is in bounds anyway (from a reference). SSE is part of x86_64.
-        unsafe { _mm_prefetch::<_MM_HINT_T0>(core::ptr::from_ref(x).cast::<i8>()) }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = (a, i);
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,6 +2,8 @@
 //! (`grain`) and of the kernels' bookkeeping, for every target; every copy for an
 //! instruction set gives its bits.
 
+use core::hint::select_unpredictable;
+
 use super::{LANES, RowIn, check_lengths, rule_constant};
 
 /// The row kernel in plain Rust, for any target: the reference every other copy
@@ -40,9 +42,6 @@ pub(crate) fn row(
     (crate::propagator::lane_sum(acc), left0)
 }
 
-/// The bit pattern of `1.0`.
-const ONE_BITS: u64 = 0x3ff0_0000_0000_0000;
-
 /// One grain: `(upper-left, upper-right, load)` from its inputs `p = w_plus`,
 /// `m = w_minus`, its `q`, the threshold and the rule's constant
 /// `c = rule_constant(rc)`; a wall grain splits with `qwall`.
@@ -80,13 +79,12 @@ pub(crate) fn grain(
         let t = rc * w;
         (d >= t, -d >= t)
     };
-    // All-ones masks of the two conditions.
-    let right_all = 0u64.wrapping_sub(u64::from(right));
-    let left_all = 0u64.wrapping_sub(u64::from(left));
     // Split with q unless exactly one condition holds (MODEL.md 3); then q = 1
-    // (left only) or q = 0 (right only, the all-zero bit pattern).
-    let split = !(right_all ^ left_all);
-    let qe = f64::from_bits((q.to_bits() & split) | (ONE_BITS & left_all & !right_all));
+    // (left only) or q = 0 (right only). Selects, not branches: the conditions follow
+    // the loads, which no branch predictor can guess.
+    // On the bit patterns: integer selects become conditional moves.
+    let one_way = select_unpredictable(left, 1.0, 0.0);
+    let qe = select_unpredictable(right == left, q, one_way);
     let qe = if wall { qwall } else { qe };
     let l = w * qe;
     (l, w - l, w)
