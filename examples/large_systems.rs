@@ -145,16 +145,20 @@ fn params(size: Size) -> arching::Result<Params> {
         .build()
 }
 
-/// The first bracket of the search: wide for small lattices, above the values of the
-/// small ones for large lattices (`alpha_c` rises with `L`; a bracket that misses the
-/// root is widened by the search).
-fn bracket(l: usize) -> (f64, f64) {
-    if l >= 200 { (0.85, 1.0) } else { (0.6, 1.0) }
+/// The first bracket of the search: wide for small lattices; for large ones, above the
+/// values of the small ones (`alpha_c` rises with `L`; a bracket that misses the root
+/// moves to the neighbouring interval).
+fn bracket(size: Size) -> (f64, f64) {
+    match (size.half_width >= 200, size.aspect > 2.0) {
+        (false, _) => (0.6, 1.0),
+        (true, false) => (0.85, 1.0),
+        (true, true) => (0.38, 0.55),
+    }
 }
 
 fn measure(size: Size, target: f64, diag: u64, seed: u64) -> Result<Measured, arching::Error> {
     let base = params(size)?;
-    let (lower, upper) = bracket(size.half_width);
+    let (lower, upper) = bracket(size);
     let start = Instant::now();
     let found = alpha_c(&base)
         .with_target_error(target)
