@@ -366,7 +366,8 @@ fn report(first: &Path, points: &[Measured]) -> Result<(), Box<dyn StdError + Se
 /// 2. `alpha_c = alpha_inf - B L^-x` with `alpha_inf < 1`: for each `x` on a grid a
 ///    straight line in `L^-x`, the best `x` by chi^2, its error where chi^2 has risen by 1
 ///    (times the reduced chi^2 when above 1);
-/// each over all sizes and over `L >= 30` (where the small-size corrections are smaller).
+///
+/// Each over all sizes and over `L >= 30` (where the small-size corrections are smaller).
 fn fits(points: &[&Measured]) {
     for min_l in [10usize, 30] {
         let pts: Vec<&&Measured> = points.iter().filter(|m| m.half_width >= min_l).collect();

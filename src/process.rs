@@ -26,7 +26,7 @@ pub type DefaultRng = crate::rng::Xoshiro256PlusPlusX8;
 /// value-stability tests move; announced in the changelog). Saved sweep results carry
 /// it in their fingerprint ([`analysis::shard::Fingerprint`](crate::analysis::shard::Fingerprint)),
 /// so results of another stream are never mixed with new ones.
-pub const STREAM_VERSION: u32 = 1;
+pub const STREAM_VERSION: u32 = 2;
 
 pub use crate::events::{Phase, Return, SlipEvent, Step};
 
@@ -80,7 +80,7 @@ impl Stepping {
 #[derive(Debug, Clone)]
 enum Config<D> {
     Dense(Lattice<D>),
-    Sparse(SparseLattice<D>),
+    Sparse(Box<SparseLattice<D>>),
 }
 
 impl<D> Config<D> {
@@ -384,10 +384,7 @@ impl<R, D, W> StickSlipProcess<D, W, R> {
     /// The configuration with what is known of it, with [`Stepping::Sparse`].
     #[must_use]
     pub fn sparse_lattice(&self) -> Option<&SparseLattice<D>> {
-        match &self.chain.config {
-            Config::Sparse(s) => Some(s),
-            Config::Dense(_) => None,
-        }
+        self.chain.sparse_lattice()
     }
 
     /// The full load field of the current configuration under the force `force`
@@ -501,7 +498,7 @@ mod checkpoint {
         /// in its order with their values, and the generator outputs buffered for
         /// single draws.
         #[serde(skip_serializing_if = "Option::is_none")]
-        known: Option<(usize, &'a [u32], Vec<f64>, &'a [u64])>,
+        known: Option<KnownRef<'a>>,
     }
 
     #[derive(Deserialize)]
@@ -525,11 +522,30 @@ mod checkpoint {
         #[serde(default = "dense")]
         stepping: Stepping,
         #[serde(default)]
-        known: Option<(usize, Vec<u32>, Vec<f64>, Vec<u64>)>,
+        known: Option<KnownRepr>,
     }
 
     fn dense() -> Stepping {
         Stepping::Dense
+    }
+
+    /// What a sparse configuration knows ([`SparseLattice`]'s `# Storage`): the rows
+    /// known whole, the list of single known numbers in its order with their values,
+    /// and the generator outputs buffered for single draws.
+    #[derive(Serialize)]
+    struct KnownRef<'a> {
+        dense_rows: usize,
+        list: &'a [u32],
+        values: Vec<f64>,
+        pending: &'a [u64],
+    }
+
+    #[derive(Deserialize)]
+    struct KnownRepr {
+        dense_rows: usize,
+        list: Vec<u32>,
+        values: Vec<f64>,
+        pending: Vec<u64>,
     }
 
     /// Every invariant of the state that the steps keep (the type's `# Model`): the
@@ -617,7 +633,15 @@ mod checkpoint {
                 drawing: chain.drawing,
                 stepping: chain.stepping(),
                 known: match &chain.config {
-                    Config::Sparse(s) => Some(s.known_state()),
+                    Config::Sparse(s) => {
+                        let (dense_rows, list, values, pending) = s.known_state();
+                        Some(KnownRef {
+                            dense_rows,
+                            list,
+                            values,
+                            pending,
+                        })
+                    }
                     Config::Dense(_) => None,
                 },
             }
@@ -638,10 +662,16 @@ mod checkpoint {
             let propagator = Propagator::with_wall(&r.params, r.wall);
             let config = match (r.stepping, r.known) {
                 (Stepping::Dense, None) => Config::Dense(r.lattice),
-                (Stepping::Sparse, Some((block, known, values, pending))) => Config::Sparse(
-                    SparseLattice::from_known(r.lattice, block, known, &values, &pending)
-                        .map_err(bad)?,
-                ),
+                (Stepping::Sparse, Some(k)) => Config::Sparse(Box::new(
+                    SparseLattice::from_known(
+                        r.lattice,
+                        k.dense_rows,
+                        k.list,
+                        &k.values,
+                        &k.pending,
+                    )
+                    .map_err(bad)?,
+                )),
                 (stepping, known) => {
                     return Err(bad(Error::corrupt(
                         "process checkpoint",
@@ -801,7 +831,7 @@ impl<R: Rng, D: QLaw, W: WallRule> ConfigurationChain<D, W, R> {
     pub fn with_rules(params: Params, law: D, wall: W, mut rng: R) -> Result<Self> {
         let config = match Stepping::for_params(&params) {
             Stepping::Dense => Config::Dense(Lattice::new(&params, law, &mut rng)?),
-            Stepping::Sparse => Config::Sparse(SparseLattice::unknown(&params, law)?),
+            Stepping::Sparse => Config::Sparse(Box::new(SparseLattice::unknown(&params, law)?)),
         };
         let propagator = Propagator::with_wall(&params, wall);
         Ok(Self {
@@ -820,7 +850,9 @@ impl<R: Rng, D: QLaw, W: WallRule> ConfigurationChain<D, W, R> {
     /// [`Error::Coefficient`] if the q law produces a value outside `[0, 1]`.
     pub fn with_stepping(mut self, stepping: Stepping) -> Result<Self> {
         self.config = match (self.config, stepping) {
-            (Config::Dense(l), Stepping::Sparse) => Config::Sparse(SparseLattice::from_lattice(l)),
+            (Config::Dense(l), Stepping::Sparse) => {
+                Config::Sparse(Box::new(SparseLattice::from_lattice(l)))
+            }
             (Config::Sparse(s), Stepping::Dense) => Config::Dense(s.into_lattice(&mut self.rng)?),
             (config, _) => config,
         };
@@ -900,6 +932,15 @@ impl<R, D, W> ConfigurationChain<D, W, R> {
     #[must_use]
     pub fn lattice(&self) -> &Lattice<D> {
         self.config.lattice()
+    }
+
+    /// The configuration with what is known of it, with [`Stepping::Sparse`].
+    #[must_use]
+    pub fn sparse_lattice(&self) -> Option<&SparseLattice<D>> {
+        match &self.config {
+            Config::Sparse(s) => Some(s),
+            Config::Dense(_) => None,
+        }
     }
 
     /// Dense or sparse stepping.

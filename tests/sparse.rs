@@ -216,7 +216,7 @@ fn forgetting_has_the_law_of_the_redraw() {
     let trials = 4000u32;
     let prob = 0.3;
     let mut rng = DefaultRng::seed_from_u64(5);
-    let mut single = vec![0u32; 7 * 5];
+    let mut single = [0u32; 7 * 5];
     let mut block_changed = 0u32;
     for _ in 0..trials {
         // Rows 0 and 1 in the block, rows 2.. known singly after a pass at alpha = 0
@@ -682,22 +682,25 @@ mod checkpoints {
             assert!(matches!(err, Error::Checkpoint { .. }), "{why}: {err}");
             assert!(err.to_string().contains(why), "{why}: {err}");
         };
-        refuse(&|v| v["known"][0] = 1000.into(), "dense block");
-        refuse(&|v| v["known"][1][0] = (1u32 << 30).into(), "beyond");
+        refuse(&|v| v["known"]["dense_rows"] = 1000.into(), "dense block");
+        refuse(&|v| v["known"]["list"][0] = (1u32 << 30).into(), "beyond");
         refuse(
             &|v| {
-                let list = v["known"][1].as_array().unwrap().clone();
+                let list = v["known"]["list"].as_array().unwrap().clone();
                 let mut twice = list.clone();
                 twice.push(list[list.len() - 1].clone());
-                v["known"][1] = twice.into();
-                let mut values = v["known"][2].as_array().unwrap().clone();
+                v["known"]["list"] = twice.into();
+                let mut values = v["known"]["values"].as_array().unwrap().clone();
                 values.push(0.5.into());
-                v["known"][2] = values.into();
+                v["known"]["values"] = values.into();
             },
             "twice",
         );
-        refuse(&|v| v["known"][2] = vec![0.5].into(), "values");
-        refuse(&|v| v["known"][3] = vec![1u64; 40].into(), "buffered");
+        refuse(&|v| v["known"]["values"] = vec![0.5].into(), "values");
+        refuse(
+            &|v| v["known"]["pending"] = vec![1u64; 40].into(),
+            "buffered",
+        );
         refuse(
             &|v| {
                 v["known"] = serde_json::Value::Null;

@@ -360,3 +360,38 @@ fn process_after_many_steps() {
     assert_eq!((again.k(), again.t()), (k, t));
     assert_eq!(again.lattice(), process.lattice());
 }
+
+/// Sparse stepping's stream ([`arching::Stepping::Sparse`], the default from
+/// `Stepping::SPARSE_FROM_HALF_WIDTH` up): a process at L = 160 after 3,000 steps, and
+/// the numbers it knows.
+const SPARSE_K: u64 = 10;
+const SPARSE_T: u64 = 1505;
+const SPARSE_KNOWN: u64 = 36_995;
+const SPARSE_FORCE_FIELD: u64 = 0x3fed_f9e0_a116_9dab;
+
+#[test]
+fn sparse_process_after_many_steps() {
+    let params = Params::builder()
+        .with_half_width(160)
+        .with_alpha(0.89)
+        .build()
+        .unwrap();
+    assert_eq!(
+        arching::Stepping::for_params(&params),
+        arching::Stepping::Sparse
+    );
+    let mut process = StickSlipProcess::new(params, SEED).unwrap();
+    process.run_steps(3000, &mut ()).unwrap();
+    let mut pins = Pins::default();
+    pins.int("SPARSE_K", process.k(), SPARSE_K);
+    pins.int("SPARSE_T", process.t(), SPARSE_T);
+    let known = process.sparse_lattice().expect("sparse").known_numbers();
+    pins.int("SPARSE_KNOWN", known as u64, SPARSE_KNOWN);
+    let field = process.field(1.0).unwrap();
+    pins.bits(
+        "SPARSE_FORCE_FIELD",
+        field.balance().walls(),
+        SPARSE_FORCE_FIELD,
+    );
+    pins.finish();
+}
