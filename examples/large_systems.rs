@@ -364,8 +364,9 @@ fn report(first: &Path, points: &[Measured]) -> Result<(), Box<dyn StdError + Se
 /// 1. `1 - alpha_c = A L^-x` (no transition at finite alpha: alpha_c -> 1), a straight
 ///    line in `log(1 - alpha_c)` against `log L`;
 /// 2. `alpha_c = alpha_inf - B L^-x` with `alpha_inf < 1`: for each `x` on a grid a
-///    straight line in `L^-x`, the best `x` by chi^2, its error where chi^2 has risen by 1
-///    (times the reduced chi^2 when above 1);
+///    straight line in `L^-x`, the best `x` by chi^2, its interval where chi^2 has risen
+///    by 1 (times the reduced chi^2 when above 1), and the error of `alpha_inf` from the
+///    line at the best `x` combined with its change across that interval;
 ///
 /// Each over all sizes and over `L >= 30` (where the small-size corrections are smaller).
 fn fits(points: &[&Measured]) {
@@ -406,7 +407,7 @@ fn fits(points: &[&Measured]) {
         };
         let chi2 =
             |x: f64| at(x).map_or(f64::INFINITY, |f| f.reduced_chi2() * (pts.len() - 2) as f64);
-        let grid: Vec<f64> = (1..=300).map(|k| k as f64 * 0.01).collect();
+        let grid: Vec<f64> = (1..=3000).map(|k| k as f64 * 0.001).collect();
         let Some(&best) = grid.iter().min_by(|a, b| {
             chi2(**a)
                 .partial_cmp(&chi2(**b))
@@ -428,10 +429,21 @@ fn fits(points: &[&Measured]) {
             inside.last().copied().unwrap_or(best),
         );
         let inf = f.intercept();
+        // alpha_inf over the x interval: the error that x's uncertainty adds.
+        let ends: Vec<f64> = [lo, hi]
+            .iter()
+            .filter_map(|&x| at(x).map(|f| f.intercept().value))
+            .collect();
+        let spread = ends
+            .iter()
+            .map(|e| (e - inf.value).abs())
+            .fold(0.0f64, f64::max);
+        let total = (inf.std_error.powi(2) * scale + spread.powi(2)).sqrt();
         println!(
-            "  L >= {min_l}: alpha_c = alpha_inf - B L^-x: alpha_inf = {:.4} +- {:.4} (at the best x), x = {best:.2} in [{lo:.2}, {hi:.2}], chi2/dof = {:.2}",
+            "  L >= {min_l}: alpha_c = alpha_inf - B L^-x: alpha_inf = {:.4} +- {total:.4} ({:.4} at the best x, {spread:.4} from x), B = {:.3}, x = {best:.3} in [{lo:.3}, {hi:.3}], chi2/dof = {:.2}",
             inf.value,
             inf.std_error * scale.sqrt(),
+            -f.slope().value,
             c_min / dof
         );
     }
