@@ -20,6 +20,9 @@
 //! prints the table and the fits of the candidate laws, and writes `large_systems.csv`
 //! and `large_systems.svg` next to the first file.
 //!
+//! `--error-check L,b,alpha,replicas,steps` instead compares the spread of independent
+//! chains' `pi_J` with the batch-means errors they report, at one size.
+//!
 //! Options: `--sizes L,L,...` (default `10,20,30,60,120,250,500,1000`), `--aspects
 //! b,b` (default `1,3`), `--target E` (default 0.001), `--seed S` (default 2026),
 //! `--diag S` steps of the diagnostic run at `alpha_c` (default 40,000).
@@ -81,6 +84,8 @@ struct Args {
     shard: Shard,
     out: PathBuf,
     merge: Vec<PathBuf>,
+    /// `--error-check L,b,alpha,replicas,steps`.
+    check: Option<Vec<f64>>,
 }
 
 fn list<T: std::str::FromStr>(s: &str) -> Result<Vec<T>, Box<dyn StdError + Send + Sync>>
@@ -103,6 +108,7 @@ fn parse_args() -> Result<Args, Box<dyn StdError + Send + Sync>> {
         shard: Shard::WHOLE,
         out: PathBuf::from("output/large_systems.jsonl"),
         merge: Vec::new(),
+        check: None,
     };
     let mut parser = lexopt::Parser::from_env();
     while let Some(arg) = parser.next()? {
@@ -115,6 +121,7 @@ fn parse_args() -> Result<Args, Box<dyn StdError + Send + Sync>> {
             Long("shard") => args.shard = parser.value()?.parse()?,
             Long("out") => args.out = PathBuf::from(parser.value()?),
             Long("merge") => args.merge.extend(parser.values()?.map(PathBuf::from)),
+            Long("error-check") => args.check = Some(list(&parser.value()?.string()?)?),
             Short('h') | Long("help") => {
                 println!(
                     "large_systems [--sizes L,..] [--aspects b,..] [--target E] [--seed S] [--diag S] [--shard I/N] [--out FILE] | --merge FILE..."
@@ -220,6 +227,9 @@ fn run() -> Result<(), Box<dyn StdError + Send + Sync>> {
                 .map(move |&half_width| Size { half_width, aspect })
         })
         .collect();
+    if let Some(c) = &args.check {
+        return error_check(c, args.seed);
+    }
     let sweep = SavedSweep::new(&points, args.seed, &(args.target, args.diag))?;
     if !args.merge.is_empty() {
         let paths: Vec<&Path> = args.merge.iter().map(PathBuf::as_path).collect();
@@ -447,4 +457,54 @@ fn fits(points: &[&Measured]) {
             c_min / dof
         );
     }
+}
+
+/// Are the batch-means errors still right at this size? `replicas` independent chains
+/// of `steps` steps at one `alpha` (`--error-check L,b,alpha,replicas,steps`): the
+/// spread of their `pi_J` against the errors they report (the reduced chi^2 of the
+/// replicas about their weighted mean is 1 in law when the errors are right; with `R`
+/// replicas its standard deviation is `sqrt(2 / (R - 1))`).
+fn error_check(c: &[f64], seed: u64) -> Result<(), Box<dyn StdError + Send + Sync>> {
+    let [l, b, alpha, replicas, steps] = c else {
+        return Err("--error-check takes L,b,alpha,replicas,steps".into());
+    };
+    let size = Size {
+        half_width: *l as usize,
+        aspect: *b,
+    };
+    let p = params(size)?.to_builder().with_alpha(*alpha).build()?;
+    let seeds: Vec<u64> = (0..*replicas as u64).collect();
+    let estimates = arching::analysis::sweep::run(&seeds, seed, |_, _, s| {
+        let mut chain = ConfigurationChain::new(p, s)?;
+        let mut pi = StickFraction::new(1)?;
+        for _ in 0..*steps as u64 {
+            pi.record(chain.step()?);
+        }
+        Ok::<_, arching::Error>((pi.estimate(), pi.autocorrelation_time()))
+    })?;
+    let w: f64 = estimates.iter().map(|(e, _)| e.std_error.powi(-2)).sum();
+    let mean: f64 = estimates
+        .iter()
+        .map(|(e, _)| e.value * e.std_error.powi(-2))
+        .sum::<f64>()
+        / w;
+    let chi2: f64 = estimates
+        .iter()
+        .map(|(e, _)| ((e.value - mean) / e.std_error).powi(2))
+        .sum::<f64>()
+        / (estimates.len() as f64 - 1.0);
+    let spread = (estimates
+        .iter()
+        .map(|(e, _)| (e.value - mean).powi(2))
+        .sum::<f64>()
+        / (estimates.len() as f64 - 1.0))
+        .sqrt();
+    let reported = estimates.iter().map(|(e, _)| e.std_error).sum::<f64>() / estimates.len() as f64;
+    let tau = estimates.iter().map(|(_, t)| t).sum::<f64>() / estimates.len() as f64;
+    println!(
+        "L = {l}, b = {b}, alpha = {alpha}: {} replicas of {steps} steps: pi_J = {mean:.5}, spread {spread:.5}, mean reported error {reported:.5}, reduced chi2 {chi2:.2} (expected 1 +- {:.2}), tau = {tau:.2}",
+        estimates.len(),
+        (2.0 / (estimates.len() as f64 - 1.0)).sqrt()
+    );
+    Ok(())
 }

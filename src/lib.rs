@@ -55,6 +55,11 @@
 //! [`analysis::alpha_c()`]; to save and resume long runs, the `checkpoint` module
 //! (feature `serde`).
 //!
+//! Large lattices step sparsely ([`Stepping::Sparse`], the default from `L = 150`): a
+//! number is drawn only when propagation reads it ([`SparseLattice`], whose docs hold
+//! the exactness argument), so a step costs what the grains carrying load cost, not
+//! what the whole lattice holds.
+//!
 //! Randomness always comes in explicitly: a `u64` seed for the default generator
 //! [`DefaultRng`] (Xoshiro256++, a stable stream), or any [`rand::Rng`].
 //!

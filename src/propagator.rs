@@ -75,6 +75,14 @@ pub use balance::{ForceBalance, LoadField};
 /// buffers live in the propagator and are reused: no allocation per call once the
 /// lattice shape is known.
 ///
+/// The `_sparse` methods ([`transmits_sparse`](Self::transmits_sparse),
+/// [`propagate_sparse`](Self::propagate_sparse), [`field_sparse`](Self::field_sparse))
+/// run the same pass on a [`SparseLattice`], whose numbers are drawn when first read:
+/// dense rows at the bottom, then, from the first row where fewer than one grain in
+/// eight carries load, a loop over the loaded grains only, with the same arithmetic
+/// and sums in the same order (the module `propagator::sparse` says why the bits are
+/// the dense pass's).
+///
 /// # Example
 ///
 /// ```
