@@ -62,10 +62,17 @@ pub(super) fn few_loaded(plus: &[f64], minus: &[f64], width: usize) -> bool {
             .map(|(p, m)| usize::from((p.to_bits() | m.to_bits()) != 0))
             .sum()
     };
+    // Enough loaded grains to stay dense: in a dense row the count passes it after the
+    // first few chunks, so the scan stops there.
+    let enough = width.div_ceil(SPARSE_SHARE);
     let (p, m) = (&plus[..width], &minus[..width]);
-    let (pc, pt) = p.as_chunks::<LANES>();
-    let (mc, mt) = m.as_chunks::<LANES>();
-    let loaded = pc.iter().zip(mc).map(|(p, m)| count(p, m)).sum::<usize>() + count(pt, mt);
+    let mut loaded = 0;
+    for (p, m) in p.chunks(8 * LANES).zip(m.chunks(8 * LANES)) {
+        loaded += count(p, m);
+        if loaded >= enough {
+            return false;
+        }
+    }
     loaded * SPARSE_SHARE < width
 }
 
