@@ -46,15 +46,15 @@ impl Avx2 {
         unsafe { kernel::avx2::row(row, next_plus, next_minus, lanes) }
     }
 
-    /// [`kernel::avx2::rows`].
+    /// [`kernel::avx2::rows`]: the threshold's sign `POSITIVE_RC`, buffers of `BUF`.
     #[inline]
-    pub(crate) fn propagate_rows<const POSITIVE_RC: bool, F: RowFeed>(
+    pub(crate) fn propagate_rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
         self,
         start: &RowsIn<'_>,
         feed: &mut F,
     ) -> crate::error::Result<RowsOut> {
         // SAFETY: as in `propagate_row`.
-        unsafe { kernel::avx2::rows::<POSITIVE_RC, F>(start, feed) }
+        unsafe { kernel::avx2::rows::<POSITIVE_RC, BUF, F>(start, feed) }
     }
 
     /// [`crate::rng::simd::fill_avx2`].

@@ -228,10 +228,16 @@ impl RowsKernel {
     pub(crate) fn run<F: RowFeed>(self, start: &RowsIn<'_>, feed: &mut F) -> Result<RowsOut> {
         let (t, chunks) = match self {
             RowsKernel::Avx2(t) => {
-                return if start.rc > 0.0 {
-                    t.propagate_rows::<true, F>(start, feed)
-                } else {
-                    t.propagate_rows::<false, F>(start, feed)
+                // The smallest buffers that hold the row (`avx2::ROWS_BUFFERS`).
+                const B: [usize; 3] = avx2::ROWS_BUFFERS;
+                let need = start.plus.len() + 2 * 4;
+                return match (start.rc > 0.0, need) {
+                    (true, n) if n <= B[0] => t.propagate_rows::<true, { B[0] }, F>(start, feed),
+                    (true, n) if n <= B[1] => t.propagate_rows::<true, { B[1] }, F>(start, feed),
+                    (true, _) => t.propagate_rows::<true, { B[2] }, F>(start, feed),
+                    (false, n) if n <= B[0] => t.propagate_rows::<false, { B[0] }, F>(start, feed),
+                    (false, n) if n <= B[1] => t.propagate_rows::<false, { B[1] }, F>(start, feed),
+                    (false, _) => t.propagate_rows::<false, { B[2] }, F>(start, feed),
                 };
             }
             RowsKernel::Avx512(t, chunks) => (t, chunks),
