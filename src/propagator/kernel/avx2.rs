@@ -150,6 +150,24 @@ impl<const BUF: usize> Buffers<BUF> {
     };
 }
 
+/// The four f64 of a slice from index `j` on.
+#[inline(always)]
+fn four(s: &[f64], j: usize) -> &[f64; 4] {
+    s[j..j + 4].try_into().expect("4 f64")
+}
+
+/// The four f64 of a slice from index `j` on, to write.
+#[inline(always)]
+fn four_mut(s: &mut [f64], j: usize) -> &mut [f64; 4] {
+    (&mut s[j..j + 4]).try_into().expect("4 f64")
+}
+
+/// The whole vectors of four f64 of a slice.
+#[inline(always)]
+fn vectors(s: &[f64]) -> &[[f64; 4]] {
+    s.as_chunks::<4>().0
+}
+
 /// The two vectors of eight f64.
 #[inline(always)]
 fn halves(a: &[f64; 8]) -> (&[f64; 4], &[f64; 4]) {
@@ -191,9 +209,9 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
 ) -> Result<RowsOut> {
     use core::arch::x86_64::{
         __m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_LT_OQ, _CMP_NEQ_OQ, _mm256_add_pd, _mm256_and_pd,
-        _mm256_andnot_pd, _mm256_castpd_si256, _mm256_castsi256_pd, _mm256_cmp_pd,
-        _mm256_cmpeq_epi64, _mm256_movemask_pd, _mm256_mul_pd, _mm256_or_pd, _mm256_set1_epi64x,
-        _mm256_set1_pd, _mm256_setzero_pd, _mm256_sub_pd, _mm256_xor_pd,
+        _mm256_andnot_pd, _mm256_blendv_pd, _mm256_castpd_si256, _mm256_castsi256_pd,
+        _mm256_cmp_pd, _mm256_cmpeq_epi64, _mm256_movemask_pd, _mm256_mul_pd, _mm256_or_pd,
+        _mm256_set1_epi64x, _mm256_set1_pd, _mm256_setzero_pd, _mm256_sub_pd, _mm256_xor_pd,
     };
     const V: usize = 4;
     let stride = start.plus.len();
@@ -260,10 +278,7 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
             )
         };
         let one_only = _mm256_xor_pd(right_all, left_all);
-        let qe = _mm256_or_pd(
-            _mm256_andnot_pd(one_only, qv),
-            _mm256_and_pd(_mm256_andnot_pd(right_all, left_all), one),
-        );
+        let qe = _mm256_blendv_pd(qv, _mm256_and_pd(left_all, one), one_only);
         (w, qe)
     };
     // Row 1's inputs, and the keep masks of `next_minus` (slot `stride` has none:
@@ -318,24 +333,44 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
             [next, this]
         }
     };
-    // A vector outside the plain run: `row`'s operations with the walls and the mask,
-    // its load added to the lane totals `$acc` (vector `v`'s, `acc[v % 2]`).
-    // Evaluates to its two outputs (the upper-right one before the mask). A macro, so
-    // that each of its three uses is inlined.
+    // A vector outside the plain run from its inputs (`plus`, `minus`, `q`, `bulk`,
+    // `side`, the keep mask of its upper-right outputs): `row`'s operations with the
+    // walls and the mask, its outputs stored, its load added to the lane totals `$acc`
+    // (vector `v`'s, `acc[v % 2]`). Evaluates to its two outputs (the upper-right one
+    // before the mask). A macro, so that each of its three uses is inlined.
     macro_rules! general {
-        ($v:expr, $src:expr, $dst:expr, $q:expr, $walls:expr, $acc:expr) => {{
-            let j = V * $v;
-            let (w, qe) = decide(at(&$src.p, j + 1), at(&$src.m, j), at($q, j));
-            let bv = at(start.bulk, j);
+        ([$p:expr, $m:expr, $q:expr, $bulk:expr, $side:expr, $keep:expr],
+         [$out_p:expr, $out_m:expr], $walls:expr, $acc:expr) => {{
+            let (w, qe) = decide(load_pd4($p), load_pd4($m), load_pd4($q));
+            let bv = load_pd4($bulk);
             let is_wall = _mm256_cmp_pd::<_CMP_EQ_OQ>(bv, zero);
-            let is_left = _mm256_cmp_pd::<_CMP_LT_OQ>(at(start.side, j), zero);
+            let is_left = _mm256_cmp_pd::<_CMP_LT_OQ>(load_pd4($side), zero);
             let qe = select(is_wall, select(is_left, $walls.0, $walls.1), qe);
             let left = _mm256_mul_pd(w, qe);
             let right = _mm256_sub_pd(w, left);
             $acc = _mm256_add_pd($acc, _mm256_mul_pd(w, bv));
-            put(&mut $dst.p, j, left);
-            put(&mut $dst.m, j + 1, _mm256_and_pd(right, at(&kb, j + 1)));
+            store_pd4($out_p, left);
+            store_pd4($out_m, _mm256_and_pd(right, load_pd4($keep)));
             (left, right)
+        }};
+    }
+    // Vector `v` outside the plain run, by index.
+    macro_rules! general_at {
+        ($v:expr, $src:expr, $dst:expr, $q:expr, $walls:expr, $acc:expr) => {{
+            let j = V * $v;
+            general!(
+                [
+                    four(&$src.p, j + 1),
+                    four(&$src.m, j),
+                    four($q, j),
+                    four(start.bulk, j),
+                    four(start.side, j),
+                    four(&kb, j + 1)
+                ],
+                [four_mut(&mut $dst.p, j), four_mut(&mut $dst.m, j + 1)],
+                $walls,
+                $acc
+            )
         }};
     }
     // One vector of the plain run: bulk grains (`w * 1` is `w`), `keep` all ones.
@@ -423,24 +458,45 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
         // plain run, the vectors after it; vector 0's and vector `wall_v`'s outputs,
         // for the walls' parts.
         let mut lanes = [zero; 2];
-        let first = general!(0, src, dst, q, walls, lanes[0]);
+        let first = general_at!(0, src, dst, q, walls, lanes[0]);
         // (Vector 0 is the right wall grain's too when W <= 4.)
         let mut at_wall = first;
         for v in 1..plain.start {
-            let (this, next) = pair(lanes, v);
-            let mut this = this;
-            let out = general!(v, src, dst, q, walls, this);
+            let (mut this, next) = pair(lanes, v);
+            let out = general_at!(v, src, dst, q, walls, this);
             lanes = unpair((this, next), v);
             if v == wall_v {
                 at_wall = out;
             }
         }
         lanes = plain_run(src, dst, q, lanes);
+        // The vectors after the plain run, by slices of one length (no bounds checks).
+        let (e, n) = (V * plain.end, n_vec - plain.end);
+        let (p_in, m_in, q_in) = (
+            &vectors(&src.p[e + 1..])[..n],
+            &vectors(&src.m[e..])[..n],
+            &vectors(&q[e..])[..n],
+        );
+        let (bulk, side, keep) = (
+            &vectors(&start.bulk[e..])[..n],
+            &vectors(&start.side[e..])[..n],
+            &vectors(&kb[e + 1..])[..n],
+        );
+        let Buffers { p: dp, m: dm } = &mut *dst;
+        let (p_out, m_out) = (
+            &mut dp[e..].as_chunks_mut::<V>().0[..n],
+            &mut dm[e + 1..].as_chunks_mut::<V>().0[..n],
+        );
         let (mut this, mut next) = pair(lanes, plain.end);
-        for v in plain.end..n_vec {
-            let out = general!(v, src, dst, q, walls, this);
+        for k in 0..n {
+            let out = general!(
+                [&p_in[k], &m_in[k], &q_in[k], &bulk[k], &side[k], &keep[k]],
+                [&mut p_out[k], &mut m_out[k]],
+                walls,
+                this
+            );
             core::mem::swap(&mut this, &mut next);
-            if v == wall_v {
+            if plain.end + k == wall_v {
                 at_wall = out;
             }
         }
