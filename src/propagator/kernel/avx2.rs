@@ -197,11 +197,12 @@ fn halves_mut(a: &mut [f64; 8]) -> (&mut [f64; 4], &mut [f64; 4]) {
 /// what the last grain sends upper-right (cleared by the keep mask, never read).
 ///
 /// Each row runs in three parts, in the order of the grains (which is the order of
-/// the lane totals' additions): the vectors before the plain run (bulk grains whose
-/// `keep` is all ones, [`RowIn::plain`](super::RowIn)) with the wall and mask
-/// operations, the plain run two vectors at a time with none of them and its lane
-/// totals in registers, and the vectors after it. Vector 0 and the right wall
-/// grain's vector are never in the plain run: the walls' parts come from them.
+/// the lane totals' additions): vector 0 and any vectors before the plain run, with
+/// the wall and mask operations; the plain run (the first run of vectors of bulk
+/// grains whose `keep[j + 1]` is all ones), two vectors at a time with none of them,
+/// 11 vector operations a vector; the vectors after it. Vector 0 and the right wall
+/// grain's vector are never in the plain run: the walls' parts come from them. The
+/// lane totals stay in registers throughout, and no part checks bounds per vector.
 #[target_feature(enable = "avx2")]
 pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
     start: &RowsIn<'_>,
@@ -277,6 +278,9 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
                 _mm256_cmp_pd::<_CMP_GE_OQ>(_mm256_xor_pd(d, sign), t),
             )
         };
+        // `row`'s fraction by one blend: `q` unless exactly one condition holds, then
+        // 1 (left only) or 0 (right only); the masks are all ones or zero, so the
+        // blend takes the bits of `row`'s and/or form.
         let one_only = _mm256_xor_pd(right_all, left_all);
         let qe = _mm256_blendv_pd(qv, _mm256_and_pd(left_all, one), one_only);
         (w, qe)
@@ -320,14 +324,14 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
     // The lane totals `(acc[v % 2], acc[(v + 1) % 2])` of a vector `v`, and back:
     // selects, so that the totals stay in registers.
     let pair = |acc: [__m256d; 2], v: usize| {
-        if v % 2 == 0 {
+        if v.is_multiple_of(2) {
             (acc[0], acc[1])
         } else {
             (acc[1], acc[0])
         }
     };
     let unpair = |(this, next): (__m256d, __m256d), v: usize| {
-        if v % 2 == 0 {
+        if v.is_multiple_of(2) {
             [this, next]
         } else {
             [next, this]
