@@ -4,14 +4,17 @@
 //!
 //! A ratio survives a noisy, shared machine where an absolute time does not; each side
 //! is timed as the minimum over many short rounds, interleaved, so that a burst of load
-//! from other processes hits both. Runs in well under a second once compiled:
-//! `cargo bench --bench guard` (`.ci/bench-guard` wraps it).
+//! from other processes hits both. Then, for the record and without a check, every
+//! path the CPU has (`Kernel::available()`) is timed the same way, the paths
+//! interleaved in each round, so that BENCHMARKS.md can give their ratios from one run.
+//! Runs in well under a second once compiled: `cargo bench --bench guard`
+//! (`.ci/bench-guard` wraps it).
 
 use std::hint::black_box;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use arching::{DefaultRng, Lattice, Params, Propagator};
+use arching::{DefaultRng, Kernel, Lattice, Params, Propagator};
 use rand::SeedableRng;
 
 #[path = "../tests/common/reference.rs"]
@@ -20,6 +23,8 @@ mod reference;
 /// The required speed-up of the optimised propagator over the reference.
 const REQUIRED: f64 = 3.0;
 const ROUNDS: usize = 300;
+/// Rounds of the record of every path.
+const PATH_ROUNDS: usize = 100;
 
 fn main() -> ExitCode {
     // `cargo bench` passes `--bench`; nothing else is expected.
@@ -81,10 +86,55 @@ fn main() -> ExitCode {
         fast_best * 1e9 / grains,
         slow_best * 1e9 / grains,
     );
+    every_path(&params, &lattices, slow_best);
     if ratio >= REQUIRED {
         ExitCode::SUCCESS
     } else {
         eprintln!("bench guard: FAILED, the optimised propagator is only {ratio:.2}x faster");
         ExitCode::FAILURE
     }
+}
+
+/// Prints every available path's best time, the paths interleaved in each round, with
+/// its ratio to the reference's best time `reference` (seconds per propagation).
+fn every_path(params: &Params, lattices: &[Lattice], reference: f64) {
+    let mut paths: Vec<(Kernel, Propagator, f64)> = Kernel::available()
+        .map(|kernel| {
+            let propagator = Propagator::new(params)
+                .with_kernel(kernel)
+                .expect("available kernel");
+            (kernel, propagator, f64::INFINITY)
+        })
+        .collect();
+    let calls = 16;
+    for round in 0..PATH_ROUNDS {
+        for (_, propagator, best) in &mut paths {
+            let t = Instant::now();
+            for k in 0..calls {
+                let lat = &lattices[(round + k) % lattices.len()];
+                black_box(
+                    propagator
+                        .propagate(black_box(lat), 1.0)
+                        .expect("valid force"),
+                );
+            }
+            *best = best.min(t.elapsed().as_secs_f64() / calls as f64);
+        }
+    }
+    let grains = params.grains() as f64;
+    let figures: Vec<String> = paths
+        .iter()
+        .map(|(kernel, _, best)| {
+            format!(
+                "{kernel} {:.3} ns/grain ({:.2} us, {:.1}x)",
+                best * 1e9 / grains,
+                best * 1e6,
+                reference / best
+            )
+        })
+        .collect();
+    println!(
+        "every path (best of {PATH_ROUNDS} interleaved rounds, ratio to the reference): {}",
+        figures.join(", ")
+    );
 }
