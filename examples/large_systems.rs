@@ -15,8 +15,8 @@
 //! Every point is one line of a JSON-lines file, written as soon as it is done, under
 //! the sweep's fingerprint (sizes, aspect ratios, target, seed, random stream): a killed
 //! run restarted with the same arguments redoes nothing that was saved, shards of one
-//! sweep can run anywhere (see `examples/sharded_sweep.rs` and `docs/sharded_sweep.sh`
-//! for SLURM and GNU parallel), and `--merge` refuses files of another sweep. The merge
+//! sweep can run anywhere (`docs/large_systems.sh` is a SLURM array job with one task
+//! per size, and a GNU parallel line), and `--merge` refuses files of another sweep. The merge
 //! prints the table and the fits of the candidate laws, and writes `large_systems.csv`
 //! and `large_systems.svg` next to the first file.
 //!
