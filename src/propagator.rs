@@ -223,6 +223,18 @@ trait RowSource {
     fn wall(&mut self, n: usize, side: usize) -> Result<(f64, f64)>;
 }
 
+/// The column of the wall grain of `side` (0 left, 1 right) in a row of `width` grains.
+#[inline]
+fn wall_column(width: usize, side: usize) -> usize {
+    if side == 0 { 0 } else { width - 1 }
+}
+
+/// [`RowSource::wall`] of a drawn row `(q, walls)`.
+#[inline]
+fn drawn_wall((q, a): (&[f64], [f64; 2]), width: usize, side: usize) -> (f64, f64) {
+    (a[side], q[wall_column(width, side)])
+}
+
 /// A drawn row's coefficients, one grain at a time.
 struct DrawnGrains<'a>(&'a [f64]);
 
@@ -256,8 +268,7 @@ impl<D> RowSource for AsDrawn<'_, D> {
 
     fn wall(&mut self, n: usize, side: usize) -> Result<(f64, f64)> {
         let width = self.0.width();
-        let (q, a) = self.row(n)?;
-        Ok((a[side], q[if side == 0 { 0 } else { width - 1 }]))
+        Ok(drawn_wall(self.row(n)?, width, side))
     }
 }
 
@@ -308,8 +319,7 @@ impl<D: QLaw, R: Rng + ?Sized> RowSource for DrawingRows<'_, D, R> {
 
     fn wall(&mut self, n: usize, side: usize) -> Result<(f64, f64)> {
         let width = self.lattice.width();
-        let (q, a) = self.row(n)?;
-        Ok((a[side], q[if side == 0 { 0 } else { width - 1 }]))
+        Ok(drawn_wall(self.row(n)?, width, side))
     }
 }
 

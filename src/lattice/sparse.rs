@@ -485,16 +485,21 @@ impl<D: QLaw> SparseLattice<D> {
         match place {
             Ok(k) => Ok(self.rows_q[2 * n + j % 2][k].1),
             Err(k) => {
-                let mut rng = Buffered {
-                    draws: &mut self.draws,
-                    rng,
-                };
-                let q = draw(&self.lattice.law, &mut rng)?;
+                let q = self.draw_single(rng)?;
                 self.rows_q[2 * n + j % 2].insert(k, (j as u32, q));
                 self.learn(n, j);
                 Ok(q)
             }
         }
+    }
+
+    /// One fresh `q` of the law, from the buffered outputs (the type's `# Stream`).
+    fn draw_single<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<f64> {
+        let mut rng = Buffered {
+            draws: &mut self.draws,
+            rng,
+        };
+        draw(&self.lattice.law, &mut rng)
     }
 
     /// The wall number `(side, n)`, drawn if unknown.
@@ -585,11 +590,7 @@ impl<D: QLaw> SparseLattice<D> {
             }
             for j in 0..w {
                 if !self.single_known(n, j) {
-                    let mut rng = Buffered {
-                        draws: &mut self.draws,
-                        rng,
-                    };
-                    self.lattice.q[n * stride + j] = draw(&self.lattice.law, &mut rng)?;
+                    self.lattice.q[n * stride + j] = self.draw_single(rng)?;
                 }
             }
             for side in 0..2 {

@@ -373,11 +373,7 @@ impl<D: QLaw, R: Rng + ?Sized> RowSource for SparseRows<'_, D, R> {
     #[inline]
     fn wall(&mut self, n: usize, side: usize) -> Result<(f64, f64)> {
         let a = self.lattice.read_wall(n, side, self.rng);
-        let j = if side == 0 {
-            0
-        } else {
-            self.lattice.lattice().width() - 1
-        };
+        let j = super::wall_column(self.lattice.lattice().width(), side);
         Ok((a, self.lattice.read_q(n, j, self.rng)?))
     }
 }
