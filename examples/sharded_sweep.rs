@@ -14,7 +14,8 @@
 //! ```
 //!
 //! Options: `--points N` (default 24), `--steps S` chain steps per point (default
-//! 200,000), `--seed B` base seed (default 1998). Use the same values for every shard
+//! 200,000), `--seed B` base seed (default 1998), `--stepping dense|sparse` to force a
+//! stepping mode (default: the one the parameters choose). Use the same values for every shard
 //! and for the merge: every results file starts with the sweep's fingerprint (points,
 //! parameters, run settings, base seed, random stream), and a file of another sweep is
 //! refused with a message saying what differs. The merge prints the sweep's parameters
@@ -25,7 +26,7 @@ use std::path::PathBuf;
 
 use arching::analysis::critical::{ChainRun, stick_fraction};
 use arching::analysis::shard::{self, SavedSweep, Shard};
-use arching::{Estimate, Params};
+use arching::{Estimate, Params, Stepping};
 
 /// One saved point: `(alpha, pi_J with its standard error, steps)`. (`Estimate` saves
 /// an undefined standard error as "NaN" and reads it back.)
@@ -38,6 +39,7 @@ struct Args {
     points: usize,
     steps: u64,
     seed: u64,
+    stepping: Option<Stepping>,
 }
 
 fn parse_args() -> Result<Args, Box<dyn StdError>> {
@@ -49,6 +51,7 @@ fn parse_args() -> Result<Args, Box<dyn StdError>> {
         points: 24,
         steps: 200_000,
         seed: 1998,
+        stepping: None,
     };
     let mut parser = lexopt::Parser::from_env();
     while let Some(arg) = parser.next()? {
@@ -58,11 +61,20 @@ fn parse_args() -> Result<Args, Box<dyn StdError>> {
             Long("points") => args.points = parser.value()?.parse()?,
             Long("steps") => args.steps = parser.value()?.parse()?,
             Long("seed") => args.seed = parser.value()?.parse()?,
+            Long("stepping") => {
+                args.stepping = match parser.value()?.to_str() {
+                    Some("dense") => Some(Stepping::Dense),
+                    Some("sparse") => Some(Stepping::Sparse),
+                    other => {
+                        return Err(format!("--stepping {other:?}: allowed dense or sparse").into());
+                    }
+                }
+            }
             // `--merge FILE...`: every file up to the next option.
             Long("merge") => args.merge.extend(parser.values()?.map(PathBuf::from)),
             Short('h') | Long("help") => {
                 println!(
-                    "sharded_sweep --shard I/N --out FILE | --merge FILE... [--points N] [--steps S] [--seed B]"
+                    "sharded_sweep --shard I/N --out FILE | --merge FILE... [--points N] [--steps S] [--seed B] [--stepping dense|sparse]"
                 );
                 std::process::exit(0);
             }
@@ -91,7 +103,10 @@ fn run() -> Result<(), Box<dyn StdError>> {
     let args = parse_args()?;
     let points = alphas(args.points);
     let base = Params::default();
-    let run = ChainRun::for_noise(base.noise(), args.steps);
+    let run = ChainRun {
+        stepping: args.stepping,
+        ..ChainRun::for_noise(base.noise(), args.steps)
+    };
     // Everything the numbers depend on goes into the results files' fingerprint.
     let sweep = SavedSweep::new(&points, args.seed, &(base, run))?;
     if !args.merge.is_empty() {

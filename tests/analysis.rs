@@ -28,6 +28,7 @@ fn cheap_sweep() -> Vec<f64> {
         burn_in: 100,
         steps: 2000,
         batch: 100,
+        stepping: None,
     };
     sweep::run(&alphas, 2026, |_, &alpha, seed| {
         let p = Params::builder()
@@ -242,6 +243,7 @@ fn drift_zero_search_settings_are_validated() {
             burn_in: 0,
             steps: 200,
             batch: 50,
+            stepping: None,
         },
     };
     let bad = DriftZeroSearch { upper: 0.1, ..ok };
@@ -262,6 +264,7 @@ fn drift_zero_search_settings_are_validated() {
             burn_in: 0,
             steps: 10,
             batch: 50,
+            stepping: None,
         },
         ..ok
     };

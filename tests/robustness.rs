@@ -219,6 +219,7 @@ fn tiny_run() -> ChainRun {
         burn_in: 0,
         steps: 20,
         batch: 10,
+        stepping: None,
     }
 }
 
@@ -255,6 +256,7 @@ fn chain_run_settings() {
                     burn_in,
                     steps,
                     batch: 10,
+                    stepping: None,
                 },
                 1,
             ),
@@ -277,7 +279,8 @@ fn chain_run_settings() {
             &ChainRun {
                 batch: 1,
                 steps: 2,
-                burn_in: 1
+                burn_in: 1,
+                stepping: None,
             },
             1
         )
@@ -337,6 +340,7 @@ fn drift_zero_search_settings() {
                 burn_in: 0,
                 steps: 2,
                 batch: 1,
+                stepping: None,
             },
             ..search()
         },

@@ -18,8 +18,8 @@ use arching::stats::{BatchMeans, Reliability};
 use arching::{
     AnchoringWall, ConstantQ, DefaultRng, Drawing, Error, Estimate, ForceTrace, FrictionWall,
     Histogram, Lattice, Moments, Observables, Observer, Params, PeriodicSides, Phase,
-    ReflectingWall, Return, ReturnTimes, Side, SlipEvent, SlipStats, Slope, Step, StickFraction,
-    StickSlipProcess, Transitions, UniformQ,
+    ReflectingWall, Return, ReturnTimes, Side, SlipEvent, SlipStats, Slope, Step, Stepping,
+    StickFraction, StickSlipProcess, Transitions, UniformQ,
 };
 use proptest::prelude::*;
 use rand::SeedableRng;
@@ -104,6 +104,7 @@ fn merge_refuses_shards_of_different_settings() {
         burn_in: 1,
         steps: 10,
         batch: 2,
+        stepping: None,
     };
     let other = ChainRun { steps: 20, ..run };
     let s1 = SavedSweep::new(&points, SEED, &run).unwrap();
@@ -118,6 +119,91 @@ fn merge_refuses_shards_of_different_settings() {
     );
     fs::remove_file(&a).unwrap();
     fs::remove_file(&b).unwrap();
+}
+
+#[test]
+fn resume_with_another_stepping_is_refused_naming_it() {
+    let points = [0.5, 0.6];
+    let path = temp("stepping");
+    let run = ChainRun::for_noise(0.01, 2000);
+    let sweep = |stepping| SavedSweep::new(&points, SEED, &ChainRun { stepping, ..run }).unwrap();
+    let dense = sweep(Some(Stepping::Dense));
+    shard::run_resumable(&dense, Shard::WHOLE, &path, measure).unwrap();
+    for (other, what) in [
+        (
+            Some(Stepping::Sparse),
+            r#"settings.stepping: file "Dense", this sweep "Sparse""#,
+        ),
+        (
+            None,
+            r#"settings.stepping: file "Dense", this sweep "(absent)""#,
+        ),
+    ] {
+        let err = shard::run_resumable(&sweep(other), Shard::WHOLE, &path, measure).unwrap_err();
+        assert!(matches!(err, Error::OtherSweep { .. }), "{err:?}");
+        assert!(err.to_string().contains(what), "{err} should say {what}");
+        let err =
+            shard::merge::<(f64, Estimate)>(sweep(other).fingerprint(), &[&path]).unwrap_err();
+        assert!(err.to_string().contains(what), "merge: {err}");
+    }
+    // The same stepping resumes (nothing left to do) and merges.
+    assert_eq!(
+        shard::run_resumable(&dense, Shard::WHOLE, &path, measure)
+            .unwrap()
+            .len(),
+        2
+    );
+    assert_eq!(
+        shard::merge::<(f64, Estimate)>(dense.fingerprint(), &[&path])
+            .unwrap()
+            .len(),
+        2
+    );
+    fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn chain_runs_saved_before_the_stepping_field_read_back_and_resume() {
+    // A ChainRun as files saved it before `stepping` existed: read as `None`, and the
+    // default run's fingerprint is the one those files begin with.
+    let old = json!({"burn_in": 1000, "steps": 2000, "batch": 100});
+    let run: ChainRun = serde_json::from_value(old.clone()).unwrap();
+    assert_eq!(
+        run,
+        ChainRun {
+            burn_in: 1000,
+            steps: 2000,
+            batch: 100,
+            stepping: None
+        }
+    );
+    assert_eq!(serde_json::to_value(run).unwrap(), old);
+    let forced = serde_json::to_value(run.with_stepping(Stepping::Sparse)).unwrap();
+    assert_eq!(forced["stepping"], json!("Sparse"));
+
+    let points = [0.5, 0.6];
+    let path = temp("stepping-old");
+    let saved = SavedSweep::new(&points, SEED, &old).unwrap();
+    let first = shard::run_resumable(&saved, Shard::WHOLE, &path, measure).unwrap();
+    let now = SavedSweep::new(&points, SEED, &run).unwrap();
+    assert_eq!(now.fingerprint(), saved.fingerprint());
+    assert_eq!(
+        shard::run_resumable(&now, Shard::WHOLE, &path, measure).unwrap(),
+        first
+    );
+    let err = shard::run_resumable(
+        &SavedSweep::new(&points, SEED, &run.with_stepping(Stepping::Dense)).unwrap(),
+        Shard::WHOLE,
+        &path,
+        measure,
+    )
+    .unwrap_err();
+    assert!(
+        err.to_string()
+            .contains(r#"settings.stepping: file "(absent)", this sweep "Dense""#),
+        "{err}"
+    );
+    fs::remove_file(&path).unwrap();
 }
 
 // ------------------------------------------------------------- item 5: NaN and inf saved
@@ -783,8 +869,10 @@ proptest! {
         }
         for side in [Side::Left, Side::Right] { prop_assert_eq!(round_trip(&side), side); }
         for d in [Drawing::Eager, Drawing::Lazy] { prop_assert_eq!(round_trip(&d), d); }
-        let run = ChainRun { burn_in: k, steps: t, batch: h };
-        prop_assert_eq!(round_trip(&run), run);
+        for stepping in [None, Some(Stepping::Dense), Some(Stepping::Sparse)] {
+            let run = ChainRun { burn_in: k, steps: t, batch: h, stepping };
+            prop_assert_eq!(round_trip(&run), run);
+        }
         let pr = ProcessRun { t_end: t, replicas: h as usize };
         prop_assert_eq!(round_trip(&pr), pr);
         // The analysis results, with undefined errors and infinite variances.

@@ -23,6 +23,9 @@
 //!    steps before it. The bracket's points are not in the final
 //!    fit: their batches are too short for honest errors.
 //!
+//! Every chain of both stages steps as [`AlphaCSearch::with_stepping`] says (default:
+//! [`Stepping::for_params`]).
+//!
 //! The points of a round run in parallel (`analysis::sweep`); point `j` of the bracket
 //! stage is seeded by `point_seed(point_seed(seed, 0), j)` and point `j` of the refine
 //! stage by `point_seed(point_seed(seed, 1), j)`, so without a time budget the result
@@ -56,6 +59,7 @@ use crate::coefficients::{QLaw, UniformQ};
 use crate::error::{Error, Result};
 use crate::observables::Estimate;
 use crate::params::Params;
+use crate::process::Stepping;
 use crate::wall::{AnchoringWall, WallRule};
 
 /// The default target error (one standard error) of [`AlphaCSearch`].
@@ -116,6 +120,7 @@ where
         points: 4,
         max_rounds: 8,
         seed: 0,
+        stepping: None,
         progress: None,
     }
 }
@@ -243,6 +248,7 @@ pub struct AlphaCSearch<'a, D, W> {
     points: usize,
     max_rounds: usize,
     seed: u64,
+    stepping: Option<Stepping>,
     progress: Option<ProgressCallback<'a>>,
 }
 
@@ -261,6 +267,7 @@ impl<D: fmt::Debug, W: fmt::Debug> fmt::Debug for AlphaCSearch<'_, D, W> {
             .field("points", &self.points)
             .field("max_rounds", &self.max_rounds)
             .field("seed", &self.seed)
+            .field("stepping", &self.stepping)
             .field("progress", &self.progress.as_ref().map(|_| "callback"))
             .finish()
     }
@@ -313,6 +320,25 @@ where
         self
     }
 
+    /// Forces every chain of the search, bracket and refine stages alike, to
+    /// `stepping` (default: [`Stepping::for_params`] of the parameters; see
+    /// [`ChainRun::stepping`]). Either mode is exact; they give other numbers for the
+    /// same seed.
+    ///
+    /// ```
+    /// use arching::{Params, Stepping};
+    /// use arching::analysis::alpha_c;
+    ///
+    /// let params = Params::builder().with_half_width(5).with_noise(0.1).build()?;
+    /// let sparse = alpha_c(&params).with_target_error(0.02).with_stepping(Stepping::Sparse);
+    /// assert!(sparse.run()?.target_met);
+    /// # Ok::<(), arching::Error>(())
+    /// ```
+    pub fn with_stepping(mut self, stepping: Stepping) -> Self {
+        self.stepping = Some(stepping);
+        self
+    }
+
     /// A callback told about the search before and after each round (see
     /// [`Progress`]); for example to drive a progress bar.
     ///
@@ -346,6 +372,7 @@ where
             points: self.points,
             max_rounds: self.max_rounds,
             seed: self.seed,
+            stepping: self.stepping,
             progress: Some(Box::new(callback)),
         }
     }
@@ -420,7 +447,10 @@ where
             100_000
         };
         let bracket_steps = (4 * batch).min(400_000);
-        let bracket_run = ChainRun::for_noise(p, bracket_steps);
+        let bracket_run = ChainRun {
+            stepping: self.stepping,
+            ..ChainRun::for_noise(p, bracket_steps)
+        };
         let search = DriftZeroSearch {
             lower: self.bracket.0,
             upper: self.bracket.1,
@@ -512,6 +542,7 @@ where
                 burn_in,
                 steps: per,
                 batch,
+                stepping: self.stepping,
             };
             let planned = steps + m * (burn_in + per);
             let before = report(

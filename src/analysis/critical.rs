@@ -23,12 +23,38 @@ use crate::coefficients::{QLaw, UniformQ};
 use crate::error::{Error, Result};
 use crate::observables::{Estimate, Moments, ReturnTimes, Slope, StickFraction};
 use crate::params::Params;
-use crate::process::{ConfigurationChain, DefaultRng, StickSlipProcess};
+use crate::process::{ConfigurationChain, DefaultRng, Stepping, StickSlipProcess};
 use crate::stats::Reliability;
 use crate::wall::{AnchoringWall, WallRule};
 use rand::SeedableRng;
 
-/// How long to run the configuration chain at one `alpha`.
+/// How long to run the configuration chain at one `alpha`, and how it steps.
+///
+/// Every chain the analysis builds from a `ChainRun` ([`stick_fraction`],
+/// [`find_drift_zero`], [`alpha_c`](super::alpha_c()), the sweeps) steps as
+/// [`stepping`](Self::stepping) says.
+///
+/// # Example
+///
+/// ```
+/// use arching::{Params, Stepping};
+/// use arching::analysis::critical::{ChainRun, stick_fraction};
+///
+/// let params = Params::builder().with_half_width(6).with_noise(0.1).build()?;
+/// let run = ChainRun::for_noise(0.1, 4000);
+/// assert_eq!(run.stepping, None); // the default for each point's parameters
+/// let sparse = stick_fraction(&params, &run.with_stepping(Stepping::Sparse), 1)?;
+/// assert!((0.0..=1.0).contains(&sparse.stick_fraction.value));
+/// # Ok::<(), arching::Error>(())
+/// ```
+///
+/// # Saved form
+///
+/// With the `serde` feature, `stepping` is left out when `None` and read as `None`
+/// when absent, so files saved before the field existed read back, and a sweep's
+/// [`Fingerprint`](super::shard::Fingerprint) at the default stepping is the one it
+/// had then. A forced mode is part of the fingerprint: resuming or merging a sweep
+/// with another `stepping` (`None` included) is refused with an error naming it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ChainRun {
@@ -40,6 +66,15 @@ pub struct ChainRun {
     /// (`batch * 2^k` steps) and a further burn-in are chosen from the data
     /// ([`StickFraction`]); 1 lets the data choose freely.
     pub batch: u64,
+    /// Dense or sparse stepping: `None` (the default) steps as
+    /// [`Stepping::for_params`] says for each point's parameters, `Some(mode)` forces
+    /// `mode` on every chain. Either mode is exact; they give other numbers for the
+    /// same seed ([docs/MODEL.md section 4](crate::model)).
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub stepping: Option<Stepping>,
 }
 
 impl ChainRun {
@@ -54,7 +89,25 @@ impl ChainRun {
             burn_in: 2 * batch,
             steps,
             batch: batch.max(1),
+            stepping: None,
         }
+    }
+
+    /// This run with every chain forced to `stepping` (see [`stepping`](Self::stepping)).
+    #[must_use]
+    pub fn with_stepping(self, stepping: Stepping) -> Self {
+        Self {
+            stepping: Some(stepping),
+            ..self
+        }
+    }
+
+    /// The stepping of a chain for `params`: the forced mode, or
+    /// [`Stepping::for_params`].
+    #[must_use]
+    pub fn stepping_for(&self, params: &Params) -> Stepping {
+        self.stepping
+            .unwrap_or_else(|| Stepping::for_params(params))
     }
 
     fn validate(&self) -> Result<()> {
@@ -102,7 +155,8 @@ impl DriftPoint {
     }
 }
 
-/// Runs the configuration chain of `params` and measures `pi_J`.
+/// Runs the configuration chain of `params` and measures `pi_J`. The chain steps as
+/// [`ChainRun::stepping`] says ([`ChainRun::stepping_for`] of `params`).
 ///
 /// # Example
 ///
@@ -111,7 +165,7 @@ impl DriftPoint {
 /// use arching::analysis::critical::{ChainRun, stick_fraction};
 ///
 /// let params = Params::builder().with_half_width(8).with_alpha(0.9).build()?;
-/// let run = ChainRun { burn_in: 200, steps: 4000, batch: 200 };
+/// let run = ChainRun { burn_in: 200, steps: 4000, batch: 200, stepping: None };
 /// let point = stick_fraction(&params, &run, 1)?;
 /// assert!(point.stick_fraction.value > 0.0 && point.stick_fraction.std_error > 0.0);
 /// # Ok::<(), arching::Error>(())
@@ -136,7 +190,7 @@ pub fn stick_fraction(params: &Params, run: &ChainRun, seed: u64) -> Result<Drif
 /// use arching::analysis::critical::{ChainRun, stick_fraction_with};
 ///
 /// let params = Params::builder().with_half_width(6).with_noise(0.1).build()?;
-/// let run = ChainRun { burn_in: 200, steps: 2000, batch: 200 };
+/// let run = ChainRun { burn_in: 200, steps: 2000, batch: 200, stepping: None };
 /// let law = ConstantQ::new(0.5)?;
 /// let point = stick_fraction_with(&params, law, FrictionWall::new(0.5)?, &run, 1)?;
 /// assert!((0.0..=1.0).contains(&point.stick_fraction.value));
@@ -159,7 +213,8 @@ where
 {
     run.validate()?;
     let rng = DefaultRng::seed_from_u64(seed);
-    let mut chain = ConfigurationChain::with_rules(*params, law, wall, rng)?;
+    let mut chain = ConfigurationChain::with_rules(*params, law, wall, rng)?
+        .with_stepping(run.stepping_for(params))?;
     for _ in 0..run.burn_in {
         chain.step()?;
     }
@@ -295,7 +350,7 @@ pub struct DriftZeroSearch {
     pub tolerance: f64,
     /// The smallest half-width of the window around the root.
     pub min_half_width: f64,
-    /// The chain run at each point.
+    /// The chain run at each point, its [`stepping`](ChainRun::stepping) included.
     pub run: ChainRun,
 }
 
@@ -369,7 +424,7 @@ impl DriftZeroSearch {
 pub struct DriftZero {
     /// The final estimate (fit through the points around the root).
     pub estimate: CriticalEstimate,
-    /// Every point measured, in the order measured.
+    /// Every point measured, in increasing `alpha` (each round's points are merged in).
     pub points: Vec<DriftPoint>,
     /// The number of rounds run.
     pub rounds: usize,
@@ -395,7 +450,7 @@ pub struct DriftZero {
 ///     rounds: 2,
 ///     tolerance: 0.01,
 ///     min_half_width: 0.05,
-///     run: ChainRun { burn_in: 500, steps: 5000, batch: 500 },
+///     run: ChainRun { burn_in: 500, steps: 5000, batch: 500, stepping: None },
 /// };
 /// let found = find_drift_zero(&params, &search, 3)?;
 /// let a = found.estimate.alpha_c;
@@ -429,7 +484,7 @@ pub fn find_drift_zero(params: &Params, search: &DriftZeroSearch, seed: u64) -> 
 ///     rounds: 2,
 ///     tolerance: 0.05,
 ///     min_half_width: 0.05,
-///     run: ChainRun { burn_in: 200, steps: 2000, batch: 200 },
+///     run: ChainRun { burn_in: 200, steps: 2000, batch: 200, stepping: None },
 /// };
 /// // Reflecting walls never take load: pi_J = 0 whatever alpha, so there is no root.
 /// let found = find_drift_zero_with(&params, UniformQ, ReflectingWall, &search, 1);

@@ -22,7 +22,7 @@
 //! use arching::analysis::critical::{ChainRun, drift_zero_fit, stick_fraction};
 //!
 //! let base = Params::builder().with_half_width(6).with_noise(0.1).build()?;
-//! let run = ChainRun { burn_in: 500, steps: 5000, batch: 500 };
+//! let run = ChainRun { burn_in: 500, steps: 5000, batch: 500, stepping: None };
 //! let points = [0.5, 0.9]
 //!     .iter()
 //!     .map(|&a| stick_fraction(&base.to_builder().with_alpha(a).build()?, &run, 9))

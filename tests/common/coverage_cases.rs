@@ -441,6 +441,7 @@ fn alpha_c_drift_model(n: u64, seed: u64) -> Estimate {
         burn_in: 0,
         steps: n,
         batch: 1,
+        stepping: None,
     };
     let points: Vec<DriftPoint> = [0.70, 0.75, 0.80, 0.85, 0.90]
         .iter()
