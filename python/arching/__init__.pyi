@@ -1,6 +1,6 @@
 """Type stubs of the ``arching`` package (the Rust extension ``arching._arching``)."""
 
-from typing import Iterator, Optional, Sequence, Tuple, Union
+from typing import Iterator, Literal, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -9,6 +9,8 @@ __version__: str
 
 F64 = npt.NDArray[np.float64]
 U64 = npt.NDArray[np.uint64]
+# How a process keeps its configuration and steps; "auto" is sparse from half_width = 150.
+SteppingChoice = Literal["auto", "dense", "sparse"]
 
 class Params:
     """Validated model parameters (docs/MODEL.md sections 1, 3 and 4).
@@ -169,7 +171,7 @@ class LoadField:
     wall_loads: F64
     """[H + 1, 2]: loads the left (0) and right (1) walls took in each row."""
     q: F64
-    """[H + 1, 2L + 1]: the coefficients q (NaN in rows not drawn yet)."""
+    """[H + 1, 2L + 1]: the coefficients q (NaN where a sparse process has not drawn one)."""
     wall_numbers: F64
     """[H + 1, 2]: the wall numbers a(left, n), a(right, n)."""
     applied: float
@@ -184,7 +186,12 @@ class LoadField:
 class Process:
     """The stick-slip process (docs/MODEL.md section 4), seeded like the Rust crate's.
 
-    Pickles (a checkpoint with the generator's state: the copy continues bit for bit).
+    ``stepping``: ``"dense"`` (all N numbers stored and redrawn), ``"sparse"`` (a number
+    drawn when propagation reads it; a step costs what the loaded grains cost) or
+    ``"auto"`` (sparse from ``half_width = 150``, dense below). ``drawing`` (``"eager"``
+    by default, or ``"lazy"``) is how a dense process's slips redraw; naming it for a
+    sparse process raises ``ValueError``. Pickles (a checkpoint with the generator's
+    state and the stepping: the copy continues bit for bit).
     """
 
     def __init__(
@@ -194,7 +201,8 @@ class Process:
         *,
         law: Optional[Law] = None,
         wall: Optional[Wall] = None,
-        drawing: str = "eager",
+        stepping: SteppingChoice = "auto",
+        drawing: Optional[Literal["eager", "lazy"]] = None,
     ) -> None: ...
     def run(self, steps: int, *, trace_every: Optional[int] = 1, max_records: int = 2**24) -> Run:
         """Runs ``steps`` steps in Rust without the GIL (``trace_every=None``: no trace).
@@ -211,7 +219,7 @@ class Process:
     ) -> Run:
         """Runs until t dt >= ``time`` (or the time index reaches ``t``)."""
     def load_field(self, force: float = 1.0) -> LoadField:
-        """The load field of the current configuration under ``force``."""
+        """The load field of the configuration the next step tests, under ``force``."""
     @property
     def k(self) -> int: ...
     @property
@@ -223,7 +231,11 @@ class Process:
     @property
     def params(self) -> Params: ...
     @property
-    def drawing(self) -> str: ...
+    def drawing(self) -> Optional[Literal["eager", "lazy"]]:
+        """How a dense process's slips redraw; ``None`` for a sparse process."""
+    @property
+    def stepping(self) -> Literal["dense", "sparse"]:
+        """The stepping in use (``"auto"`` resolved)."""
     @property
     def law(self) -> Law: ...
     @property
@@ -264,8 +276,13 @@ def alpha_c(
     rounds: int = 6,
     tolerance: float = 0.002,
     min_half_width: float = 0.01,
+    stepping: SteppingChoice = "auto",
 ) -> CriticalPoint:
-    """alpha_c where the chain's stick fraction crosses 1/2 (paper's q law and walls)."""
+    """alpha_c where the chain's stick fraction crosses 1/2 (paper's q law and walls).
+
+    Every chain of the search steps as ``stepping`` says (``"auto"``: sparse from
+    ``half_width = 150``, dense below).
+    """
 
 def stick_fraction(
     params: Params,
@@ -276,6 +293,7 @@ def stick_fraction(
     batch: Optional[int] = None,
     law: Optional[Law] = None,
     wall: Optional[Wall] = None,
+    stepping: SteppingChoice = "auto",
 ) -> Estimate:
     """The stationary stick fraction pi_J with its batch-means error."""
 
@@ -297,6 +315,7 @@ def stick_fraction_sweep(
     law: Optional[Law] = None,
     wall: Optional[Wall] = None,
     threads: Optional[int] = None,
+    stepping: SteppingChoice = "auto",
 ) -> Tuple[F64, F64]:
     """(values, errors) of ``stick_fraction`` at each point, in parallel."""
 
@@ -322,8 +341,9 @@ def alpha_c_sweep(
     tolerance: float = 0.002,
     min_half_width: float = 0.01,
     threads: Optional[int] = None,
+    stepping: SteppingChoice = "auto",
 ) -> Tuple[F64, F64]:
-    """(values, errors) of ``alpha_c`` at each point, in parallel."""
+    """(values, errors) of ``alpha_c`` at each point, in parallel (``"auto"`` per point)."""
 
 def point_seed(seed: int, index: int) -> int:
     """The seed a sweep with base ``seed`` gives its point ``index``."""

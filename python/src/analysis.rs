@@ -4,12 +4,13 @@
 
 use arching::analysis::critical::{self, ChainRun, DriftZeroSearch};
 use arching::analysis::{mean_field, sweep};
-use arching::{Estimate, Params};
+use arching::{Estimate, Params, Stepping};
 use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::params::PyParams;
+use crate::process::parse_stepping;
 use crate::rules::{Law, LawSpec, Wall, WallSpec, WithRules, with_rules};
 use crate::{PyEstimate, to_py_err};
 
@@ -23,6 +24,8 @@ pub(crate) struct AlphaCSettings {
     pub(crate) rounds: usize,
     pub(crate) tolerance: f64,
     pub(crate) min_half_width: f64,
+    /// `None` for `"auto"` (each point's `Stepping::for_params`).
+    pub(crate) stepping: Option<Stepping>,
 }
 
 /// What the critical-point search found.
@@ -50,7 +53,10 @@ pub(crate) fn critical_point(
         rounds: s.rounds,
         tolerance: s.tolerance,
         min_half_width: s.min_half_width,
-        run: ChainRun::for_noise(params.noise(), s.steps),
+        run: ChainRun {
+            stepping: s.stepping,
+            ..ChainRun::for_noise(params.noise(), s.steps)
+        },
     };
     let found = critical::find_drift_zero(params, &search, seed)?;
     let mut points = found.points;
@@ -102,8 +108,17 @@ impl PyCriticalPoint {
     }
 }
 
-fn chain_run(p: &Params, steps: u64, burn_in: Option<u64>, batch: Option<u64>) -> ChainRun {
-    let mut run = ChainRun::for_noise(p.noise(), steps);
+fn chain_run(
+    p: &Params,
+    steps: u64,
+    burn_in: Option<u64>,
+    batch: Option<u64>,
+    stepping: Option<Stepping>,
+) -> ChainRun {
+    let mut run = ChainRun {
+        stepping,
+        ..ChainRun::for_noise(p.noise(), steps)
+    };
     if let Some(b) = batch {
         run.batch = b;
     }
@@ -117,7 +132,7 @@ fn chain_run(p: &Params, steps: u64, burn_in: Option<u64>, batch: Option<u64>) -
 #[pyfunction]
 #[pyo3(signature = (
     params, *, seed, steps = 200_000, lower = 0.0, upper = 1.0, points_per_round = 6,
-    rounds = 6, tolerance = 0.002, min_half_width = 0.01,
+    rounds = 6, tolerance = 0.002, min_half_width = 0.01, stepping = "auto",
 ))]
 /// alpha_c(p, R_c, b) where the stick fraction pi_J of the configuration chain crosses
 /// 1/2 (docs/MODEL.md section 5), by a bracketing search whose points run in parallel.
@@ -126,7 +141,9 @@ fn chain_run(p: &Params, steps: u64, burn_in: Option<u64>, batch: Option<u64>) -
 /// per round, each run for ``steps`` recorded steps of the chain (burn-in and batch
 /// length scaled to the noise p), narrows the bracket round by round, and stops when
 /// the error is at most ``tolerance`` or after ``rounds`` rounds. ``params.alpha`` is
-/// ignored; the q law and walls are the paper's. Returns a ``CriticalPoint`` (value,
+/// ignored; the q law and walls are the paper's. Every chain of the search steps as
+/// ``stepping`` says: ``"auto"`` (sparse from ``half_width = 150``, dense below),
+/// ``"dense"`` or ``"sparse"``, as for ``Process``. Returns a ``CriticalPoint`` (value,
 /// std_error, and every point measured). Raises ``ValueError`` for invalid settings or
 /// when no crossing can be fitted.
 pub fn alpha_c(
@@ -140,6 +157,7 @@ pub fn alpha_c(
     rounds: usize,
     tolerance: f64,
     min_half_width: f64,
+    stepping: &str,
 ) -> PyResult<PyCriticalPoint> {
     let settings = AlphaCSettings {
         steps,
@@ -149,6 +167,7 @@ pub fn alpha_c(
         rounds,
         tolerance,
         min_half_width,
+        stepping: parse_stepping(stepping)?,
     };
     let p = params.0;
     let d = py
@@ -164,7 +183,7 @@ pub fn alpha_c(
     })
 }
 
-/// The stick fraction of the chosen rules at one point.
+/// The stick fraction of the chosen rules at one point (the stepping is the run's).
 #[derive(Clone, Copy)]
 struct StickFraction<'a> {
     params: &'a Params,
@@ -182,11 +201,16 @@ impl WithRules for StickFraction<'_> {
 
 #[allow(clippy::too_many_arguments)]
 #[pyfunction]
-#[pyo3(signature = (params, *, seed, steps = 200_000, burn_in = None, batch = None, law = None, wall = None))]
+#[pyo3(signature = (
+    params, *, seed, steps = 200_000, burn_in = None, batch = None, law = None, wall = None,
+    stepping = "auto",
+))]
 /// The stationary stick fraction pi_J of the configuration chain (the dynamics without
 /// the floor at F = 0), with its batch-means standard error, over ``steps`` recorded
 /// steps after ``burn_in`` (batches of ``batch`` steps; both default to the noise's
-/// correlation time). Returns an ``Estimate``.
+/// correlation time). ``stepping`` is ``"auto"`` (sparse from ``half_width = 150``,
+/// dense below), ``"dense"`` or ``"sparse"``, as for ``Process``. Returns an
+/// ``Estimate``.
 pub fn stick_fraction(
     py: Python<'_>,
     params: &PyParams,
@@ -196,12 +220,13 @@ pub fn stick_fraction(
     batch: Option<u64>,
     law: Option<&Bound<'_, PyAny>>,
     wall: Option<&Bound<'_, PyAny>>,
+    stepping: &str,
 ) -> PyResult<PyEstimate> {
     let (law, wall) = (LawSpec::extract(law)?, WallSpec::extract(wall)?);
     let p = params.0;
     let f = StickFraction {
         params: &p,
-        run: chain_run(&p, steps, burn_in, batch),
+        run: chain_run(&p, steps, burn_in, batch, parse_stepping(stepping)?),
         seed,
     };
     py.detach(|| with_rules(&law, wall, f))
@@ -282,9 +307,13 @@ fn estimates_to_arrays(py: Python<'_>, e: Vec<Estimate>) -> Arrays<'_> {
 
 #[allow(clippy::too_many_arguments)]
 #[pyfunction]
-#[pyo3(signature = (points, *, seed, steps = 200_000, burn_in = None, batch = None, law = None, wall = None, threads = None))]
+#[pyo3(signature = (
+    points, *, seed, steps = 200_000, burn_in = None, batch = None, law = None, wall = None,
+    threads = None, stepping = "auto",
+))]
 /// ``stick_fraction`` at every point of ``points``, in parallel; returns the values
-/// and their standard errors as two float64 arrays.
+/// and their standard errors as two float64 arrays. ``stepping`` as for
+/// ``stick_fraction`` (``"auto"`` chooses per point, from its own half-width).
 pub fn stick_fraction_sweep<'py>(
     py: Python<'py>,
     points: Vec<PyParams>,
@@ -295,12 +324,14 @@ pub fn stick_fraction_sweep<'py>(
     law: Option<&Bound<'py, PyAny>>,
     wall: Option<&Bound<'py, PyAny>>,
     threads: Option<usize>,
+    stepping: &str,
 ) -> PyResult<Arrays<'py>> {
     let (law, wall) = (LawSpec::extract(law)?, WallSpec::extract(wall)?);
+    let stepping = parse_stepping(stepping)?;
     let e = run_sweep(py, &points, seed, threads, |p, s| {
         let f = StickFraction {
             params: p,
-            run: chain_run(p, steps, burn_in, batch),
+            run: chain_run(p, steps, burn_in, batch, stepping),
             seed: s,
         };
         with_rules(&law, wall, f)
@@ -345,12 +376,13 @@ pub fn q_s_sweep(
 #[pyfunction]
 #[pyo3(signature = (
     points, *, seed, steps = 200_000, lower = 0.0, upper = 1.0, points_per_round = 6,
-    rounds = 6, tolerance = 0.002, min_half_width = 0.01, threads = None,
+    rounds = 6, tolerance = 0.002, min_half_width = 0.01, threads = None, stepping = "auto",
 ))]
 /// ``alpha_c`` at every point of ``points`` (their own alpha is ignored), in parallel:
-/// (values, standard errors).
-pub fn alpha_c_sweep(
-    py: Python<'_>,
+/// (values, standard errors). ``stepping`` as for ``alpha_c`` (``"auto"`` chooses per
+/// point, from its own half-width).
+pub fn alpha_c_sweep<'py>(
+    py: Python<'py>,
     points: Vec<PyParams>,
     seed: u64,
     steps: u64,
@@ -361,7 +393,8 @@ pub fn alpha_c_sweep(
     tolerance: f64,
     min_half_width: f64,
     threads: Option<usize>,
-) -> PyResult<Arrays<'_>> {
+    stepping: &str,
+) -> PyResult<Arrays<'py>> {
     let settings = AlphaCSettings {
         steps,
         lower,
@@ -370,6 +403,7 @@ pub fn alpha_c_sweep(
         rounds,
         tolerance,
         min_half_width,
+        stepping: parse_stepping(stepping)?,
     };
     let e = run_sweep(py, &points, seed, threads, |p, s| {
         critical_point(p, &settings, s).map(|d| d.estimate)

@@ -3,8 +3,8 @@
 use std::fmt::Debug;
 
 use arching::{
-    Drawing, Lattice, Observer, Params, Phase, Propagator, Return, Side, SlipEvent, Step,
-    StickSlipProcess, Transitions,
+    Drawing, Lattice, LoadField, Observer, Params, Phase, Propagator, Return, Side, SlipEvent,
+    Step, Stepping, StickSlipProcess, Transitions,
 };
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyUntypedArrayMethods};
@@ -106,33 +106,49 @@ pub(crate) fn field_data<D, W: Wall>(
     force: f64,
 ) -> arching::Result<FieldData> {
     let field = Propagator::with_wall(params, wall).field(lattice, force)?;
+    Ok(field_arrays(
+        params,
+        &field,
+        |i, n| lattice.q(i, n),
+        |side, n| lattice.wall_number(side, n),
+    ))
+}
+
+/// `field` as arrays, with the random numbers `q` and `wall_number` give (NaN where
+/// they give none).
+fn field_arrays(
+    params: &Params,
+    field: &LoadField,
+    q: impl Fn(isize, usize) -> Option<f64>,
+    wall_number: impl Fn(Side, usize) -> Option<f64>,
+) -> FieldData {
     let l = params.half_width() as isize;
     let rows = params.rows();
     let mut loads = Vec::with_capacity(params.grains());
-    let mut q = Vec::with_capacity(params.grains());
+    let mut qs = Vec::with_capacity(params.grains());
     let mut wall_loads = Vec::with_capacity(2 * rows);
     let mut wall_numbers = Vec::with_capacity(2 * rows);
     for n in 0..rows {
         loads.extend(field.row(n));
-        q.extend((-l..=l).map(|i| lattice.q(i, n).unwrap_or(f64::NAN)));
+        qs.extend((-l..=l).map(|i| q(i, n).unwrap_or(f64::NAN)));
         for side in [Side::Left, Side::Right] {
             wall_loads.push(field.wall_load(side, n));
-            wall_numbers.push(lattice.wall_number(side, n).unwrap_or(f64::NAN));
+            wall_numbers.push(wall_number(side, n).unwrap_or(f64::NAN));
         }
     }
     let b = field.balance();
-    Ok(FieldData {
+    FieldData {
         half_width: params.half_width(),
         rows,
         loads,
         wall_loads,
-        q,
+        q: qs,
         wall_numbers,
         applied: b.applied(),
         walls: b.walls(),
         free_surface: b.free_surface(),
         transmits: b.transmits(),
-    })
+    }
 }
 
 fn array2(py: Python<'_>, rows: usize, cols: usize, v: Vec<f64>) -> Py<PyArray2<f64>> {
@@ -157,7 +173,7 @@ pub struct PyField {
     /// float64[H + 1, 2]: the loads the left (column 0) and right (column 1) walls took.
     #[pyo3(get)]
     wall_loads: Py<PyArray2<f64>>,
-    /// float64[H + 1, 2L + 1]: q of each grain (NaN in rows not drawn yet).
+    /// float64[H + 1, 2L + 1]: q of each grain (NaN where a sparse process has not drawn it).
     #[pyo3(get)]
     q: Py<PyArray2<f64>>,
     /// float64[H + 1, 2]: the wall numbers a(left, n), a(right, n).
@@ -231,6 +247,7 @@ trait ProcessOps: Send + Sync + Debug {
     fn time(&self) -> f64;
     fn params(&self) -> Params;
     fn drawing(&self) -> Drawing;
+    fn stepping(&self) -> Stepping;
     fn field(&self, force: f64) -> arching::Result<FieldData>;
     fn to_json(&self) -> serde_json::Result<String>;
     fn box_clone(&self) -> Box<dyn ProcessOps>;
@@ -261,13 +278,36 @@ impl<D: Law, W: Wall> ProcessOps for StickSlipProcess<D, W, DefaultRng> {
     fn drawing(&self) -> Drawing {
         StickSlipProcess::drawing(self)
     }
+    fn stepping(&self) -> Stepping {
+        StickSlipProcess::stepping(self)
+    }
+    /// The field of the configuration the next step tests, as the library's
+    /// `StickSlipProcess::field` computes it: the numbers not drawn yet (rows of lazy
+    /// drawing, unknown numbers of sparse stepping) are drawn on a copy of the
+    /// configuration with a copy of the generator. A sparse configuration reports the
+    /// numbers it knows after that pass (NaN for the ones the load never reached).
     fn field(&self, force: f64) -> arching::Result<FieldData> {
-        field_data(
-            StickSlipProcess::params(self),
-            self.lattice(),
-            self.propagator().wall().clone(),
-            force,
-        )
+        let params = StickSlipProcess::params(self);
+        let wall = self.propagator().wall().clone();
+        let mut rng = self.rng().clone();
+        if let Some(sparse) = self.sparse_lattice() {
+            let mut sparse = sparse.clone();
+            let field =
+                Propagator::with_wall(params, wall).field_sparse(&mut sparse, force, &mut rng)?;
+            return Ok(field_arrays(
+                params,
+                &field,
+                |i, n| sparse.q(i, n),
+                |side, n| sparse.wall_number(side, n),
+            ));
+        }
+        let lattice = self.lattice();
+        if lattice.is_drawn() {
+            return field_data(params, lattice, wall, force);
+        }
+        let mut lattice = lattice.clone();
+        lattice.draw_rows(lattice.rows(), &mut rng)?;
+        field_data(params, &lattice, wall, force)
     }
     fn to_json(&self) -> serde_json::Result<String> {
         serde_json::to_string(self)
@@ -282,14 +322,16 @@ struct Build {
     params: Params,
     seed: u64,
     drawing: Drawing,
+    stepping: Stepping,
 }
 
 impl WithRules for Build {
     type Out = arching::Result<Box<dyn ProcessOps>>;
     fn call<D: Law, W: Wall>(self, law: D, wall: W) -> Self::Out {
         let rng = DefaultRng::seed_from_u64(self.seed);
-        let p =
-            StickSlipProcess::with_rules(self.params, law, wall, rng)?.with_drawing(self.drawing);
+        let p = StickSlipProcess::with_rules(self.params, law, wall, rng)?
+            .with_stepping(self.stepping)?
+            .with_drawing(self.drawing);
         Ok(Box::new(p))
     }
 }
@@ -333,15 +375,79 @@ fn drawing_name(d: Drawing) -> &'static str {
     }
 }
 
+/// Reads the keyword `stepping`: `"auto"` (`None`: `Stepping::for_params` of each
+/// point, as the analysis's `ChainRun::stepping` takes it), `"dense"` or `"sparse"`.
+pub(crate) fn parse_stepping(stepping: &str) -> PyResult<Option<Stepping>> {
+    match stepping {
+        "auto" => Ok(None),
+        "dense" => Ok(Some(Stepping::Dense)),
+        "sparse" => Ok(Some(Stepping::Sparse)),
+        other => Err(PyValueError::new_err(format!(
+            "stepping = {other:?} is out of range: allowed \"auto\", \"dense\" or \"sparse\""
+        ))),
+    }
+}
+
+fn stepping_name(s: Stepping) -> &'static str {
+    match s {
+        Stepping::Sparse => "sparse",
+        _ => "dense",
+    }
+}
+
+/// The drawing of a process of `stepping`: `drawing` chooses how dense stepping's slips
+/// redraw (default eager); sparse stepping has no such choice (a slip forgets every
+/// number, each drawn when propagation first reads it), so naming one is an error
+/// rather than a choice silently ignored.
+/// `choice` is the keyword's, `stepping` the mode it resolves to for `params`.
+fn resolve_drawing(
+    drawing: Option<&str>,
+    choice: Option<Stepping>,
+    stepping: Stepping,
+    params: &Params,
+) -> PyResult<Drawing> {
+    match (drawing, stepping) {
+        (None, _) => Ok(Drawing::Eager),
+        (Some(d), Stepping::Dense) => parse_drawing(d),
+        (Some(d), _) => {
+            parse_drawing(d)?;
+            let why = if choice.is_none() {
+                format!(
+                    "stepping = \"auto\" is sparse at half_width = {} (sparse from {})",
+                    params.half_width(),
+                    Stepping::SPARSE_FROM_HALF_WIDTH
+                )
+            } else {
+                "stepping = \"sparse\"".to_owned()
+            };
+            Err(PyValueError::new_err(format!(
+                "drawing = {d:?} applies to dense stepping only, and {why}: pass \
+                 stepping=\"dense\" to choose how slips redraw, or leave drawing out"
+            )))
+        }
+    }
+}
+
 /// The stick-slip process (docs/MODEL.md section 4), seeded: the same seed gives the
 /// same numbers as the Rust crate's ``StickSlipProcess``.
 ///
-/// ``Process(params, seed, *, law=None, wall=None, drawing="eager")``: ``law`` is the q
-/// law (``UniformQ()`` by default, ``ConstantQ(q)``, ``BetaQ(a, b)``), ``wall`` the wall
-/// rule (``AnchoringWall()`` by default, ``FrictionWall(mu)``, ``ReflectingWall()``,
-/// ``PeriodicSides()``), ``drawing`` how a slip redraws the configuration (``"eager"``:
-/// all numbers at once; ``"lazy"``: a row when propagation reaches it, the same law but
-/// other numbers for the same seed). The first configuration is drawn at once.
+/// ``Process(params, seed, *, law=None, wall=None, stepping="auto", drawing=None)``:
+/// ``law`` is the q law (``UniformQ()`` by default, ``ConstantQ(q)``, ``BetaQ(a, b)``),
+/// ``wall`` the wall rule (``AnchoringWall()`` by default, ``FrictionWall(mu)``,
+/// ``ReflectingWall()``, ``PeriodicSides()``).
+///
+/// ``stepping`` is how the process keeps its configuration and steps: ``"dense"``
+/// stores and redraws all N numbers (a step costs O(N)); ``"sparse"`` draws a number
+/// only when propagation reads it and forgets numbers instead of redrawing them (a
+/// step costs what the loaded grains cost, much faster at large L); ``"auto"`` (the
+/// default) is sparse from ``half_width = 150`` up and dense below, from the geometry
+/// alone, so a seed gives the same numbers on every machine. Both are exact (the same
+/// law for everything observed) but give different numbers for the same seed.
+///
+/// ``drawing`` is how a dense process's slips redraw the configuration (``"eager"``,
+/// the default: all numbers at once; ``"lazy"``: a row when propagation reaches it, the
+/// same law but other numbers for the same seed). Sparse stepping has no such choice:
+/// naming a ``drawing`` for a sparse process raises ``ValueError``.
 ///
 /// ``run(steps)`` and ``run_until(time)`` run whole in Rust with the GIL released and
 /// return a ``Run`` of numpy arrays. The process pickles: the pickle is a checkpoint
@@ -516,20 +622,24 @@ fn warn_if_truncated(py: Python<'_>, run: &PyRun) -> PyResult<()> {
 #[pymethods]
 impl PyProcess {
     #[new]
-    #[pyo3(signature = (params, seed, *, law = None, wall = None, drawing = "eager"))]
+    #[pyo3(signature = (params, seed, *, law = None, wall = None, stepping = "auto", drawing = None))]
     fn py_new(
         params: &PyParams,
         seed: u64,
         law: Option<&Bound<'_, PyAny>>,
         wall: Option<&Bound<'_, PyAny>>,
-        drawing: &str,
+        stepping: &str,
+        drawing: Option<&str>,
     ) -> PyResult<Self> {
         let law = LawSpec::extract(law)?;
         let wall = WallSpec::extract(wall)?;
+        let choice = parse_stepping(stepping)?;
+        let stepping = choice.unwrap_or_else(|| Stepping::for_params(&params.0));
         let build = Build {
             params: params.0,
             seed,
-            drawing: parse_drawing(drawing)?,
+            drawing: resolve_drawing(drawing, choice, stepping, &params.0)?,
+            stepping,
         };
         let inner = with_rules(&law, wall, build).map_err(to_py_err)?;
         Ok(Self { inner, law, wall })
@@ -594,7 +704,11 @@ impl PyProcess {
     }
 
     /// The load field of the current configuration under ``force`` (propagation is
-    /// linear: the field at force F is F times the field at 1).
+    /// linear: the field at force F is F times the field at 1): the configuration the
+    /// next step tests, so ``field.transmits`` says whether it slips (at k > 0). The
+    /// numbers not drawn yet (lazy drawing's rows, sparse stepping's unknown numbers)
+    /// are drawn on a copy with a copy of the generator: the process is untouched. A
+    /// sparse process's ``q`` and ``wall_numbers`` are NaN where the load never reached.
     #[pyo3(signature = (force = 1.0))]
     fn load_field(&self, py: Python<'_>, force: f64) -> PyResult<PyField> {
         let inner = &self.inner;
@@ -627,10 +741,19 @@ impl PyProcess {
     fn params(&self) -> PyParams {
         PyParams(self.inner.params())
     }
-    /// How slips redraw the configuration: "eager" or "lazy".
+    /// How slips redraw the configuration of a dense process: "eager" or "lazy";
+    /// ``None`` for a sparse process (its slips forget every number).
     #[getter]
-    fn drawing(&self) -> &'static str {
-        drawing_name(self.inner.drawing())
+    fn drawing(&self) -> Option<&'static str> {
+        match self.inner.stepping() {
+            Stepping::Dense => Some(drawing_name(self.inner.drawing())),
+            _ => None,
+        }
+    }
+    /// The stepping in use: "dense" or "sparse" (``"auto"`` resolved).
+    #[getter]
+    fn stepping(&self) -> &'static str {
+        stepping_name(self.inner.stepping())
     }
     /// The q law.
     #[getter]
@@ -645,11 +768,12 @@ impl PyProcess {
 
     fn __repr__(&self) -> String {
         format!(
-            "Process(k={}, t={}, {:?}, {:?}, drawing={:?})",
+            "Process(k={}, t={}, {:?}, {:?}, stepping={:?}, drawing={:?})",
             self.inner.k(),
             self.inner.t(),
             self.law,
             self.wall,
+            self.stepping(),
             self.drawing()
         )
     }
