@@ -69,16 +69,27 @@ fn steps(l: usize) -> u64 {
     (30_000 / l as u64).clamp(1, 1000)
 }
 
+/// Times `steps(l)` chain steps of `stepping` at size `l`. The chain is built (and
+/// `describe` runs) only when the benchmark runs, not when a filter skips it: the
+/// burn-ins of large sizes take seconds.
 fn run(
     group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
     name: &str,
     l: usize,
     stepping: Stepping,
+    describe_it: bool,
 ) {
-    let mut chain = chain(l, stepping);
+    let mut state: Option<ConfigurationChain> = None;
     let n = steps(l);
     group.throughput(Throughput::Elements(n));
     group.bench_function(BenchmarkId::new(name, l), |b| {
+        let chain = state.get_or_insert_with(|| {
+            let chain = chain(l, stepping);
+            if describe_it {
+                describe(l, &chain);
+            }
+            chain
+        });
         b.iter(|| {
             for _ in 0..n {
                 black_box(chain.step().expect("step"));
@@ -91,14 +102,14 @@ fn both(c: &mut Criterion) {
     let mut group = c.benchmark_group("chain");
     group.sample_size(10);
     for l in [30, 120, 300, 1000] {
-        run(&mut group, "dense", l, Stepping::Dense);
-        run(&mut group, "sparse", l, Stepping::Sparse);
+        run(&mut group, "dense", l, Stepping::Dense, false);
+        run(&mut group, "sparse", l, Stepping::Sparse, false);
     }
     group.finish();
 }
 
 /// The share of grains that carry load in fresh configurations, and the memory of the
-/// sparse configuration after the burn-in.
+/// sparse configuration `chain` after its burn-in.
 fn describe(l: usize, chain: &ConfigurationChain) {
     let p = params(l);
     let mut rng = DefaultRng::seed_from_u64(3);
@@ -127,10 +138,7 @@ fn scaling(c: &mut Criterion) {
     let mut group = c.benchmark_group("scaling");
     group.sample_size(10);
     for l in [30, 60, 120, 250, 500, 1000, 2000, 3000] {
-        let probe = chain(l, Stepping::Sparse);
-        describe(l, &probe);
-        drop(probe);
-        run(&mut group, "sparse", l, Stepping::Sparse);
+        run(&mut group, "sparse", l, Stepping::Sparse, true);
     }
     group.finish();
 }

@@ -79,7 +79,7 @@ pub use balance::{ForceBalance, LoadField};
 /// [`propagate_sparse`](Self::propagate_sparse), [`field_sparse`](Self::field_sparse))
 /// run the same pass on a [`SparseLattice`], whose numbers are drawn when first read:
 /// dense rows at the bottom, then, from the first row where fewer than one grain in
-/// eight carries load, a loop over the loaded grains only, with the same arithmetic
+/// sixteen carries load, a loop over the loaded grains only, with the same arithmetic
 /// and sums in the same order (the module `propagator::sparse` says why the bits are
 /// the dense pass's).
 ///
@@ -499,8 +499,8 @@ impl<W: WallRule> Propagator<W> {
     /// of the grains that carry load, once few do: sparse stepping's test
     /// ([`SparseLattice`]; [`Stepping::Sparse`](crate::Stepping::Sparse)). The rows at
     /// the bottom, where most grains carry load, run on the dense kernel with all their
-    /// numbers drawn; from the first row where fewer than one grain in eight carries load,
-    /// the pass visits the loaded grains only. On a lattice whose numbers are all known
+    /// numbers drawn; from the first row where fewer than one grain in sixteen carries
+    /// load, the pass visits the loaded grains only. On a lattice whose numbers are all known
     /// the result, and every sum of the pass, has the bits of
     /// [`transmits`](Self::transmits) on the same numbers.
     ///
