@@ -1,124 +1,327 @@
-//! The bench guard: fails unless the optimised propagator, on the path dispatched on
-//! this CPU (`Kernel::detected()`), is at least 3x faster than the literal reference
-//! propagator, both timed in the same run.
+//! The bench guard: the hot paths users rely on, each timed as a ratio to a reference
+//! measured in the same run, and checked against the figure BENCHMARKS.md records for
+//! it ("The bench guard"). A guard fails when its ratio falls more than 20% below the
+//! recorded figure: a real regression, not noise.
 //!
-//! A ratio survives a noisy, shared machine where an absolute time does not; each side
-//! is timed as the minimum over many short rounds, interleaved, so that a burst of load
-//! from other processes hits both. Then, for the record and without a check, every
-//! path the CPU has (`Kernel::available()`) is timed the same way, the paths
-//! interleaved in each round, so that BENCHMARKS.md can give their ratios from one run.
-//! Runs in well under a second once compiled: `cargo bench --bench guard`
-//! (`.ci/bench-guard` wraps it).
+//! | guard | what is timed | against |
+//! |---|---|---|
+//! | `propagate` | one propagation, L = 30, b = 1, on the dispatched path | the literal reference propagator |
+//! | `chain` | one `ConfigurationChain` step at the paper's point (L = 30, alpha = 0.832) | the same dynamics on the reference propagator |
+//! | `sparse` | one sparse step at L = 300, alpha = 0.909 | one dense step of the same parameters |
+//! | `beta` | one step with q ~ Beta(2, 3) at L = 160, alpha = 0.86 | one step with the uniform law |
+//!
+//! A ratio survives a noisy, shared machine where an absolute time does not: the two
+//! sides are timed alternately in short rounds, so that a burst of load from other
+//! processes hits both, and the guard takes the median of the rounds' ratios. The
+//! benches are compiled as a crate that depends on `arching`, like a user's, so the
+//! generic hot loop is timed as users compile it. Then, for the record and without a
+//! check, every path the CPU has (`Kernel::available()`) is timed on propagation.
+//!
+//! Run with `cargo bench --bench guard` (`.ci/bench-guard` wraps it); about half a
+//! minute once built. `cargo bench --bench guard -- chain` runs the guards whose name
+//! contains `chain`.
 
 use std::hint::black_box;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use arching::{DefaultRng, Kernel, Lattice, Params, Propagator};
+use arching::{
+    AnchoringWall, ConfigurationChain, DefaultRng, Kernel, Lattice, Params, Phase, Propagator,
+    Stepping,
+};
 use rand::SeedableRng;
 
 #[path = "../tests/common/reference.rs"]
 mod reference;
 
-/// The required speed-up of the optimised propagator over the reference.
-const REQUIRED: f64 = 3.0;
-const ROUNDS: usize = 300;
-/// Rounds of the record of every path.
-const PATH_ROUNDS: usize = 100;
+/// A guard fails below this share of its recorded figure.
+const TOLERANCE: f64 = 0.8;
+
+/// The figures recorded in BENCHMARKS.md ("The bench guard"), measured on the project's
+/// machine on the final code of the change that set them. Each is "how many times
+/// faster than its reference".
+mod recorded {
+    /// Optimised propagation over the reference propagator.
+    pub const PROPAGATE: f64 = 18.0;
+    /// The chain step over the reference chain step.
+    pub const CHAIN: f64 = 10.0;
+    /// The sparse step over the dense step at L = 300.
+    pub const SPARSE: f64 = 1.35;
+    /// The Beta(2, 3) step over the uniform step at L = 160 (below 1: Beta is slower).
+    pub const BETA: f64 = 0.4;
+}
 
 fn main() -> ExitCode {
-    // `cargo bench` passes `--bench`; nothing else is expected.
-    let params = Params::builder()
-        .with_half_width(30)
+    // `cargo bench` passes `--bench`; a further argument filters the guards by name.
+    let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with("--"));
+    let guards: [(&str, f64, fn() -> f64); 4] = [
+        ("propagate", recorded::PROPAGATE, propagate_guard),
+        ("chain", recorded::CHAIN, chain_guard),
+        ("sparse", recorded::SPARSE, sparse_guard),
+        ("beta", recorded::BETA, beta_guard),
+    ];
+    let start = Instant::now();
+    let mut failed = Vec::new();
+    for (name, figure, guard) in guards {
+        if filter.as_deref().is_some_and(|f| !name.contains(f)) {
+            continue;
+        }
+        let t = Instant::now();
+        let ratio = guard();
+        let floor = TOLERANCE * figure;
+        let verdict = if ratio >= floor { "ok" } else { "FAILED" };
+        println!(
+            "guard {name}: {ratio:.3}x (recorded {figure}x, fails below {floor:.3}x) {verdict} \
+             [{:.1} s]",
+            t.elapsed().as_secs_f64()
+        );
+        if ratio < floor {
+            failed.push(name);
+        }
+    }
+    if filter.as_deref().is_none_or(|f| "paths".contains(f)) {
+        every_path();
+    }
+    println!("bench guard: {:.1} s in all", start.elapsed().as_secs_f64());
+    if failed.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        eprintln!("bench guard: FAILED: {}", failed.join(", "));
+        ExitCode::FAILURE
+    }
+}
+
+/// The median of the per-round ratios `reference time / timed time`, over `rounds`
+/// rounds that run `reference` then `timed` (each returns the seconds of one unit of
+/// work of its side).
+fn median_ratio(
+    rounds: usize,
+    mut reference: impl FnMut() -> f64,
+    mut timed: impl FnMut() -> f64,
+) -> f64 {
+    let mut ratios: Vec<f64> = (0..rounds)
+        .map(|round| {
+            // Alternate which side goes first, so that neither always runs warm.
+            if round % 2 == 0 {
+                let r = reference();
+                r / timed()
+            } else {
+                let t = timed();
+                reference() / t
+            }
+        })
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    ratios[rounds / 2]
+}
+
+/// Seconds per call of `f`, over `calls` calls.
+fn per_call(calls: usize, mut f: impl FnMut(usize)) -> f64 {
+    let t = Instant::now();
+    for k in 0..calls {
+        f(k);
+    }
+    t.elapsed().as_secs_f64() / calls as f64
+}
+
+fn paper(alpha: f64, half_width: usize) -> Params {
+    Params::builder()
+        .with_half_width(half_width)
         .with_aspect_ratio(1.0)
         .with_threshold(0.5)
-        .with_alpha(0.0)
+        .with_alpha(alpha)
+        .with_noise(0.01)
         .build()
-        .expect("valid parameters");
+        .expect("valid parameters")
+}
+
+/// Optimised propagation (dispatched path) over the reference propagator, L = 30.
+fn propagate_guard() -> f64 {
+    let params = paper(0.0, 30);
     let mut rng = DefaultRng::seed_from_u64(3);
     let lattices: Vec<Lattice> = (0..8)
         .map(|_| Lattice::uniform(&params, &mut rng).expect("uniform law"))
         .collect();
     let wall = reference::RefWall::Anchoring { alpha: 0.0 };
     let mut propagator = Propagator::new(&params);
-
     // Agreement first: a fast wrong answer is no speed-up.
     for lat in &lattices {
         let fast = propagator.propagate(lat, 1.0).expect("valid force");
         let slow = reference::propagate(lat, 1.0, 0.5, wall);
         let diff = (fast.free_surface() - slow.free_surface).abs();
-        if diff > 1e-12 || fast.transmits() != (slow.free_surface > 0.0) {
-            eprintln!("bench guard: optimised and reference disagree by {diff:e}");
-            return ExitCode::FAILURE;
-        }
+        assert!(
+            diff <= 1e-12 && fast.transmits() == (slow.free_surface > 0.0),
+            "optimised and reference disagree by {diff:e}"
+        );
     }
+    let n = lattices.len();
+    median_ratio(
+        41,
+        || {
+            per_call(16, |k| {
+                black_box(
+                    reference::propagate(black_box(&lattices[k % n]), 1.0, 0.5, wall).free_surface,
+                );
+            })
+        },
+        || {
+            per_call(256, |k| {
+                black_box(
+                    propagator
+                        .propagate(black_box(&lattices[k % n]), 1.0)
+                        .expect("valid force"),
+                );
+            })
+        },
+    )
+}
 
-    let (fast_calls, slow_calls) = (64, 8);
-    let (mut fast_best, mut slow_best) = (f64::INFINITY, f64::INFINITY);
-    let start = Instant::now();
-    for round in 0..ROUNDS {
-        let t = Instant::now();
-        for k in 0..fast_calls {
-            let lat = &lattices[(round + k) % lattices.len()];
-            black_box(
-                propagator
-                    .propagate(black_box(lat), 1.0)
-                    .expect("valid force"),
-            );
+/// The unreflected chain of docs/MODEL.md section 4 on the reference propagator: the
+/// baseline of the chain guard (the same rules, the same generator, the same redraws).
+struct ReferenceChain {
+    params: Params,
+    lattice: Lattice,
+    rng: DefaultRng,
+}
+
+impl ReferenceChain {
+    fn step(&mut self) -> Phase {
+        let wall = reference::RefWall::Anchoring {
+            alpha: self.params.alpha(),
+        };
+        let f = reference::propagate(&self.lattice, 1.0, self.params.threshold(), wall);
+        if f.free_surface > 0.0 {
+            self.lattice.redraw_all(&mut self.rng).expect("uniform law");
+            Phase::Slip
+        } else {
+            self.lattice
+                .redraw_fraction(self.params.noise(), &mut self.rng)
+                .expect("valid p");
+            Phase::Stick
         }
-        fast_best = fast_best.min(t.elapsed().as_secs_f64() / fast_calls as f64);
-        let t = Instant::now();
-        for k in 0..slow_calls {
-            let lat = &lattices[(round + k) % lattices.len()];
-            black_box(reference::propagate(black_box(lat), 1.0, 0.5, wall).free_surface);
-        }
-        slow_best = slow_best.min(t.elapsed().as_secs_f64() / slow_calls as f64);
-    }
-    let grains = params.grains() as f64;
-    let ratio = slow_best / fast_best;
-    println!(
-        "bench guard (L = 30, b = 1, {} grains, best of {ROUNDS} rounds, {:.2} s): \
-         optimised ({}) {:.3} ns/grain, reference {:.3} ns/grain, speed-up {ratio:.1}x \
-         (required >= {REQUIRED}x)",
-        params.grains(),
-        start.elapsed().as_secs_f64(),
-        propagator.kernel(),
-        fast_best * 1e9 / grains,
-        slow_best * 1e9 / grains,
-    );
-    every_path(&params, &lattices, slow_best);
-    if ratio >= REQUIRED {
-        ExitCode::SUCCESS
-    } else {
-        eprintln!("bench guard: FAILED, the optimised propagator is only {ratio:.2}x faster");
-        ExitCode::FAILURE
     }
 }
 
-/// Prints every available path's best time, the paths interleaved in each round, with
-/// its ratio to the reference's best time `reference` (seconds per propagation).
-fn every_path(params: &Params, lattices: &[Lattice], reference: f64) {
+/// The default chain step at the paper's point over the reference chain step.
+fn chain_guard() -> f64 {
+    let params = paper(0.832, 30);
+    let mut chain = ConfigurationChain::new(params, 1).expect("valid");
+    let mut rng = DefaultRng::seed_from_u64(1);
+    let mut slow = ReferenceChain {
+        params,
+        lattice: Lattice::uniform(&params, &mut rng).expect("uniform law"),
+        rng,
+    };
+    for _ in 0..20_000 {
+        chain.step().expect("valid");
+    }
+    for _ in 0..500 {
+        slow.step();
+    }
+    median_ratio(
+        21,
+        || {
+            per_call(400, |_| {
+                black_box(slow.step());
+            })
+        },
+        || {
+            per_call(8000, |_| {
+                black_box(chain.step().expect("valid"));
+            })
+        },
+    )
+}
+
+/// The sparse step over the dense step at L = 300 (near alpha_c).
+fn sparse_guard() -> f64 {
+    let params = paper(0.909, 300);
+    let chain = |stepping| {
+        let mut c = ConfigurationChain::new(params, 2)
+            .expect("valid")
+            .with_stepping(stepping)
+            .expect("valid");
+        for _ in 0..300 {
+            c.step().expect("valid");
+        }
+        c
+    };
+    let (mut dense, mut sparse) = (chain(Stepping::Dense), chain(Stepping::Sparse));
+    median_ratio(
+        15,
+        || {
+            per_call(200, |_| {
+                black_box(dense.step().expect("valid"));
+            })
+        },
+        || {
+            per_call(200, |_| {
+                black_box(sparse.step().expect("valid"));
+            })
+        },
+    )
+}
+
+/// The Beta(2, 3) step over the uniform step at L = 160, both with the default stepping.
+fn beta_guard() -> f64 {
+    let params = paper(0.86, 160);
+    let mut uniform = ConfigurationChain::new(params, 4).expect("valid");
+    let law = rand_distr::Beta::new(2.0, 3.0).expect("valid law");
+    let mut beta =
+        ConfigurationChain::with_rules(params, law, AnchoringWall, DefaultRng::seed_from_u64(4))
+            .expect("valid");
+    for _ in 0..500 {
+        uniform.step().expect("valid");
+        beta.step().expect("valid");
+    }
+    median_ratio(
+        15,
+        || {
+            per_call(400, |_| {
+                black_box(uniform.step().expect("valid"));
+            })
+        },
+        || {
+            per_call(400, |_| {
+                black_box(beta.step().expect("valid"));
+            })
+        },
+    )
+}
+
+/// Prints every available path's propagation time (the paths interleaved in each round,
+/// best of the rounds) with its ratio to the reference propagator, for BENCHMARKS.md.
+fn every_path() {
+    let params = paper(0.0, 30);
+    let mut rng = DefaultRng::seed_from_u64(3);
+    let lattices: Vec<Lattice> = (0..8)
+        .map(|_| Lattice::uniform(&params, &mut rng).expect("uniform law"))
+        .collect();
+    let wall = reference::RefWall::Anchoring { alpha: 0.0 };
+    let n = lattices.len();
+    let mut reference_best = f64::INFINITY;
     let mut paths: Vec<(Kernel, Propagator, f64)> = Kernel::available()
         .map(|kernel| {
-            let propagator = Propagator::new(params)
+            let propagator = Propagator::new(&params)
                 .with_kernel(kernel)
                 .expect("available kernel");
             (kernel, propagator, f64::INFINITY)
         })
         .collect();
-    let calls = 16;
-    for round in 0..PATH_ROUNDS {
+    for _ in 0..60 {
+        reference_best = reference_best.min(per_call(8, |k| {
+            black_box(
+                reference::propagate(black_box(&lattices[k % n]), 1.0, 0.5, wall).free_surface,
+            );
+        }));
         for (_, propagator, best) in &mut paths {
-            let t = Instant::now();
-            for k in 0..calls {
-                let lat = &lattices[(round + k) % lattices.len()];
+            *best = best.min(per_call(16, |k| {
                 black_box(
                     propagator
-                        .propagate(black_box(lat), 1.0)
+                        .propagate(black_box(&lattices[k % n]), 1.0)
                         .expect("valid force"),
                 );
-            }
-            *best = best.min(t.elapsed().as_secs_f64() / calls as f64);
+            }));
         }
     }
     let grains = params.grains() as f64;
@@ -129,12 +332,14 @@ fn every_path(params: &Params, lattices: &[Lattice], reference: f64) {
                 "{kernel} {:.3} ns/grain ({:.2} us, {:.1}x)",
                 best * 1e9 / grains,
                 best * 1e6,
-                reference / best
+                reference_best / best
             )
         })
         .collect();
     println!(
-        "every path (best of {PATH_ROUNDS} interleaved rounds, ratio to the reference): {}",
+        "every path, propagation at L = 30 (best of 60 interleaved rounds; reference {:.3} \
+         ns/grain): {}",
+        reference_best * 1e9 / grains,
         figures.join(", ")
     );
 }

@@ -29,6 +29,8 @@ use crate::lattice::{Batch, Skip};
 /// `impl QLaw for MyLaw {}`. [`UniformQ`] overrides both with its bulk fill (two
 /// coefficients per 64-bit output, many rows per call of the generator, its `# Stream`),
 /// which is why it is the fastest law, and why the trait has methods at all.
+/// [`CHEAP`](Self::CHEAP) tells the crate how dear a draw is, so that a dear law is
+/// drawn only where propagation reads it.
 ///
 /// # Example
 ///
@@ -68,6 +70,33 @@ use crate::lattice::{Batch, Skip};
 /// - Overriding a method gives the law its own random stream; an override must fill
 ///   the same numbers with the same law, and check every `q` with [`check`].
 pub trait QLaw: Distribution<f64> {
+    /// Whether the law's numbers are drawn in bulk for about a nanosecond each, as
+    /// [`UniformQ`]'s are (`true` for it and [`ConstantQ`]); `false`, the default, for
+    /// a law drawn one [`sample`](Distribution::sample) call at a time, which costs
+    /// tens of nanoseconds for a Beta law. A law that is not cheap is drawn only where
+    /// propagation reads it: a dense chain draws a slip's new configuration row by row
+    /// as the load reaches it ([`Drawing::Lazy`](crate::Drawing::Lazy), its default
+    /// there), and sparse stepping visits the loaded grains one at a time from the
+    /// first row where fewer than half of them carry load (one in sixteen for a cheap
+    /// law). This changes which numbers a seed gives, never the law of the process.
+    const CHEAP: bool = false;
+
+    /// Fills `out` with independent values of the law, in order. The default is one
+    /// checked [`sample`](Distribution::sample) call per value; a law with a faster
+    /// exact sampler for many values at once overrides it (the rows of
+    /// [`draw_rows`](Self::draw_rows) are filled by it).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Coefficient`] for a value outside `[0, 1]`; the values before it are
+    /// filled.
+    fn fill<R: Rng + ?Sized>(&self, out: &mut [f64], rng: &mut R) -> Result<()> {
+        for q in out {
+            *q = draw(self, rng)?;
+        }
+        Ok(())
+    }
+
     /// Draws the coefficients and wall numbers of a run of rows: row `r` is
     /// `q[r * stride..r * stride + width]` and `walls[r]`, for `r < walls.len()`
     /// (`q.len() == walls.len() * stride`). Rows are drawn one after another, in the
@@ -86,11 +115,8 @@ pub trait QLaw: Distribution<f64> {
     ) -> (usize, Result<()>) {
         let rows = walls.len();
         for (done, (row, wall)) in q.chunks_exact_mut(stride).zip(walls).enumerate() {
-            for q in &mut row[..width] {
-                match draw(self, rng) {
-                    Ok(value) => *q = value,
-                    Err(e) => return (done, Err(e)),
-                }
+            if let Err(e) = self.fill(&mut row[..width], rng) {
+                return (done, Err(e));
             }
             let left = open01(rng.next_u64());
             let right = open01(rng.next_u64());
@@ -167,7 +193,9 @@ impl<D: Distribution<f64>> Distribution<f64> for AnyLaw<D> {
 
 impl<D: Distribution<f64>> QLaw for AnyLaw<D> {}
 
-impl QLaw for ConstantQ {}
+impl QLaw for ConstantQ {
+    const CHEAP: bool = true;
+}
 impl QLaw for Beta<f64> {}
 impl QLaw for Uniform<f64> {}
 impl QLaw for Triangular<f64> {}
@@ -175,6 +203,12 @@ impl QLaw for Pert<f64> {}
 
 /// A borrowed law draws as the law itself (the same stream).
 impl<L: QLaw + ?Sized> QLaw for &L {
+    const CHEAP: bool = L::CHEAP;
+
+    fn fill<R: Rng + ?Sized>(&self, out: &mut [f64], rng: &mut R) -> Result<()> {
+        (**self).fill(out, rng)
+    }
+
     fn draw_rows<R: Rng + ?Sized>(
         &self,
         q: &mut [f64],
@@ -278,6 +312,8 @@ impl Distribution<f64> for UniformQ {
 /// generator (its `# Stream`); the fraction-p redraw reads the generator's outputs 32
 /// at a time. Neither can fail (every value is in `(0, 1)`).
 impl QLaw for UniformQ {
+    const CHEAP: bool = true;
+
     fn draw_rows<R: Rng + ?Sized>(
         &self,
         q: &mut [f64],

@@ -7,6 +7,7 @@ use core::convert::Infallible;
 use crate::coefficients::{QLaw, UniformQ};
 use crate::error::{Error, Result};
 use crate::params::Params;
+use crate::simd::aligned::AlignedF64;
 
 mod sparse;
 
@@ -55,7 +56,9 @@ impl Side {
 /// 84% of fresh configurations transmit, so their load reaches the top row and lazy
 /// drawing saves almost no numbers, while drawing eight rows at a time between propagation
 /// steps costs more than drawing all rows in one call (2.6 against 3.3 us per step in
-/// BENCHMARKS.md). Lazy drawing pays where loads die out low in the lattice.
+/// BENCHMARKS.md). Lazy drawing pays where loads die out low in the lattice, and for
+/// every law whose draws are dear ([`QLaw::CHEAP`] false, a Beta law say), where it is
+/// the default of a chain ([`Drawing::for_law`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Drawing {
@@ -66,6 +69,20 @@ pub enum Drawing {
     /// propagation first reaches it. A configuration whose load dies out low in the
     /// lattice never pays for its upper rows.
     Lazy,
+}
+
+impl Drawing {
+    /// The default drawing of a chain whose q law is `D`: [`Eager`](Self::Eager) for a
+    /// law drawn in bulk ([`QLaw::CHEAP`], the default law's case), [`Lazy`](Self::Lazy)
+    /// for the others, so that a slip pays only for the rows the load reaches.
+    #[must_use]
+    pub const fn for_law<D: QLaw>() -> Self {
+        if D::CHEAP {
+            Drawing::Eager
+        } else {
+            Drawing::Lazy
+        }
+    }
 }
 
 /// The lattice geometry and one configuration of its random numbers.
@@ -152,8 +169,9 @@ pub struct Lattice<D = UniformQ> {
     /// Row stride of `q`: `W` rounded up to a multiple of [`LANES`].
     stride: usize,
     /// `q(i, n)` at `n * stride + (i + L)`; the padding `W..stride` of each row holds
-    /// 0.5 and is never drawn.
-    q: Vec<f64>,
+    /// 0.5 and is never drawn. Its start is 64-byte aligned, so every row starts on a
+    /// cache line.
+    q: AlignedF64,
     /// `a(side, n)` at `[n][side]`.
     walls: Vec<[f64; 2]>,
     /// Rows `0..drawn` hold drawn numbers; rows `drawn..=H` are to be drawn when
@@ -340,7 +358,7 @@ impl<D: QLaw> Lattice<D> {
             height: params.height(),
             law,
             stride,
-            q: vec![0.5; stride * params.rows()],
+            q: AlignedF64::filled(stride * params.rows(), 0.5),
             walls: vec![[0.5; 2]; params.rows()],
             drawn: 0,
         };
@@ -379,7 +397,7 @@ impl<D: QLaw> Lattice<D> {
             height: params.height(),
             law,
             stride,
-            q: pad_rows(&q, params.width(), stride),
+            q: AlignedF64::from_slice(&pad_rows(&q, params.width(), stride)),
             drawn: walls.len(),
             walls,
         })
@@ -500,7 +518,7 @@ impl<D: QLaw> Lattice<D> {
         D: Clone,
     {
         let w = self.width();
-        let mut q = vec![0.5; self.q.len()];
+        let mut q = AlignedF64::filled(self.q.len(), 0.5);
         for (dst, src) in q
             .chunks_exact_mut(self.stride)
             .zip(self.q.chunks_exact(self.stride))
@@ -673,7 +691,7 @@ impl<D> Lattice<D> {
         let j = self
             .column(i)
             .filter(|_| n <= self.height)
-            .ok_or(Error::GrainOutside {
+            .ok_or_else(|| Error::GrainOutside {
                 i,
                 n,
                 half_width: self.half_width,
@@ -815,7 +833,7 @@ mod serde_repr {
                 height: r.height,
                 law: r.law,
                 stride: r.stride,
-                q: r.q,
+                q: crate::simd::aligned::AlignedF64::from_slice(&r.q),
                 walls: r.walls,
                 drawn: r.drawn,
             })

@@ -113,7 +113,7 @@ pub use error::{Error, Result};
 pub use lattice::{Drawing, Lattice, Side, SparseLattice};
 pub use observables::{
     Estimate, ForceTrace, Histogram, Moments, Observables, Observer, ReturnTimes, SlipStats, Slope,
-    StickFraction, Transitions,
+    StickCycles, StickFraction, Transitions,
 };
 pub use params::{Params, ParamsBuilder};
 pub use process::{

@@ -700,6 +700,141 @@ impl Observer for StickFraction {
     }
 }
 
+/// The stick fraction `pi_J` by the regenerative method: the configuration chain
+/// starts afresh at every slip, so its steps fall into i.i.d. cycles of `S` sticks and
+/// one slip ([docs/MODEL.md section 8](crate::model)), and `pi_J = E[S] / (E[S] + 1)`
+/// has an exact central limit theorem ([`Regenerative`](crate::stats::Regenerative)):
+/// error bars with no batch length, burn-in or autocorrelation window to choose,
+/// reliable from a few hundred cycles.
+///
+/// A fresh chain starts at a regeneration point, so [`new`](Self::new) counts from the
+/// first step; [`from_next_slip`](Self::from_next_slip) ignores the steps up to the
+/// first slip, for a chain that has run before. The steps after the last slip (an
+/// unfinished cycle) are not in the estimate.
+///
+/// # Example
+///
+/// ```
+/// use arching::{ConfigurationChain, Params, StickCycles};
+///
+/// let params = Params::builder().with_half_width(10).with_alpha(0.75).build()?;
+/// let mut chain = ConfigurationChain::new(params, 5)?;
+/// let mut pi = StickCycles::new();
+/// for _ in 0..20_000 {
+///     pi.record(chain.step()?);
+/// }
+/// let e = pi.estimate();
+/// assert!(e.is_reliable() && e.value > 0.0 && e.value < 1.0);
+/// // The drift zero is E[S] = 1.
+/// assert!(pi.mean_sticks().value >= 0.0);
+/// # Ok::<(), arching::Error>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct StickCycles {
+    /// Sticks since the last slip.
+    open: u64,
+    /// Whether the current cycle began at a regeneration point.
+    counting: bool,
+    /// Steps recorded, complete cycles or not.
+    steps: u64,
+    /// Cycles as (sticks, sticks + 1).
+    cycles: crate::stats::Regenerative,
+    /// Cycles as (sticks, 1): the mean number of sticks per cycle.
+    sticks: crate::stats::Regenerative,
+}
+
+impl Default for StickCycles {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl StickCycles {
+    /// Counting from the first step (a fresh chain).
+    #[must_use]
+    pub fn new() -> Self {
+        Self {
+            open: 0,
+            counting: true,
+            steps: 0,
+            cycles: crate::stats::Regenerative::new(),
+            sticks: crate::stats::Regenerative::new(),
+        }
+    }
+
+    /// Counting from the first slip recorded (a chain that has run before).
+    #[must_use]
+    pub fn from_next_slip() -> Self {
+        Self {
+            counting: false,
+            ..Self::new()
+        }
+    }
+
+    /// Records one step of the configuration chain.
+    pub fn record(&mut self, phase: Phase) {
+        self.steps += 1;
+        match phase {
+            Phase::Stick => self.open += 1,
+            Phase::Slip => {
+                if self.counting {
+                    let s = self.open as f64;
+                    self.cycles.add(s, s + 1.0);
+                    self.sticks.add(s, 1.0);
+                }
+                self.counting = true;
+                self.open = 0;
+            }
+        }
+    }
+
+    /// Steps recorded.
+    #[must_use]
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Complete cycles (slips counted).
+    #[must_use]
+    pub fn cycles(&self) -> u64 {
+        self.cycles.cycles()
+    }
+
+    /// `pi_J` over the complete cycles, with its regenerative standard error
+    /// (`effective_samples` is the number of cycles).
+    #[must_use]
+    pub fn estimate(&self) -> Estimate {
+        self.cycles.estimate()
+    }
+
+    /// The mean number of sticks per cycle `E[S]`, with its standard error; the drift
+    /// `2 pi_J - 1` has the sign of `E[S] - 1`.
+    #[must_use]
+    pub fn mean_sticks(&self) -> Estimate {
+        self.sticks.estimate()
+    }
+
+    /// The drift `2 pi_J - 1` of the unreflected force, with its standard error.
+    #[must_use]
+    pub fn drift(&self) -> Estimate {
+        self.estimate().affine(-1.0, 2.0)
+    }
+}
+
+impl Observer for StickCycles {
+    fn on_stick(&mut self, step: &Step) {
+        if step.tested {
+            self.record(Phase::Stick);
+        }
+    }
+    fn on_slip(&mut self, step: &Step) {
+        if step.tested {
+            self.record(Phase::Slip);
+        }
+    }
+}
+
 /// Everything the paper measures, collected in one pass.
 ///
 /// # Example

@@ -188,8 +188,10 @@ impl<R: Rng, D: QLaw, W: WallRule> StickSlipProcess<D, W, R> {
         })
     }
 
-    /// Chooses how slips redraw the configuration; the default is [`Drawing::Eager`]
-    /// (all `N` numbers at every slip). [`Drawing::Lazy`] draws a row only when
+    /// Chooses how slips redraw the configuration; the default is
+    /// [`Drawing::for_law`]: [`Drawing::Eager`] (all `N` numbers at every slip) for a
+    /// law drawn in bulk such as the default one, [`Drawing::Lazy`] for the others.
+    /// [`Drawing::Lazy`] draws a row only when
     /// propagation reaches it (exact in distribution: see [`Lattice`]'s
     /// `# Lazy drawing`). The two give the same law for everything observed but
     /// different numbers for the same seed; see [`Drawing`] for which is faster.
@@ -261,11 +263,11 @@ impl<R: Rng, D: QLaw, W: WallRule> StickSlipProcess<D, W, R> {
                 self.last_return = self.t;
             }
         } else {
-            let k = self.k.checked_add(1).ok_or(Error::Overflow {
+            let k = self.k.checked_add(1).ok_or_else(|| Error::Overflow {
                 counter: "force index k",
                 value: self.k,
             })?;
-            let t = self.t.checked_add(1).ok_or(Error::Overflow {
+            let t = self.t.checked_add(1).ok_or_else(|| Error::Overflow {
                 counter: "time index t",
                 value: self.t,
             })?;
@@ -839,7 +841,7 @@ impl<R: Rng, D: QLaw, W: WallRule> ConfigurationChain<D, W, R> {
             config,
             propagator,
             rng,
-            drawing: Drawing::default(),
+            drawing: Drawing::for_law::<D>(),
         })
     }
 
@@ -859,7 +861,7 @@ impl<R: Rng, D: QLaw, W: WallRule> ConfigurationChain<D, W, R> {
         Ok(self)
     }
 
-    /// Chooses how slips redraw the configuration (default [`Drawing::Eager`]; see
+    /// Chooses how slips redraw the configuration (default [`Drawing::for_law`]; see
     /// [`StickSlipProcess::with_drawing`]).
     #[must_use]
     pub fn with_drawing(mut self, drawing: Drawing) -> Self {

@@ -6,6 +6,7 @@ use crate::coefficients::QLaw;
 use crate::error::{Error, Result};
 use crate::lattice::{Drawing, LANES, Lattice, Side, SparseLattice, padded};
 use crate::params::Params;
+use crate::simd::aligned::AlignedF64;
 use crate::simd::{Kernel, Simd};
 use crate::wall::{AnchoringWall, Boundary, WallGrain, WallRule, checked_fraction};
 
@@ -133,21 +134,21 @@ pub struct Propagator<W = AnchoringWall> {
 struct Scratch {
     width: usize,
     periodic: bool,
-    plus: Vec<f64>,
-    minus: Vec<f64>,
-    next_plus: Vec<f64>,
-    next_minus: Vec<f64>,
+    plus: AlignedF64,
+    minus: AlignedF64,
+    next_plus: AlignedF64,
+    next_minus: AlignedF64,
     /// 1 at bulk grains, 0 at wall grains and in the padding: the kernel's row sum
     /// counts bulk grains only, which decides exactly whether the next row has load,
     /// and the kernel splits the non-bulk grains with the wall rule's fractions.
-    bulk: Vec<f64>,
+    bulk: AlignedF64,
     /// -1 at the left wall grain, +1 at the right one, 0 elsewhere (all 0 with
     /// periodic sides): which wall fraction a non-bulk grain uses.
-    side: Vec<f64>,
+    side: AlignedF64,
     /// All-ones bit patterns where the next row's `next_minus` may carry load, zero
     /// elsewhere: the kernel clears, in registers, what the right wall grain aims
     /// outside the lattice.
-    keep: Vec<f64>,
+    keep: AlignedF64,
     /// [`kernel::plain_grains`] of `bulk` and `keep`.
     plain: core::ops::Range<usize>,
     /// The loaded grains of the sparse rows ([`sparse::finish`]).
@@ -160,21 +161,18 @@ impl Scratch {
         if self.width != width || self.periodic != periodic || self.bulk.len() != stride {
             self.width = width;
             self.periodic = periodic;
-            self.bulk.clear();
-            self.bulk.resize(stride, 0.0);
+            self.bulk.reset(stride, 0.0);
             let bulk = if periodic { 0..width } else { 1..width - 1 };
             self.bulk[bulk].fill(1.0);
-            self.side.clear();
-            self.side.resize(stride, 0.0);
+            self.side.reset(stride, 0.0);
             let ones = f64::from_bits(u64::MAX);
-            self.keep.clear();
             if periodic {
                 // The wrapped load passes through slot W; the pass moves it to slot 0.
-                self.keep.resize(stride, ones);
+                self.keep.reset(stride, ones);
             } else {
                 self.side[0] = -1.0;
                 self.side[width - 1] = 1.0;
-                self.keep.resize(stride, 0.0);
+                self.keep.reset(stride, 0.0);
                 self.keep[..width].fill(ones);
             }
             self.plain = kernel::plain_grains(&self.bulk, &self.keep);
@@ -185,8 +183,7 @@ impl Scratch {
             &mut self.next_plus,
             &mut self.next_minus,
         ] {
-            b.clear();
-            b.resize(stride, 0.0);
+            b.reset(stride, 0.0);
         }
     }
 }
@@ -211,6 +208,9 @@ trait RowSource {
     /// Whether the pass finishes grain by grain once few grains carry load
     /// ([`sparse::finish`]): a source whose numbers are drawn when read.
     const SPARSE: bool = false;
+    /// The pass goes grain by grain from the first row with fewer than
+    /// `W / SPARSE_SHARE` loaded grains (with [`SPARSE`](Self::SPARSE)).
+    const SPARSE_SHARE: usize = sparse::SPARSE_SHARE;
     /// Row `n` of `q` with its padding, and the row's wall numbers.
     fn row(&mut self, n: usize) -> Result<(&[f64], [f64; 2])>;
     /// Row `n`'s coefficients one grain at a time (for the sparse rows).
@@ -254,7 +254,7 @@ impl<D> RowSource for AsDrawn<'_, D> {
         let drawn = self.0.drawn_rows();
         self.0
             .padded_row(n)
-            .ok_or(Error::RowNotDrawn { row: n, drawn })
+            .ok_or_else(|| Error::RowNotDrawn { row: n, drawn })
     }
 
     type Grains<'b>
@@ -302,7 +302,7 @@ impl<D: QLaw, R: Rng + ?Sized> RowSource for DrawingRows<'_, D, R> {
             self.draw_from(n)?;
         }
         // Drawn just above; `padded_row` only fails for n > H, which a pass never asks.
-        self.lattice.padded_row(n).ok_or(Error::RowOutside {
+        self.lattice.padded_row(n).ok_or_else(|| Error::RowOutside {
             row: n,
             height: self.lattice.height(),
         })
@@ -698,6 +698,7 @@ impl<W: WallRule> Propagator<W> {
                 stride,
                 exp,
                 walls_total,
+                error: None,
             };
             let start = kernel::RowsIn {
                 plus: &s.next_plus,
@@ -712,7 +713,10 @@ impl<W: WallRule> Propagator<W> {
                 lanes,
                 wall_lanes,
             };
-            let end = rows_kernel.run(&start, &mut feed)?;
+            let end = rows_kernel.run(&start, &mut feed);
+            if let Some(e) = feed.error {
+                return Err(e);
+            }
             let walls_total = feed.walls_total + scaled(lane_sum(end.wall_lanes), feed.exp);
             return Ok(Pass::new(walls_total, lane_sum(end.lanes), feed.exp));
         }
@@ -724,7 +728,10 @@ impl<W: WallRule> Propagator<W> {
                 // No load beyond this row: the rest is never read (nor drawn).
                 break;
             }
-            if S::SPARSE && !periodic && sparse::few_loaded(&s.next_plus, &s.next_minus, width) {
+            if S::SPARSE
+                && !periodic
+                && sparse::few_loaded(&s.next_plus, &s.next_minus, width, S::SPARSE_SHARE)
+            {
                 let mut state = sparse::State {
                     lanes,
                     wall_lanes,
@@ -860,20 +867,51 @@ struct Feed<'a, S, W> {
     stride: usize,
     exp: i64,
     walls_total: f64,
+    /// The first failure, which stopped the kernel.
+    error: Option<Error>,
+}
+
+/// Keeps `e` as the feed's failure (out of line: the kernel's row loop holds no error).
+#[cfg(target_arch = "x86_64")]
+#[cold]
+#[inline(never)]
+fn keep_error(slot: &mut Option<Error>, e: Error) {
+    *slot = Some(e);
 }
 
 #[cfg(target_arch = "x86_64")]
 impl<S: RowSource, W: WallRule> kernel::RowFeed for Feed<'_, S, W> {
     #[inline(always)]
-    fn row(&mut self, n: usize) -> Result<kernel::RowStart<'_>> {
-        let (q, a) = self.rows.row(n)?;
-        let [fl, fr] = if self.periodic {
+    fn row(&mut self, n: usize) -> Option<kernel::RowStart<'_>> {
+        let Feed {
+            rows,
+            walls,
+            width,
+            periodic,
+            stride,
+            error,
+            ..
+        } = self;
+        let (q, a) = match rows.row(n) {
+            Ok(row) => row,
+            Err(e) => {
+                keep_error(error, e);
+                return None;
+            }
+        };
+        let [fl, fr] = if *periodic {
             [0.5, 0.5]
         } else {
-            self.walls.fractions(self.width, n, q, a)?
+            match walls.fractions(*width, n, q, a) {
+                Ok(f) => f,
+                Err(e) => {
+                    keep_error(error, e);
+                    return None;
+                }
+            }
         };
-        Ok(kernel::RowStart {
-            q: &q[..self.stride],
+        Some(kernel::RowStart {
+            q: &q[..*stride],
             wall_q: [fl, 1.0 - fr],
         })
     }

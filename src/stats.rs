@@ -59,6 +59,9 @@ use core::fmt;
 #[cfg(feature = "serde")]
 use crate::error::{Error, Result};
 
+mod regenerative;
+pub use regenerative::Regenerative;
+
 /// The fewest batches (of at least [`BATCH_TAUS`] autocorrelation times each) from which
 /// a batch-means error is reported as reliable.
 pub const MIN_BATCHES: u64 = 20;

@@ -40,8 +40,12 @@ use rand::Rng;
 /// A row is run grain by grain once fewer than `W / SPARSE_SHARE` of its grains carry
 /// load: below that, visiting a loaded grain (a few nanoseconds, its number drawn one
 /// at a time) costs less than the dense kernel's row (a fraction of a nanosecond a
-/// grain, the whole row drawn).
+/// grain, the whole row drawn). For a law that is not [`QLaw::CHEAP`], whose draws
+/// cost tens of nanoseconds, the whole row's draws cost more than visits as soon as
+/// fewer than half the grains carry load: [`DEAR_SPARSE_SHARE`].
 pub(crate) const SPARSE_SHARE: usize = 16;
+/// [`SPARSE_SHARE`] for a law that is not [`QLaw::CHEAP`].
+pub(crate) const DEAR_SPARSE_SHARE: usize = 2;
 
 /// The pass's running sums, handed from the dense rows to the sparse ones and back.
 pub(super) struct State {
@@ -52,8 +56,8 @@ pub(super) struct State {
     pub(super) total: f64,
 }
 
-/// Whether fewer than `W / SPARSE_SHARE` grains of the next row carry load.
-pub(super) fn few_loaded(plus: &[f64], minus: &[f64], width: usize) -> bool {
+/// Whether fewer than `W / share` grains of the next row carry load.
+pub(super) fn few_loaded(plus: &[f64], minus: &[f64], width: usize, share: usize) -> bool {
     // A load is never negative, so a slot carries load exactly when its bits are not
     // all zero (`+0`); integer operations on whole chunks, which vectorise.
     let count = |p: &[f64], m: &[f64]| -> usize {
@@ -64,7 +68,7 @@ pub(super) fn few_loaded(plus: &[f64], minus: &[f64], width: usize) -> bool {
     };
     // Enough loaded grains to stay dense: in a dense row the count passes it after the
     // first few chunks, so the scan stops there.
-    let enough = width.div_ceil(SPARSE_SHARE);
+    let enough = width.div_ceil(share);
     let (p, m) = (&plus[..width], &minus[..width]);
     let mut loaded = 0;
     for (p, m) in p.chunks(8 * LANES).zip(m.chunks(8 * LANES)) {
@@ -73,7 +77,7 @@ pub(super) fn few_loaded(plus: &[f64], minus: &[f64], width: usize) -> bool {
             return false;
         }
     }
-    loaded * SPARSE_SHARE < width
+    loaded * share < width
 }
 
 /// Rows `rows` of a pass (non-periodic sides), grain by grain. On entry `s.next_plus`
@@ -354,6 +358,11 @@ pub(super) struct SparseRows<'a, D, R: ?Sized> {
 
 impl<D: QLaw, R: Rng + ?Sized> RowSource for SparseRows<'_, D, R> {
     const SPARSE: bool = true;
+    const SPARSE_SHARE: usize = if D::CHEAP {
+        SPARSE_SHARE
+    } else {
+        DEAR_SPARSE_SHARE
+    };
 
     type Grains<'b>
         = crate::lattice::SparseGrains<'b, D, R>

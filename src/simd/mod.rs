@@ -34,6 +34,7 @@ use crate::error::{Error, Result};
 
 #[cfg(target_arch = "aarch64")]
 pub(crate) mod aarch64;
+pub(crate) mod aligned;
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod x86;
 

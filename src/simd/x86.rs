@@ -52,7 +52,7 @@ impl Avx2 {
         self,
         start: &RowsIn<'_>,
         feed: &mut F,
-    ) -> crate::error::Result<RowsOut> {
+    ) -> RowsOut {
         // SAFETY: as in `propagate_row`.
         unsafe { kernel::avx2::rows::<POSITIVE_RC, BUF, F>(start, feed) }
     }
@@ -116,7 +116,7 @@ impl Avx512 {
         self,
         start: &RowsIn<'_>,
         feed: &mut F,
-    ) -> crate::error::Result<RowsOut> {
+    ) -> RowsOut {
         // SAFETY: as in `propagate_row`.
         unsafe { kernel::avx512::rows::<C, POSITIVE_RC, F>(start, feed) }
     }

@@ -2,7 +2,6 @@
 //! grains per instruction, the rule written once (`decide`).
 
 use super::{LANES, RowFeed, RowIn, RowsIn, RowsOut, check_lengths, rule_constant};
-use crate::error::Result;
 use crate::simd::x86::{load_pd4, store_pd4};
 
 /// The row kernel (see [`RowKernel`](super::RowKernel) for the layout). Vector `v` holds
@@ -207,7 +206,7 @@ fn halves_mut(a: &mut [f64; 8]) -> (&mut [f64; 4], &mut [f64; 4]) {
 pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
     start: &RowsIn<'_>,
     feed: &mut F,
-) -> Result<RowsOut> {
+) -> RowsOut {
     use core::arch::x86_64::{
         __m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_LT_OQ, _CMP_NEQ_OQ, _mm256_add_pd, _mm256_and_pd,
         _mm256_andnot_pd, _mm256_blendv_pd, _mm256_castpd_si256, _mm256_castsi256_pd,
@@ -453,7 +452,10 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
                 store_pd4(x, _mm256_mul_pd(load_pd4(x), by));
             }
         }
-        let row = feed.row(n)?;
+        let Some(row) = feed.row(n) else {
+            // The feed failed (it keeps the error): stop here.
+            break;
+        };
         let q = row.q;
         assert_eq!(q.len(), stride);
         let walls = (_mm256_set1_pd(row.wall_q[0]), _mm256_set1_pd(row.wall_q[1]));
@@ -535,7 +537,7 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
     put(&mut out.lanes, V, acc[1]);
     put(&mut out.wall_lanes, 0, wall_acc[0]);
     put(&mut out.wall_lanes, V, wall_acc[1]);
-    Ok(out)
+    out
 }
 
 #[cfg(test)]

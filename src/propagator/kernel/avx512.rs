@@ -4,7 +4,6 @@
 //! which keeps a whole row of up to 64 grains in registers from row to row.
 
 use super::{LANES, RowFeed, RowIn, RowsIn, RowsOut, check_lengths, rule_constant};
-use crate::error::Result;
 use crate::simd::x86::{load_pd8, store_pd8};
 
 /// The register kernel for AVX-512 (F and DQ), `C` chunks of eight grains a row:
@@ -22,7 +21,7 @@ use crate::simd::x86::{load_pd8, store_pd8};
 pub(crate) fn rows<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
     start: &RowsIn<'_>,
     feed: &mut F,
-) -> Result<RowsOut> {
+) -> RowsOut {
     use core::arch::x86_64::{
         __m512d, __mmask8, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_LT_OQ, _CMP_NEQ_OQ, _mm512_add_pd,
         _mm512_alignr_epi64, _mm512_castpd_si512, _mm512_castsi512_pd, _mm512_cmp_pd_mask,
@@ -151,7 +150,10 @@ pub(crate) fn rows<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
                 m[k] = _mm512_mul_pd(m[k], by);
             }
         }
-        let row = feed.row(n)?;
+        let Some(row) = feed.row(n) else {
+            // The feed failed (it keeps the error): stop here.
+            break;
+        };
         assert_eq!(row.q.len(), stride);
         let mut left = [zero; C];
         let mut right = [zero; C];
@@ -203,10 +205,10 @@ pub(crate) fn rows<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
             m[C - 1] = _mm512_maskz_mov_pd(!(1u8 << wrap), m[C - 1]);
         }
     }
-    Ok(RowsOut {
+    RowsOut {
         lanes: store(acc),
         wall_lanes: store(wall_acc),
-    })
+    }
 }
 
 /// The arching rule on one chunk of eight grains with inputs `p` (from the lower

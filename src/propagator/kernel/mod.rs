@@ -26,8 +26,6 @@
 //! A change to the wall rules is made in `crate::wall` only: the kernels take the wall
 //! rule's fraction as data (`wall_q`).
 
-#[cfg(target_arch = "x86_64")]
-use crate::error::Result;
 use crate::lattice::LANES;
 use crate::simd::Simd;
 
@@ -146,9 +144,15 @@ pub(crate) struct RowStart<'a> {
 
 #[cfg(target_arch = "x86_64")]
 /// The pass's bookkeeping between rows, called by the register kernel.
+///
+/// The feed is infallible inside the kernels: a failure (a row not drawn, a wall rule
+/// out of range) is kept by the feed, which returns `None`, and the kernel stops. No
+/// error value lives in the row loop, so the kernel keeps its registers (an error, with
+/// its drop glue, in the loop made every row spill to the stack).
 pub(crate) trait RowFeed {
-    /// Row `n`'s numbers (called only for rows the load reaches).
-    fn row(&mut self, n: usize) -> Result<RowStart<'_>>;
+    /// Row `n`'s numbers (called only for rows the load reaches), or `None` after a
+    /// failure that the feed keeps.
+    fn row(&mut self, n: usize) -> Option<RowStart<'_>>;
     /// Before the kernel rescales a row's inputs by `2^RESCALE_BITS`: the walls'
     /// lane sums since the last rescaling, in the units before it.
     fn rescale(&mut self, wall_lanes: [f64; LANES]);
@@ -225,7 +229,7 @@ impl RowsKernel {
 
     /// Rows `1..start.n_rows`.
     #[inline]
-    pub(crate) fn run<F: RowFeed>(self, start: &RowsIn<'_>, feed: &mut F) -> Result<RowsOut> {
+    pub(crate) fn run<F: RowFeed>(self, start: &RowsIn<'_>, feed: &mut F) -> RowsOut {
         let (t, chunks) = match self {
             RowsKernel::Avx2(t) => {
                 // The smallest buffers that hold the row (`avx2::ROWS_BUFFERS`).

@@ -12,7 +12,7 @@
 //!
 //! Every property runs 1024 cases from a fixed proptest seed, so a failure reproduces.
 
-mod common;
+use crate::common;
 
 use arching::{
     AnchoringWall, ConstantQ, FrictionWall, Lattice, LoadField, Params, PeriodicSides, Propagator,

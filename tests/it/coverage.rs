@@ -13,7 +13,7 @@
 //! sampling errors of the ideal (a chance failure about once in 2,000 checks; there are
 //! about 70 here).
 
-#[path = "common/coverage_cases.rs"]
+#[path = "../common/coverage_cases.rs"]
 mod cases;
 
 use cases::{Sized, coverage, exact_cases, model_cases};

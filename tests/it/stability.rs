@@ -3,7 +3,7 @@
 //! issue asks for (H = 1e5 at L = 10, L = 2000 at b = 1), which the optimised propagator
 //! handles in well under a second each.
 
-mod common;
+use crate::common;
 
 use arching::{
     AnchoringWall, DefaultRng, FrictionWall, Lattice, Params, Propagator, ReflectingWall, WallRule,

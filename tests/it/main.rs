@@ -1,0 +1,27 @@
+//! The integration tests, one crate with a module per theme, so that `cargo test`
+//! links the library into one test binary (the counting allocator of `tests/memory.rs`
+//! is the one exception: it must own its process).
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod adversarial;
+mod analysis;
+mod analysis_stepping;
+mod checkpoint;
+mod coverage;
+mod errors;
+mod kernels;
+mod lazy_drawing;
+mod oracles;
+mod phases;
+mod properties;
+mod resolution;
+mod robustness;
+mod saved_state;
+mod shards;
+mod sparse;
+mod stability;
+mod tiny_threshold;
+mod usability;
+mod value_stability;
