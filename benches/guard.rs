@@ -266,7 +266,7 @@ fn sparse_guard() -> f64 {
 fn beta_guard() -> f64 {
     let params = paper(0.86, 160);
     let mut uniform = ConfigurationChain::new(params, 4).expect("valid");
-    let law = rand_distr::Beta::new(2.0, 3.0).expect("valid law");
+    let law = arching::BetaQ::new(2.0, 3.0).expect("valid law");
     let mut beta =
         ConfigurationChain::with_rules(params, law, AnchoringWall, DefaultRng::seed_from_u64(4))
             .expect("valid");

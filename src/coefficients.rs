@@ -14,6 +14,9 @@ use rand_distr::{Beta, Distribution, Exp1, Pert, Triangular, Uniform};
 use crate::error::{Error, Result};
 use crate::lattice::{Batch, Skip};
 
+mod laws;
+pub use laws::{BetaQ, PertQ, TriangularQ};
+
 /// A law for the coefficients `q`: a [`Distribution<f64>`] with values in `[0, 1]` that
 /// also knows how to fill a lattice's rows.
 ///

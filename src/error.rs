@@ -217,6 +217,18 @@ pub enum Error {
         /// The allowed range, in words.
         allowed: &'static str,
     },
+    /// A parameter of a q law is out of range.
+    #[error("{law} law: {name} = {value} is out of range: allowed {allowed}")]
+    LawParameter {
+        /// The law.
+        law: &'static str,
+        /// The parameter's name.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The allowed range, in words.
+        allowed: &'static str,
+    },
     /// The kernel asked for needs an instruction set this CPU does not have.
     #[error(
         "kernel {kernel} is not available on this CPU: allowed the kernels this CPU has \

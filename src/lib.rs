@@ -108,7 +108,7 @@ pub use rand;
 /// q laws ([`QLaw`]), and any of its `Distribution<f64>` is one through [`AnyLaw`].
 pub use rand_distr;
 
-pub use coefficients::{AnyLaw, ConstantQ, QLaw, UniformQ};
+pub use coefficients::{AnyLaw, BetaQ, ConstantQ, PertQ, QLaw, TriangularQ, UniformQ};
 pub use error::{Error, Result};
 pub use lattice::{Drawing, Lattice, Side, SparseLattice};
 pub use observables::{

@@ -12,6 +12,7 @@ mod checkpoint;
 mod coverage;
 mod errors;
 mod kernels;
+mod laws;
 mod lazy_drawing;
 mod oracles;
 mod phases;

@@ -499,6 +499,16 @@ fn dense_and_sparse_processes_agree_across_the_parameters() {
         100,
         300,
     );
+    // A dear law with the fast sampler: lazy dense drawing, and the sparse pass from
+    // the first row with fewer than half its grains loaded.
+    agree(
+        "L = 30, b = 1, p = 0.01, BetaQ(2, 3)",
+        &point(30, 1.0, 0.5, 0.86, 0.01),
+        arching::BetaQ::new(2.0, 3.0).unwrap(),
+        AnchoringWall,
+        100,
+        300,
+    );
     agree(
         "L = 40, p = 0.3, friction",
         &point(40, 1.0, 0.5, 0.6, 0.3),
