@@ -217,6 +217,22 @@ pub enum Error {
         /// The allowed range, in words.
         allowed: &'static str,
     },
+    /// A fit's root lies outside what its points support (a nearly flat line puts it
+    /// anywhere): the estimate is undetermined by the data.
+    #[error(
+        "{estimator}: the root {value} lies outside what the points support \
+         ({lower} to {upper}): undetermined by the data (measure closer to the root, or longer)"
+    )]
+    Unsupported {
+        /// The estimator.
+        estimator: &'static str,
+        /// The root the line gives.
+        value: f64,
+        /// The smallest supported root.
+        lower: f64,
+        /// The largest supported root.
+        upper: f64,
+    },
     /// A parameter of a q law is out of range.
     #[error("{law} law: {name} = {value} is out of range: allowed {allowed}")]
     LawParameter {

@@ -736,8 +736,12 @@ pub struct StickCycles {
     open: u64,
     /// Whether the current cycle began at a regeneration point.
     counting: bool,
-    /// Steps recorded, complete cycles or not.
+    /// Steps recorded, complete cycles or not, and the sticks among them.
     steps: u64,
+    sticks_recorded: u64,
+    /// Steps and sticks from the first regeneration point on (the open cycle included).
+    counted: u64,
+    counted_sticks: u64,
     /// Cycles as (sticks, sticks + 1).
     cycles: crate::stats::Regenerative,
     /// Cycles as (sticks, 1): the mean number of sticks per cycle.
@@ -758,6 +762,9 @@ impl StickCycles {
             open: 0,
             counting: true,
             steps: 0,
+            sticks_recorded: 0,
+            counted: 0,
+            counted_sticks: 0,
             cycles: crate::stats::Regenerative::new(),
             sticks: crate::stats::Regenerative::new(),
         }
@@ -775,6 +782,11 @@ impl StickCycles {
     /// Records one step of the configuration chain.
     pub fn record(&mut self, phase: Phase) {
         self.steps += 1;
+        self.sticks_recorded += u64::from(phase == Phase::Stick);
+        if self.counting {
+            self.counted += 1;
+            self.counted_sticks += u64::from(phase == Phase::Stick);
+        }
         match phase {
             Phase::Stick => self.open += 1,
             Phase::Slip => {
@@ -801,11 +813,24 @@ impl StickCycles {
         self.cycles.cycles()
     }
 
-    /// `pi_J` over the complete cycles, with its regenerative standard error
-    /// (`effective_samples` is the number of cycles).
+    /// `pi_J` with its regenerative standard error (`effective_samples` is the number
+    /// of cycles). The value is the stick fraction of every step from the first
+    /// regeneration point on, the unfinished cycle included (every recorded step when
+    /// there was none: 1 when the chain never slipped; NaN before any step), so that a
+    /// jammed chain reads as jammed; the
+    /// error is the regenerative one of the complete cycles, with their reliability.
     #[must_use]
     pub fn estimate(&self) -> Estimate {
-        self.cycles.estimate()
+        let mut e = self.cycles.estimate();
+        e.value = if self.counted > 0 {
+            self.counted_sticks as f64 / self.counted as f64
+        } else if self.steps > 0 {
+            // No regeneration point yet (no slip since the burn-in): every step stuck.
+            self.sticks_recorded as f64 / self.steps as f64
+        } else {
+            f64::NAN
+        };
+        e
     }
 
     /// The mean number of sticks per cycle `E[S]`, with its standard error; the drift

@@ -651,9 +651,31 @@ mod checkpoint {
         }
     }
 
+    /// A generator whose next outputs are all equal is stuck (an all-zero Xoshiro
+    /// state, say): every "random" number would be the same, and a process would run
+    /// on frozen numbers. The crate checks its own generator's state fully when it is
+    /// read ([`DefaultRng`]); for another crate's generator this is the check it can
+    /// make cheaply, on a copy, before the process uses it. It cannot see subtler
+    /// broken states (a state that cycles quickly, say): those are the generator's
+    /// own to refuse.
+    fn check_generator<R: rand::Rng + Clone>(rng: &R) -> Result<(), Error> {
+        let mut probe = rng.clone();
+        let first = probe.next_u64();
+        if (0..3).all(|_| probe.next_u64() == first) {
+            return Err(Error::corrupt(
+                "process checkpoint",
+                format!(
+                    "the generator's next four outputs are all {first:#x}: its state is \
+                     stuck (an all-zero state?), so every number drawn would be the same"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     impl<'de, R, D, W> Deserialize<'de> for StickSlipProcess<D, W, R>
     where
-        R: Deserialize<'de>,
+        R: Deserialize<'de> + rand::Rng + Clone,
         D: Deserialize<'de> + Distribution<f64>,
         W: Deserialize<'de> + WallRule,
     {
@@ -661,6 +683,7 @@ mod checkpoint {
             let r = ProcessRepr::<R, D, W>::deserialize(deserializer)?;
             let bad = |e: Error| serde::de::Error::custom(e);
             check_counters(&r).map_err(bad)?;
+            check_generator(&r.rng).map_err(bad)?;
             let propagator = Propagator::with_wall(&r.params, r.wall);
             let config = match (r.stepping, r.known) {
                 (Stepping::Dense, None) => Config::Dense(r.lattice),
@@ -708,7 +731,7 @@ mod checkpoint {
 #[cfg(feature = "serde")]
 impl<R, D, W> StickSlipProcess<D, W, R>
 where
-    R: serde::Serialize + serde::de::DeserializeOwned,
+    R: serde::Serialize + serde::de::DeserializeOwned + Rng + Clone,
     D: serde::Serialize + serde::de::DeserializeOwned + rand_distr::Distribution<f64>,
     W: serde::Serialize + serde::de::DeserializeOwned + WallRule,
 {

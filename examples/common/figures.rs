@@ -2,8 +2,8 @@
 //! what `reproduce.rs` puts in its table.
 
 use arching::analysis::critical::{
-    ChainRun, CriticalEstimate, DriftZeroSearch, ProcessPoint, ProcessRun, drift_zero_fit,
-    find_drift_zero, measure_process_sweep, slope_fit, stick_fraction_with, tau_fit,
+    ChainRun, CriticalEstimate, ProcessPoint, ProcessRun, drift_zero_fit, measure_process_sweep,
+    slope_fit, stick_fraction_with, tau_fit,
 };
 use arching::analysis::fit::{Point, fit_power_law};
 use arching::analysis::mean_field::{
@@ -30,19 +30,6 @@ pub fn paper_params() -> Params {
         .expect("valid parameters")
 }
 
-/// Settings of a drift-zero search for the mode, with `steps` recorded chain steps.
-pub fn search(lower: f64, upper: f64, noise: f64, steps: u64, rounds: usize) -> DriftZeroSearch {
-    DriftZeroSearch {
-        lower,
-        upper,
-        points_per_round: 5,
-        rounds,
-        tolerance: 0.001,
-        min_half_width: 0.01,
-        run: ChainRun::for_noise(noise, steps),
-    }
-}
-
 /// The three estimates of `alpha_c` at the paper's point, with the points behind them.
 #[derive(Debug, Clone)]
 pub struct CriticalPoint {
@@ -65,28 +52,41 @@ pub fn critical_point(ctx: &Ctx) -> BoxResult<CriticalPoint> {
     let params = paper_params();
     let m = ctx.mode;
     let pb = spinner("critical point: drift zero of the configuration chain");
-    let s = search(0.80, 0.88, 0.01, m.pick(30_000, 200_000, 2_000_000), 3);
-    let dz = find_drift_zero(&params, &s, sweep::point_seed(ctx.seed, 1))?;
-    let drift_steps = dz.points.iter().map(|d| d.steps + s.run.burn_in).sum();
-    let rows: Vec<Vec<f64>> = dz
+    let found = arching::analysis::alpha_c(&params)
+        .with_target_error(m.pick(0.002, 0.0005, 0.0002))
+        .with_seed(sweep::point_seed(ctx.seed, 1))
+        .run()?;
+    let drift_steps = found.steps;
+    // Every point the search measured: the bracket's probes and the refine points.
+    let mut measured: Vec<(&str, &arching::analysis::critical::DriftPoint)> = found
+        .bracket
         .points
         .iter()
-        .map(|d| {
+        .map(|d| ("bracket", d))
+        .chain(found.points.iter().map(|d| ("refine", d)))
+        .collect();
+    measured.sort_by(|a, b| a.1.alpha.total_cmp(&b.1.alpha));
+    let rows: Vec<Vec<f64>> = measured
+        .iter()
+        .map(|(stage, d)| {
             vec![
                 d.alpha,
                 d.stick_fraction.value,
                 d.stick_fraction.std_error,
                 d.steps as f64,
+                f64::from(u8::from(*stage == "refine")),
             ]
         })
         .collect();
     write_csv(
         &ctx.out.join("drift_zero.csv"),
-        "alpha,pi_J,pi_J_err,steps",
+        "alpha,pi_J,pi_J_err,steps,refine",
         &rows,
     )?;
-    let fit = dz.estimate.fit;
-    let (a_lo, a_hi) = (0.80, 0.88);
+    let fit = found.fit.fit;
+    let ac = found.alpha_c;
+    let (a_lo, a_hi) = (ac.value - 0.02, ac.value + 0.02);
+    let inside = |d: &&arching::analysis::critical::DriftPoint| (a_lo..=a_hi).contains(&d.alpha);
     plot_svg(
         &ctx.out.join("drift_zero.svg"),
         &Plot {
@@ -98,15 +98,17 @@ pub fn critical_point(ctx: &Ctx) -> BoxResult<CriticalPoint> {
         },
         &[
             Series::new(
-                "pi_J (batch means)",
-                dz.points
+                "pi_J, refine points (regenerative errors)",
+                found
+                    .points
                     .iter()
+                    .filter(inside)
                     .map(|d| (d.alpha, d.stick_fraction.value, d.stick_fraction.std_error))
                     .collect(),
                 Style::Points,
             ),
             Series::new(
-                format!("fit, pi_J = 1/2 at alpha = {:.4}", dz.estimate.alpha_c),
+                format!("fit, pi_J = 1/2 at alpha = {ac:.4}"),
                 [a_lo, a_hi]
                     .iter()
                     .map(|&a| (a, fit.intercept + fit.slope * a, 0.0))
@@ -116,16 +118,20 @@ pub fn critical_point(ctx: &Ctx) -> BoxResult<CriticalPoint> {
             Series::new("1/2", vec![(a_lo, 0.5, 0.0), (a_hi, 0.5, 0.0)], Style::Thin),
         ],
     )?;
-    pb.finish_with_message(format!("drift zero: alpha_c = {:.4}", dz.estimate.alpha_c));
+    pb.finish_with_message(format!("drift zero: alpha_c = {ac:.4}"));
+    let dz = found.fit;
 
     let pb = spinner("critical point: stick-slip runs on both sides (1/<tau>, <s>)");
-    let sliding_alphas = [0.80, 0.81, 0.82, 0.83];
+    // Far enough from alpha_c that the return times' tail is cut off within the runs
+    // (their mean has a reliable error), near enough for the straight line; the jammed
+    // side's <s> is a mean over replicas, which needs at least 20 of them.
+    let sliding_alphas = [0.79, 0.80, 0.81, 0.82];
     let jammed_alphas = [0.85, 0.86, 0.87, 0.88];
     let sliding = measure_process_sweep(
         &params,
         &sliding_alphas,
         &ProcessRun {
-            t_end: m.pick(20_000, 200_000, 2_000_000),
+            t_end: m.pick(50_000, 400_000, 4_000_000),
             replicas: m.pick(2, 2, 8),
         },
         sweep::point_seed(ctx.seed, 2),
@@ -134,8 +140,8 @@ pub fn critical_point(ctx: &Ctx) -> BoxResult<CriticalPoint> {
         &params,
         &jammed_alphas,
         &ProcessRun {
-            t_end: m.pick(10_000, 40_000, 400_000),
-            replicas: m.pick(8, 16, 32),
+            t_end: m.pick(4_000, 20_000, 200_000),
+            replicas: m.pick(24, 32, 64),
         },
         sweep::point_seed(ctx.seed, 3),
     )?;
@@ -183,7 +189,7 @@ pub fn critical_point(ctx: &Ctx) -> BoxResult<CriticalPoint> {
             ),
             Series::new(
                 format!("fit: alpha_c = {:.4}", tau.alpha_c),
-                line(&tau, &[0.80, tau.alpha_c.value]),
+                line(&tau, &[0.79, tau.alpha_c.value]),
                 Style::Thin,
             ),
             Series::new(
@@ -203,7 +209,7 @@ pub fn critical_point(ctx: &Ctx) -> BoxResult<CriticalPoint> {
         tau.alpha_c, slope.alpha_c
     ));
     Ok(CriticalPoint {
-        drift: dz.estimate,
+        drift: dz,
         drift_steps,
         tau,
         slope,
@@ -340,12 +346,21 @@ pub fn critical_laws(
     Ok((neg.affine(0.0, -1.0), fs.slope()))
 }
 
+/// `x` with `digits` significant digits (`0.00316` rather than `0.0031622776601683794`).
+fn significant(x: f64, digits: i32) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let decimals = (digits - 1 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.decimals$}")
+}
+
 /// One phase-diagram curve: alpha_c over a list of (p, R_c), for one b.
 fn phase_curve(
     ctx: &Ctx,
     b: f64,
     points: &[(f64, f64)],
-    steps: u64,
+    target: f64,
     tag: u64,
 ) -> BoxResult<Vec<Estimate>> {
     let pb = bar(points.len() as u64, &format!("phase diagram b = {b}"));
@@ -359,12 +374,12 @@ fn phase_curve(
                 .with_noise(p)
                 .with_threshold(rc)
                 .build()?;
-            let r = find_drift_zero(&params, &search(0.0, 1.0, p, steps, 6), seed)
-                .map(|d| d.estimate.alpha_c);
+            let r = arching::analysis::alpha_c(&params)
+                .with_target_error(target)
+                .with_seed(seed)
+                .run()?;
             pb.inc(1);
-            // A point where no crossing is found is reported as NaN rather than stopping the
-            // whole diagram.
-            Ok(r.unwrap_or(Estimate::new(f64::NAN, f64::NAN)))
+            Ok(r.alpha_c)
         },
     )?;
     pb.finish();
@@ -382,15 +397,16 @@ pub fn phase_diagram(ctx: &Ctx) -> BoxResult<Vec<String>> {
     let rcs: Vec<f64> = (0..nr)
         .map(|k| 0.05 + 0.95 * k as f64 / (nr - 1) as f64)
         .collect();
-    let steps = m.pick(6_000, 20_000, 400_000);
+    // The target error of every point (analysis::alpha_c): the cost follows it, and
+    // every point has its error bar.
+    let target = m.pick(0.005, 0.002, 0.0005);
     let mut out = Vec::new();
     let mut rows = Vec::new();
     let mut s_p = Vec::new();
     let mut s_r = Vec::new();
     for (bi, &b) in [1.0, 3.0].iter().enumerate() {
-        let steps_b = if b > 1.0 { steps / 2 } else { steps };
         let by_p: Vec<(f64, f64)> = ps.iter().map(|&p| (p, 0.5)).collect();
-        let ac = phase_curve(ctx, b, &by_p, steps_b, 10 + bi as u64)?;
+        let ac = phase_curve(ctx, b, &by_p, target, 10 + bi as u64)?;
         for (&(p, rc), a) in by_p.iter().zip(&ac) {
             rows.push(vec![b, p, rc, a.value, a.std_error]);
         }
@@ -403,7 +419,7 @@ pub fn phase_diagram(ctx: &Ctx) -> BoxResult<Vec<String>> {
             Style::Points,
         ));
         let by_r: Vec<(f64, f64)> = rcs.iter().map(|&r| (0.1, r)).collect();
-        let ar = phase_curve(ctx, b, &by_r, steps_b, 20 + bi as u64)?;
+        let ar = phase_curve(ctx, b, &by_r, target, 20 + bi as u64)?;
         for (&(p, rc), a) in by_r.iter().zip(&ar) {
             rows.push(vec![b, p, rc, a.value, a.std_error]);
         }
@@ -418,7 +434,7 @@ pub fn phase_diagram(ctx: &Ctx) -> BoxResult<Vec<String>> {
         let pairs = |xs: &[f64], ys: &[Estimate], name: &str| {
             xs.iter()
                 .zip(ys)
-                .map(|(x, y)| format!("{name} = {x}: {y:.3}"))
+                .map(|(x, y)| format!("{name} = {}: {y:.4}", significant(*x, 3)))
                 .collect::<Vec<_>>()
                 .join("; ")
         };
@@ -477,13 +493,11 @@ pub fn mean_field(ctx: &Ctx, alpha_c_paper: f64) -> BoxResult<Vec<String>> {
     // alpha_c at p = 0.1 by the drift zero.
     let pb = spinner("mean field: alpha_c(p = 0.1) and q_s(p)");
     let p01 = params.to_builder().with_noise(0.1).build()?;
-    let ac01 = find_drift_zero(
-        &p01,
-        &search(0.80, 0.95, 0.1, m.pick(20_000, 100_000, 1_000_000), 3),
-        sweep::point_seed(ctx.seed, 31),
-    )?
-    .estimate
-    .alpha_c;
+    let ac01 = arching::analysis::alpha_c(&p01)
+        .with_target_error(m.pick(0.002, 0.0005, 0.0002))
+        .with_seed(sweep::point_seed(ctx.seed, 31))
+        .run()?
+        .alpha_c;
     let at = p01.to_builder().with_alpha(ac01.value).build()?;
     let noises: Vec<f64> = vec![0.0, 0.001, 0.003, 0.01, 0.03, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0];
     let qs: Vec<Estimate> = sweep::run(&noises, sweep::point_seed(ctx.seed, 32), |_, &p, s| {
@@ -692,7 +706,7 @@ pub fn finite_size(ctx: &Ctx) -> BoxResult<Vec<(usize, Estimate)>> {
         vec![10, 20, 30, 60, 120],
         vec![10, 20, 30, 60, 120],
     );
-    let base = ctx.mode.pick(15_000, 60_000, 1_000_000);
+    let target = ctx.mode.pick(0.005, 0.002, 0.0005);
     let pb = bar(ls.len() as u64, "finite size");
     let res = sweep::run(&ls, sweep::point_seed(ctx.seed, 50), |_, &l, s| {
         // b = 1 at every size: H = 2L (`to_builder` alone would keep H = 60).
@@ -701,13 +715,12 @@ pub fn finite_size(ctx: &Ctx) -> BoxResult<Vec<(usize, Estimate)>> {
             .with_half_width(l)
             .with_aspect_ratio(1.0)
             .build()?;
-        // Fewer steps on larger lattices (cost ~ L^2), at least 20 batches.
-        let steps = (base as f64 * (30.0 / l as f64).min(2.0)).max(8_000.0) as u64;
-        // A size where no crossing is found is reported as NaN.
-        let r = find_drift_zero(&params, &search(0.0, 1.0, 0.01, steps, 6), s)
-            .map_or(Estimate::new(f64::NAN, f64::NAN), |d| d.estimate.alpha_c);
+        let r = arching::analysis::alpha_c(&params)
+            .with_target_error(target)
+            .with_seed(s)
+            .run()?;
         pb.inc(1);
-        Ok(r)
+        Ok(r.alpha_c)
     })?;
     pb.finish();
     let rows: Vec<Vec<f64>> = ls
@@ -890,7 +903,8 @@ impl WallRule for AnchoringExceptRows {
 pub fn conventions(ctx: &Ctx) -> BoxResult<Vec<(String, Estimate)>> {
     let steps = ctx.mode.pick(60_000, 300_000, 3_000_000);
     let run = ChainRun::for_noise(0.01, steps);
-    let alphas: Vec<f64> = (0..8).map(|j| 0.815 + 0.005 * f64::from(j)).collect();
+    // Wide enough for every variant's root (one moves it to about 0.86).
+    let alphas: Vec<f64> = (0..12).map(|j| 0.80 + 0.0075 * f64::from(j)).collect();
     let h = paper_params().height();
     let variants: Vec<(&str, usize, Vec<usize>)> = vec![
         (

@@ -246,6 +246,9 @@ pub fn plot_svg(path: &Path, plot: &Plot<'_>, series: &[Series]) -> BoxResult<()
         (a - d, b + d)
     };
     let ((x0, x1), (y0, y1)) = (pad(x0, x1), pad(y0, y1));
+    // Head room for the legend, so that it never covers a point: about 4% of the
+    // plot's height per line of the legend, above the data.
+    let y1 = y1 + (y1 - y0) * (0.05 + 0.045 * series.len() as f64);
     let label = |l: &str, s: Scale| match s {
         Scale::Lin => l.to_string(),
         Scale::Log => format!("log10 {l}"),
@@ -294,6 +297,7 @@ pub fn plot_svg(path: &Path, plot: &Plot<'_>, series: &[Series]) -> BoxResult<()
     }
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()?;

@@ -4,24 +4,40 @@
 //!
 //! # Model
 //!
-//! The estimator is the drift zero of [docs/MODEL.md section 5](crate::model): the configuration chain
-//! sticks with the stationary probability `pi_J(alpha)`, and `alpha_c` is where
-//! `pi_J = 1/2`. The search runs in two stages.
+//! The estimator is the drift zero of [docs/MODEL.md section 5](crate::model): the
+//! configuration chain sticks with the stationary probability `pi_J(alpha)`, and
+//! `alpha_c` is where `pi_J = 1/2`. Every chain's `pi_J` is measured by the regenerative
+//! method (docs/MODEL.md section 8, [`StickCycles`](crate::StickCycles)): the chain
+//! starts afresh at every slip, so its error bar needs no burn-in, batch length or
+//! autocorrelation window, and is reliable once the chain has enough cycles for the
+//! skewness of their lengths (a few thousand at the paper's point). The search runs in
+//! two stages.
 //!
-//! 1. **Bracket** (cheap): [`find_drift_zero_with`] over the bracket (`[0, 1]` unless
-//!    given) with short chain runs (`4 max(1000, 50/p)` steps per point, at most
-//!    400,000), which narrows the root down to about `+-0.01` in a few rounds.
-//! 2. **Refine**: points evenly spread over `root +- h` with
-//!    `h = max(2 sigma, 0.004)` (`sigma` the bracket's error), each a long chain run
-//!    with batches of `max(1000, 50/p)` steps (at least 20 batches per point); a
-//!    weighted straight line through every refine point gives `alpha_c` and its
-//!    propagated error (inflated by `sqrt(chi2/dof)` when above 1). While the error is
-//!    above the target, the next round re-centres on the new root and adds the steps
-//!    that `error ~ 1/sqrt(steps)` says are still missing (10% more, and at most
-//!    three times the steps so far), so most calls end after one or two refine rounds.
-//!    The work is bounded: at most `max_rounds` rounds, each at most four times the
-//!    steps before it. The bracket's points are not in the final
-//!    fit: their batches are too short for honest errors.
+//! 1. **Bracket** (cheap): rounds of probes spread over the bracket (`[0, 1]` unless
+//!    given, its ends measured in the first round), each a chain of
+//!    `max(2000, 20 / p)` steps. A probe whose `pi_J` is more than three standard
+//!    errors from 1/2 (six when its error is not reliable yet) says on which side the
+//!    root is, and the bracket shrinks to the probes that straddle it; a probe that
+//!    cannot tell is near the root, and the stage ends there, or when the bracket is
+//!    narrower than `8 target` (between 0.004 and 0.05). When `pi_J` is on one side of
+//!    1/2 at both ends, the search moves to the neighbouring interval of the same width.
+//!    A loose target may be met here already, by a line through the reliable probes
+//!    near the root: then the refine stage is skipped.
+//! 2. **Refine**: `points` chains evenly spread over the root `+- h`, each of at least
+//!    `max(8000, 80 / p)` steps; a weighted straight line through the refine points with
+//!    reliable errors, within four standard errors of the root (at least `+-0.008`),
+//!    gives `alpha_c` and its propagated error (inflated by `sqrt(chi2/dof)` when the fit
+//!    is poor). The search stops when that error is reliable and at most the target
+//!    (`target_met`). Otherwise the next round re-centres on the new root, with
+//!    `h = max(3 sigma, 0.004)`, and adds the steps that `error ~ 1/sqrt(steps)` says
+//!    are missing (20% more, at most four times the steps so far); a round whose
+//!    points have no reliable error yet doubles their length. The work is bounded: at
+//!    most `max_rounds` refine rounds. A root the refine points do not bracket moves
+//!    the window that way and doubles it.
+//!
+//! So the cost follows the target: at the paper's point (L = 30), about 50,000 chain
+//! steps for `+-0.01`, 100,000 for `+-0.002` and half a million for `+-0.0005`
+//! (BENCHMARKS.md, "alpha_c in one call").
 //!
 //! Every chain of both stages steps as [`AlphaCSearch::with_stepping`] says (default:
 //! [`Stepping::for_params`]).
@@ -52,7 +68,7 @@ use std::time::{Duration, Instant};
 
 use crate::analysis::critical::{
     ChainRun, CriticalEstimate, DriftPoint, DriftZero, DriftZeroSearch, drift_zero_fit,
-    find_drift_zero_with, stick_fraction_with,
+    stick_fraction_with,
 };
 use crate::analysis::sweep::{self, point_seed};
 use crate::coefficients::{QLaw, UniformQ};
@@ -196,8 +212,9 @@ pub struct Progress {
 pub struct AlphaC {
     /// `alpha_c` with its standard error.
     pub alpha_c: Estimate,
-    /// Whether the standard error reached the target (false only when the time budget
-    /// or the largest number of rounds ran out first).
+    /// Whether the standard error is reliable and at most the target (false only when
+    /// the time budget or the largest number of rounds ran out first; the estimate then
+    /// says whether its error bar is reliable).
     pub target_met: bool,
     /// The final fit through the refine points.
     pub fit: CriticalEstimate,
@@ -433,83 +450,158 @@ where
     /// [`Error::AnalysisSetting`] / [`Error::Setting`] for an invalid setting (naming
     /// it); [`Error::InsufficientData`] when `pi_J` does not cross 1/2 anywhere in
     /// `[0, 1]` (for instance with the arching rule off, `R_c > 1`, where every
-    /// configuration transmits) or the refine points cannot be fitted; the chain's own
-    /// errors.
+    /// configuration transmits); the chain's own errors.
     pub fn run(mut self) -> Result<AlphaC> {
         self.validate()?;
         let start = Instant::now();
         let p = self.params.noise();
-        // Batches of many correlation times (the stick/slip sequence decorrelates in
-        // about 1/p steps); the bracket stage uses four of them per point.
-        let batch = if p > 0.0 {
-            (50.0 / p).clamp(1000.0, 1e5) as u64
+        // A probe's length: enough cycles to tell a side of the root from the noise at
+        // the paper's point, and more where the chain relaxes slowly (about 1/p steps).
+        // The refine stage's shortest run: enough cycles for a reliable error at the
+        // paper's point (about 2,600 cycles for the skewness of their lengths there), and
+        // more where the chain relaxes slowly (about 1/p steps). The bracket's probes
+        // are a quarter of that: they only tell a side of the root.
+        let probe = if p > 0.0 {
+            (80.0 / p).clamp(8000.0, 2e6) as u64
         } else {
-            100_000
+            2_000_000
         };
-        let bracket_steps = (4 * batch).min(400_000);
-        let bracket_run = ChainRun {
-            stepping: self.stepping,
-            ..ChainRun::for_noise(p, bracket_steps)
-        };
-        let search = DriftZeroSearch {
-            lower: self.bracket.0,
-            upper: self.bracket.1,
-            points_per_round: self.points,
-            rounds: 12,
-            tolerance: (4.0 * self.target).max(0.002),
-            min_half_width: 0.01,
-            run: bracket_run,
-        };
-        let per_point = bracket_run.burn_in + bracket_run.steps;
+        let bracket_probe = probe / 4;
         let target = self.target;
-        let report = move |stage, round, steps, planned, estimate| Progress {
-            stage,
-            round,
-            steps,
-            planned_steps: planned,
-            estimate,
-            target,
-            elapsed: start.elapsed(),
-        };
-        let first = report(Stage::Bracket, 0, 0, per_point * self.points as u64, None);
-        self.notify(&first);
-        let bracket = find_drift_zero_with(
-            &self.params,
-            self.law.clone(),
-            self.wall.clone(),
-            &search,
-            point_seed(self.seed, 0),
-        )?;
-        let mut steps = per_point * bracket.points.len() as u64;
-        let rough = bracket.estimate.alpha_c;
-        let done = report(Stage::Bracket, 0, steps, steps, Some(rough));
-        self.notify(&done);
-
-        // The refine stage: long runs concentrated at the root.
-        let min_steps = 20 * batch;
-        let burn_in = 2 * batch;
         let m = self.points as u64;
-        // error ~ 1/sqrt(steps): steps the bracket's fit says the target needs. The
-        // bracket's errors come from short batches and are too small, so this first
-        // guess tends to be low; the next round tops it up.
-        let used: u64 = bracket
-            .points
-            .iter()
-            .filter(|d| bracket.estimate.points.iter().any(|q| q.x == d.alpha))
-            .map(|d| d.steps)
-            .sum();
-        let ratio = (rough.std_error / self.target).powi(2);
-        // Capped at a million steps per point for the first round.
-        let mut wanted = if ratio.is_finite() {
-            (used as f64 * ratio).min(m as f64 * 1e6) as u64
-        } else {
-            0
-        };
-        let mut center = rough.value;
-        let mut half = (2.0 * rough.std_error).max(MIN_HALF_WIDTH);
-        if !half.is_finite() {
-            half = MIN_HALF_WIDTH;
+        let mut steps = 0u64;
+        let mut planned = 0u64;
+
+        // 1. Bracket: rounds of `m` probes spread over the bracket, in parallel. A probe
+        // whose pi_J is more than three standard errors from 1/2 tells on which side of
+        // it the root lies; one that is not (or has no reliable error) is near the root.
+        let (mut lo, mut hi) = self.bracket;
+        let mut bracket_points: Vec<DriftPoint> = Vec::new();
+        let mut center = None;
+        let mut bracket_rounds = 0;
+        let stop_width = (8.0 * target).clamp(0.004, 0.05);
+        let bracket_seed = point_seed(self.seed, 0);
+        let (mut checked_lo, mut checked_hi) = (false, false);
+        while bracket_rounds < MAX_BRACKET_ROUNDS {
+            bracket_rounds += 1;
+            // The first round measures the bracket's ends too.
+            let mut alphas: Vec<f64> = (1..=m)
+                .map(|j| lo + (hi - lo) * j as f64 / (m + 1) as f64)
+                .collect();
+            if !checked_lo {
+                alphas.insert(0, lo);
+            }
+            if !checked_hi {
+                alphas.push(hi);
+            }
+            planned = steps + alphas.len() as u64 * bracket_probe;
+            let before = self.report(start, Stage::Bracket, 0, steps, planned, None);
+            self.notify(&before);
+            let run = ChainRun {
+                burn_in: 0,
+                steps: bracket_probe,
+                batch: 1,
+                stepping: self.stepping,
+            };
+            let new = self.measure(&alphas, bracket_points.len() as u64, bracket_seed, &run)?;
+            steps += new.len() as u64 * bracket_probe;
+            let sides: Vec<Side> = new.iter().map(side).collect();
+            if !checked_lo && sides[0] == Side::Above {
+                // Jammed already at the lower end: the root is below the bracket.
+                let width = hi - lo;
+                if lo == 0.0 {
+                    return Err(no_crossing(true));
+                }
+                (lo, hi) = ((lo - width).max(0.0), lo);
+                checked_hi = true;
+                bracket_points.extend(new);
+                continue;
+            }
+            if !checked_hi && sides[sides.len() - 1] == Side::Below {
+                let width = hi - lo;
+                if hi == 1.0 {
+                    return Err(no_crossing(false));
+                }
+                (lo, hi) = (hi, (hi + width).min(1.0));
+                checked_lo = true;
+                bracket_points.extend(new);
+                continue;
+            }
+            (checked_lo, checked_hi) = (true, true);
+            // pi_J grows with alpha: the last probe below and the first above bound the root.
+            let near: Vec<f64> = alphas
+                .iter()
+                .zip(&sides)
+                .filter(|(_, s)| **s == Side::Near)
+                .map(|(a, _)| *a)
+                .collect();
+            for (a, s) in alphas.iter().zip(&sides) {
+                match s {
+                    Side::Below => lo = lo.max(*a),
+                    Side::Above => hi = hi.min(*a),
+                    Side::Near => {}
+                }
+            }
+            bracket_points.extend(new);
+            if !near.is_empty() {
+                // The probes cannot tell the root from these: centre the refine stage on them.
+                center = Some(near.iter().sum::<f64>() / near.len() as f64);
+                break;
+            }
+            if hi - lo <= stop_width {
+                break;
+            }
         }
+        let mut center = center.unwrap_or(0.5 * (lo + hi)).clamp(0.0, 1.0);
+        // A loose target may be met by the probes themselves: a line through the
+        // reliable ones near the root.
+        let near_root: Vec<DriftPoint> = {
+            let mut v: Vec<DriftPoint> = bracket_points
+                .iter()
+                .filter(|d| d.stick_fraction.is_reliable() && (d.alpha - center).abs() <= 0.05)
+                .copied()
+                .collect();
+            v.sort_by(|a, b| a.alpha.total_cmp(&b.alpha));
+            v
+        };
+        let quick = (near_root.len() >= 3)
+            .then(|| drift_zero_fit(&near_root).ok())
+            .flatten()
+            .filter(|f| f.alpha_c.is_reliable() && f.alpha_c.std_error <= target);
+        let done = self.report(
+            start,
+            Stage::Bracket,
+            0,
+            steps,
+            steps,
+            quick.as_ref().map(|f| f.alpha_c),
+        );
+        self.notify(&done);
+        if let Some(fit) = quick {
+            let mut points = bracket_points;
+            points.sort_by(|a, b| a.alpha.total_cmp(&b.alpha));
+            return Ok(AlphaC {
+                alpha_c: fit.alpha_c,
+                target_met: true,
+                bracket: DriftZero {
+                    estimate: fit.clone(),
+                    points,
+                    rounds: bracket_rounds,
+                },
+                fit,
+                points: Vec::new(),
+                rounds: 0,
+                steps,
+                elapsed: start.elapsed(),
+            });
+        }
+
+        // 2. Refine: `m` points over `center +- half`, each a chain recording its cycles;
+        // a weighted line through every refine point gives alpha_c and its error. While
+        // that error is above the target, or not reliable, the next round re-centres and
+        // adds the steps that `error ~ 1 / sqrt(steps)` says are missing.
+        let mut half = (0.5 * (hi - lo)).clamp(MIN_HALF_WIDTH, 0.05);
+        let mut per = probe;
         let mut points: Vec<DriftPoint> = Vec::new();
         let mut recorded = 0u64;
         let mut best: Option<CriticalEstimate> = None;
@@ -517,80 +609,103 @@ where
         let mut target_met = false;
         let refine_seed = point_seed(self.seed, 1);
         while rounds < self.max_rounds {
-            let mut per = wanted.div_ceil(m).max(min_steps).div_ceil(batch) * batch;
             if rounds > 0
                 && let Some(budget) = self.budget
             {
                 // Throughput so far, to see what the rest of the budget affords.
                 let secs = start.elapsed().as_secs_f64();
                 let rate = steps as f64 / secs.max(1e-9);
-                let left = budget.as_secs_f64() - secs;
-                let afford = (left * rate) as u64 / m;
-                if afford < min_steps + burn_in {
+                let afford = ((budget.as_secs_f64() - secs) * rate) as u64 / m;
+                if afford < probe {
                     break;
                 }
-                per = per.min((afford - burn_in) / batch * batch);
+                per = per.min(afford);
             }
             rounds += 1;
             let alphas: Vec<f64> = (0..m)
-                .map(|j| {
-                    let x = center - half + 2.0 * half * j as f64 / (m - 1) as f64;
-                    x.clamp(0.0, 1.0)
-                })
+                .map(|j| (center - half + 2.0 * half * j as f64 / (m - 1) as f64).clamp(0.0, 1.0))
                 .collect();
+            planned = steps + m * per;
+            let latest = best.as_ref().map(|b| b.alpha_c);
+            let before = self.report(start, Stage::Refine, rounds, steps, planned, latest);
+            self.notify(&before);
             let run = ChainRun {
-                burn_in,
+                burn_in: 0,
                 steps: per,
-                batch,
+                batch: 1,
                 stepping: self.stepping,
             };
-            let planned = steps + m * (burn_in + per);
-            let before = report(
-                Stage::Refine,
-                rounds,
-                steps,
-                planned,
-                best.as_ref().map(|b| b.alpha_c).or(Some(rough)),
-            );
-            self.notify(&before);
-            let (law, wall, params) = (&self.law, &self.wall, &self.params);
-            let new = sweep::run_range(&alphas, points.len() as u64, refine_seed, |_, &a, s| {
-                let pa = params.to_builder().with_alpha(a).build()?;
-                stick_fraction_with(&pa, law.clone(), wall.clone(), &run, s)
-            })?;
-            steps += m * (burn_in + per);
+            let new = self.measure(&alphas, points.len() as u64, refine_seed, &run)?;
+            steps += m * per;
             recorded += m * per;
             points.extend(new);
-            let mut sorted = points.clone();
+            // The line goes through the points with reliable errors: a point with too
+            // few cycles for the skewness of its cycle lengths has none yet, and would
+            // make the whole fit's error unreliable.
+            // Once there is an estimate, only the points within four of its errors (and
+            // at least the window's width) of it: a straight line is good near the root.
+            let window = best.as_ref().map_or(f64::INFINITY, |b| {
+                (4.0 * b.alpha_c.std_error).max(2.0 * MIN_HALF_WIDTH)
+            });
+            let mut sorted: Vec<DriftPoint> = points
+                .iter()
+                .filter(|d| d.stick_fraction.is_reliable() && (d.alpha - center).abs() <= window)
+                .copied()
+                .collect();
             sorted.sort_by(|a, b| a.alpha.total_cmp(&b.alpha));
-            let est = drift_zero_fit(&sorted)?;
-            let e = est.alpha_c;
-            let after = report(Stage::Refine, rounds, steps, steps, Some(e));
-            self.notify(&after);
-            let stop = e.std_error <= self.target;
-            if e.value.is_finite() && e.std_error.is_finite() {
-                center = e.value.clamp(0.0, 1.0);
-                half = (2.0 * e.std_error).max(MIN_HALF_WIDTH);
-                let need = recorded as f64 * (e.std_error / self.target).powi(2) * 1.1;
-                // At most three times the steps so far per round, so a bad round (or a
-                // target far below what the budget affords) cannot ask for an absurd
-                // run; the next round corrects the estimate.
-                wanted = (need.min(4.0 * recorded as f64) as u64).saturating_sub(recorded);
-            } else {
-                wanted = recorded;
+            if sorted.len() < 2 {
+                per = per.saturating_mul(2);
+                continue;
             }
-            best = Some(est);
-            if stop {
+            let fit = match drift_zero_fit(&sorted) {
+                Ok(fit) => fit,
+                Err(Error::Unsupported { value, .. }) if value.is_finite() => {
+                    // The root is beyond the points: move the window that way.
+                    let (first, last) = (sorted[0].alpha, sorted[sorted.len() - 1].alpha);
+                    center = value.clamp(first - half, last + half).clamp(0.0, 1.0);
+                    half = (2.0 * half).min(0.1);
+                    per = per.saturating_mul(2);
+                    continue;
+                }
+                Err(e) => return Err(e),
+            };
+            let e = fit.alpha_c;
+            let after = self.report(start, Stage::Refine, rounds, steps, steps, Some(e));
+            self.notify(&after);
+            best = Some(fit);
+            if e.is_reliable() && e.std_error <= target {
                 target_met = true;
                 break;
             }
+            center = e.value.clamp(0.0, 1.0);
+            // The window follows the error, never narrower than the line needs.
+            half = (3.0 * e.std_error).clamp(MIN_HALF_WIDTH, half.max(MIN_HALF_WIDTH));
+            let need = if e.std_error.is_finite() && e.is_reliable() {
+                // 10% more than error ~ 1/sqrt(steps) says, at most four times the
+                // steps so far in one round.
+                (recorded as f64 * (e.std_error / target).powi(2) * 1.2).min(4.0 * recorded as f64)
+            } else {
+                // No reliable error yet (too few cycles for their skewness): double.
+                2.0 * recorded as f64
+            };
+            per = ((need as u64).saturating_sub(recorded) / m).max(probe);
         }
-        let fit = best.ok_or(Error::InsufficientData {
+        let fit = best.ok_or_else(|| Error::InsufficientData {
             estimator: "alpha_c refine stage",
             what: "rounds within the time budget",
             needed: 1,
             got: 0,
         })?;
+        let _ = planned;
+        let bracket = DriftZero {
+            estimate: fit.clone(),
+            points: {
+                let mut b = bracket_points;
+                b.sort_by(|a, b| a.alpha.total_cmp(&b.alpha));
+                b
+            },
+            rounds: bracket_rounds,
+        };
         Ok(AlphaC {
             alpha_c: fit.alpha_c,
             target_met,
@@ -603,10 +718,99 @@ where
         })
     }
 
+    /// The stick fraction at each of `alphas`, point `j` seeded by
+    /// `point_seed(seed, first + j)`, in parallel.
+    fn measure(
+        &self,
+        alphas: &[f64],
+        first: u64,
+        seed: u64,
+        run: &ChainRun,
+    ) -> Result<Vec<DriftPoint>> {
+        let (law, wall, params) = (&self.law, &self.wall, &self.params);
+        sweep::run_range(alphas, first, seed, |_, &a, s| {
+            let pa = params.to_builder().with_alpha(a).build()?;
+            stick_fraction_with(&pa, law.clone(), wall.clone(), run, s)
+        })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn report(
+        &self,
+        start: Instant,
+        stage: Stage,
+        round: usize,
+        steps: u64,
+        planned: u64,
+        estimate: Option<Estimate>,
+    ) -> Progress {
+        Progress {
+            stage,
+            round,
+            steps,
+            planned_steps: planned.max(steps),
+            estimate,
+            target: self.target,
+            elapsed: start.elapsed(),
+        }
+    }
+
     fn notify(&mut self, progress: &Progress) {
         if let Some(cb) = self.progress.as_mut() {
             cb(progress);
         }
+    }
+}
+
+/// The most rounds of the bracket stage (each at least halves the bracket).
+const MAX_BRACKET_ROUNDS: usize = 24;
+
+/// Where a probe says the root is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Side {
+    /// pi_J below 1/2 here: the root is above.
+    Below,
+    /// pi_J above 1/2 here: the root is below.
+    Above,
+    /// Within three standard errors of 1/2, or no reliable error.
+    Near,
+}
+
+/// A probe's verdict: from its regenerative estimate when reliable; otherwise only
+/// a stick fraction far from 1/2 (below 0.1 or above 0.9, or exactly 0: every step a
+/// slip) counts.
+fn side(d: &DriftPoint) -> Side {
+    let e = d.stick_fraction;
+    // An error bar that is not reliable is only a rough guide: it counts at twice the
+    // distance.
+    let sigmas = if e.is_reliable() { 3.0 } else { 6.0 };
+    if e.std_error.is_finite() && e.value - 0.5 > sigmas * e.std_error {
+        Side::Above
+    } else if e.std_error.is_finite() && 0.5 - e.value > sigmas * e.std_error {
+        Side::Below
+    } else if e.is_reliable() {
+        Side::Near
+    } else if e.value < 0.1 {
+        Side::Below
+    } else if e.value > 0.9 || !e.value.is_finite() {
+        // No complete cycle (NaN): the chain never slipped, it jams.
+        Side::Above
+    } else {
+        Side::Near
+    }
+}
+
+/// No root in `[0, 1]`: the chain jams everywhere (`jams`) or slides everywhere.
+fn no_crossing(jams: bool) -> Error {
+    Error::InsufficientData {
+        estimator: "alpha_c bracket",
+        what: if jams {
+            "alphas where pi_J < 1/2 (the chain jams over all of [0, 1])"
+        } else {
+            "alphas where pi_J > 1/2 (the chain slides over all of [0, 1])"
+        },
+        needed: 1,
+        got: 0,
     }
 }
 
@@ -685,8 +889,9 @@ mod tests {
             .unwrap();
         assert!(!a.target_met);
         assert_eq!(a.rounds, 1);
-        // The first refine round is capped at a million steps per point.
-        assert!(a.steps <= a.bracket.points.len() as u64 * 100_000 + 4 * 1_100_000);
+        // One refine round of the shortest runs (80 / p = 800 -> 8000 steps a point),
+        // after the bracket's probes (2000 steps each).
+        assert_eq!(a.steps, a.bracket.points.len() as u64 * 2000 + 4 * 8000);
         let b = alpha_c(&p)
             .with_target_error(1e-5)
             .with_time_budget(Duration::from_millis(1))

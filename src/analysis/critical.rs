@@ -21,7 +21,7 @@ use crate::analysis::fit::{LinearFit, Point, fit_line};
 use crate::analysis::sweep::{self, point_seed};
 use crate::coefficients::{QLaw, UniformQ};
 use crate::error::{Error, Result};
-use crate::observables::{Estimate, Moments, ReturnTimes, Slope, StickFraction};
+use crate::observables::{Estimate, Moments, ReturnTimes, Slope, StickCycles};
 use crate::params::Params;
 use crate::process::{ConfigurationChain, DefaultRng, Stepping, StickSlipProcess};
 use crate::stats::Reliability;
@@ -58,13 +58,15 @@ use rand::SeedableRng;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ChainRun {
-    /// Steps discarded first (relaxation from the fresh configuration).
+    /// Steps run first and not recorded. The stick fraction needs none (a fresh chain
+    /// is at a regeneration point, [`StickCycles`]); after a burn-in the count starts at
+    /// the next slip.
     pub burn_in: u64,
     /// Steps recorded.
     pub steps: u64,
-    /// The shortest batch considered by the batch-means error: the batch length itself
-    /// (`batch * 2^k` steps) and a further burn-in are chosen from the data
-    /// ([`StickFraction`]); 1 lets the data choose freely.
+    /// The batch length of the process's batch-means estimators; for the chain's stick
+    /// fraction, which is regenerative since it needs no batches, only a bound:
+    /// `steps >= 2 batch` (kept so that saved runs read back as they were).
     pub batch: u64,
     /// Dense or sparse stepping: `None` (the default) steps as
     /// [`Stepping::for_params`] says for each point's parameters, `Some(mode)` forces
@@ -141,7 +143,8 @@ pub struct DriftPoint {
     /// The jamming ability.
     #[cfg_attr(feature = "serde", serde(with = "crate::serde_f64"))]
     pub alpha: f64,
-    /// `pi_J` with its batch-means standard error.
+    /// `pi_J` with its regenerative standard error ([`StickCycles`]: the chain's cycles
+    /// between slips are i.i.d.; `effective_samples` is the number of cycles).
     pub stick_fraction: Estimate,
     /// The number of recorded steps.
     pub steps: u64,
@@ -218,7 +221,13 @@ where
     for _ in 0..run.burn_in {
         chain.step()?;
     }
-    let mut pi = StickFraction::new(run.batch)?;
+    // A fresh chain starts at a regeneration point; after a burn-in, the count starts at
+    // the next slip.
+    let mut pi = if run.burn_in == 0 {
+        StickCycles::new()
+    } else {
+        StickCycles::from_next_slip()
+    };
     for _ in 0..run.steps {
         pi.record(chain.step()?);
     }
@@ -244,11 +253,24 @@ pub struct CriticalEstimate {
     pub points: Vec<Point>,
 }
 
+/// How far a fitted crossing may lie from the points it was fitted to.
+#[derive(Clone, Copy)]
+enum Support {
+    /// Between the smallest and the largest `alpha` measured (an interpolation: the
+    /// drift zero, whose points bracket the root).
+    Within,
+    /// At most one span of the measured `alpha` beyond them (the paper's extrapolations
+    /// of `1/<tau>` and `<s>` to zero, from one side of the transition). Not clipped to
+    /// `[0, 1]`: near an end, an unbiased estimate may fall just outside.
+    OneSpan,
+}
+
 fn critical_from_fit(
     points: Vec<Point>,
     level: f64,
     estimator: &'static str,
     reliability: Reliability,
+    support: Support,
 ) -> Result<CriticalEstimate> {
     let fit = fit_line(&points).map_err(|_| Error::InsufficientData {
         estimator,
@@ -260,6 +282,26 @@ fn critical_from_fit(
             .count(),
     })?;
     let mut alpha_c = fit.crossing(level)?.with_reliability(reliability);
+    // A root the data do not support is no estimate: a nearly flat line puts it
+    // anywhere (once at alpha = -2.92 from points between 0 and 1).
+    let used = points
+        .iter()
+        .filter(|p| p.sigma.is_finite() && p.sigma > 0.0);
+    let (lo, hi) = used.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+        (lo.min(p.x), hi.max(p.x))
+    });
+    let (min, max) = match support {
+        Support::Within => (lo, hi),
+        Support::OneSpan => (lo - (hi - lo), hi + (hi - lo)),
+    };
+    if !(alpha_c.value >= min && alpha_c.value <= max) {
+        return Err(Error::Unsupported {
+            estimator,
+            value: alpha_c.value,
+            lower: min,
+            upper: max,
+        });
+    }
     let r = fit.reduced_chi2();
     if r.is_finite() && fit.dof > 0 && fit.chi2 > chi2_95(fit.dof) {
         alpha_c.std_error *= r.sqrt();
@@ -319,7 +361,7 @@ pub fn drift_zero_fit(points: &[DriftPoint]) -> Result<CriticalEstimate> {
         .map(|d| Point::from_estimate(d.alpha, d.stick_fraction))
         .collect();
     let reliability = Reliability::of_inputs(points.iter().map(|d| &d.stick_fraction));
-    critical_from_fit(pts, 0.5, "drift-zero fit", reliability)
+    critical_from_fit(pts, 0.5, "drift-zero fit", reliability, Support::Within)
 }
 
 /// Settings of the drift-zero root search.
@@ -728,22 +770,30 @@ pub fn measure_process_sweep(
 /// # Example
 ///
 /// ```
-/// use arching::Params;
+/// use arching::{Error, Params};
 /// use arching::analysis::critical::{ProcessRun, measure_process_sweep, tau_fit};
 ///
-/// // Sliding side of a small silo; a few short runs give a rough estimate.
+/// // Sliding side of a small silo; a few short runs give a rough estimate, or none.
 /// let params = Params::builder().with_half_width(6).with_noise(0.1).build()?;
 /// let run = ProcessRun { t_end: 2000, replicas: 2 };
 /// let points = measure_process_sweep(&params, &[0.6, 0.7, 0.75], &run, 3)?;
-/// let found = tau_fit(&points)?;
-/// println!("alpha_c from 1/<tau>: {:.3}", found.alpha_c);
-/// assert_eq!(found.points.len(), 3);
+/// match tau_fit(&points) {
+///     Ok(found) => println!("alpha_c from 1/<tau>: {:.3}", found.alpha_c),
+///     // Short runs far from alpha_c can leave the line too flat to place its root:
+///     // the fit says so rather than return a number the data do not support.
+///     Err(Error::Unsupported { value, lower, upper, .. }) => {
+///         assert!(value < lower || value > upper);
+///     }
+///     Err(e) => return Err(e),
+/// }
 /// # Ok::<(), arching::Error>(())
 /// ```
 ///
 /// # Errors
 ///
-/// [`Error::InsufficientData`] with fewer than two usable points.
+/// [`Error::InsufficientData`] with fewer than two usable points;
+/// [`Error::Unsupported`] when the line's root lies more than the points' span beyond
+/// them (a nearly flat line).
 pub fn tau_fit(points: &[ProcessPoint]) -> Result<CriticalEstimate> {
     let used: Vec<&ProcessPoint> = points.iter().filter(|p| p.returns.count() >= 2).collect();
     let taus: Vec<Estimate> = used.iter().map(|p| p.mean_tau()).collect();
@@ -758,7 +808,13 @@ pub fn tau_fit(points: &[ProcessPoint]) -> Result<CriticalEstimate> {
             }
         })
         .collect();
-    critical_from_fit(pts, 0.0, "1/<tau> fit", Reliability::of_inputs(&taus))
+    critical_from_fit(
+        pts,
+        0.0,
+        "1/<tau> fit",
+        Reliability::of_inputs(&taus),
+        Support::OneSpan,
+    )
 }
 
 /// The paper's jammed-side estimator: a weighted line through `<s>` against `alpha`,
@@ -773,23 +829,27 @@ pub fn tau_fit(points: &[ProcessPoint]) -> Result<CriticalEstimate> {
 /// // Jammed side: the slope s = F/t grows with alpha.
 /// let params = Params::builder().with_half_width(6).with_noise(0.1).build()?;
 /// let run = ProcessRun { t_end: 2000, replicas: 3 };
-/// let points = measure_process_sweep(&params, &[0.9, 0.95], &run, 4)?;
-/// let found = slope_fit(&points)?;
-/// assert!(found.fit.slope().value > 0.0);
+/// let points = measure_process_sweep(&params, &[0.85, 0.9, 0.95], &run, 4)?;
+/// match slope_fit(&points) {
+///     Ok(found) => assert!(found.fit.slope().value > 0.0),
+///     // A root further below the points than their span is not an estimate.
+///     Err(e) => assert!(matches!(e, arching::Error::Unsupported { .. }), "{e}"),
+/// }
 /// # Ok::<(), arching::Error>(())
 /// ```
 ///
 /// # Errors
 ///
 /// [`Error::InsufficientData`] with fewer than two points with finite errors (at least
-/// two replicas each).
+/// two replicas each); [`Error::Unsupported`] when the line's root lies more than the
+/// points' span beyond them.
 pub fn slope_fit(points: &[ProcessPoint]) -> Result<CriticalEstimate> {
     let pts = points
         .iter()
         .map(|p| Point::from_estimate(p.alpha, p.slope))
         .collect();
     let reliability = Reliability::of_inputs(points.iter().map(|p| &p.slope));
-    critical_from_fit(pts, 0.0, "<s> fit", reliability)
+    critical_from_fit(pts, 0.0, "<s> fit", reliability, Support::OneSpan)
 }
 
 #[cfg(test)]

@@ -389,6 +389,24 @@ fn pi_model(n: u64, seed: u64) -> Estimate {
     pi.estimate()
 }
 
+fn pi_cycles_model(n: u64, seed: u64) -> Estimate {
+    let mut chain = ConfigurationChain::new(model(MODEL_ALPHA), seed).expect("valid chain");
+    let mut pi = arching::StickCycles::new();
+    for _ in 0..n {
+        pi.record(chain.step().expect("chain step"));
+    }
+    pi.estimate()
+}
+
+/// The one-call `alpha_c` at target error `1 / n` (the "size" is the inverse target).
+fn alpha_c_model(n: u64, seed: u64) -> Estimate {
+    arching::analysis::alpha_c(&model(0.5))
+        .with_target_error(1.0 / n as f64)
+        .with_seed(seed)
+        .run()
+        .map_or_else(|_| undefined(), |r| r.alpha_c)
+}
+
 fn p_s_model(n: u64, seed: u64) -> Estimate {
     mean_field::p_s(&model(MODEL_ALPHA), n, seed).unwrap_or_else(|_| undefined())
 }
@@ -721,6 +739,28 @@ pub fn model_cases() -> Vec<Sized> {
             },
             small: 20_000,
             large: 100_000,
+        },
+        Sized {
+            case: Case {
+                estimator: "pi_J (StickCycles, regenerative)",
+                law: "model L = 5, p = 0.05, alpha = 0.8",
+                unit: "steps",
+                truth: reference!(pi_cycles_model, 64 * 100_000),
+                replica: pi_cycles_model,
+            },
+            small: 20_000,
+            large: 100_000,
+        },
+        Sized {
+            case: Case {
+                estimator: "alpha_c (analysis::alpha_c)",
+                law: "model L = 5, p = 0.05, target 1/size",
+                unit: "1 / target error",
+                truth: reference!(alpha_c_model, 2_000),
+                replica: alpha_c_model,
+            },
+            small: 100,
+            large: 500,
         },
         Sized {
             case: Case {

@@ -166,14 +166,14 @@ fn a_forced_mode_runs_every_chain_of_alpha_c() {
     );
     let sparse = search().with_stepping(Stepping::Sparse).run().unwrap();
     assert!(sparse.target_met);
-    // The refine stage: point j has seed point_seed(point_seed(seed, 1), j) and batches
-    // of max(1000, 50 / p) = 1000 steps after a burn-in of two batches.
+    // The refine stage: point j has seed point_seed(point_seed(seed, 1), j), no burn-in
+    // (a fresh chain is at a regeneration point).
     let refine = point_seed(4, 1);
     for (j, d) in sparse.points.iter().enumerate() {
         let run = ChainRun {
-            burn_in: 2000,
+            burn_in: 0,
             steps: d.steps,
-            batch: 1000,
+            batch: 1,
             stepping: Some(Stepping::Sparse),
         };
         let again = stick_fraction(&small(d.alpha), &run, point_seed(refine, j as u64)).unwrap();
@@ -186,7 +186,13 @@ fn a_forced_mode_runs_every_chain_of_alpha_c() {
         assert_ne!(other, *d, "refine point {j}");
     }
     // The bracket stage: every point is a sparse chain of the bracket's seeds.
-    let bracket_run = ChainRun::for_noise(0.1, 4000).with_stepping(Stepping::Sparse);
+    // Probes of max(2000, 20 / p) = 2000 steps, no burn-in.
+    let bracket_run = ChainRun {
+        burn_in: 0,
+        steps: 2000,
+        batch: 1,
+        stepping: Some(Stepping::Sparse),
+    };
     let n = sparse.bracket.points.len() as u64;
     for d in &sparse.bracket.points {
         assert!(

@@ -137,3 +137,31 @@ fn invalid_checkpoints_are_refused() {
     v["params"]["half_width"] = serde_json::json!(11);
     assert!(serde_json::from_value::<StickSlipProcess>(v).is_err());
 }
+
+/// A process checkpointed with another crate's generator whose state is all zeros (its
+/// outputs are all 0, so every q would be frozen) is refused on loading; a working
+/// state of the same generator loads.
+#[test]
+fn a_stuck_foreign_generator_is_refused() {
+    use arching::{AnchoringWall, UniformQ};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+    let rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    let process = StickSlipProcess::with_rules(params(0.8), UniformQ, AnchoringWall, rng).unwrap();
+    let json = serde_json::to_string(&process).unwrap();
+    type Foreign = StickSlipProcess<UniformQ, AnchoringWall, Xoshiro256PlusPlus>;
+    assert!(serde_json::from_str::<Foreign>(&json).is_ok());
+    let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    fn zero(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Number(_) => *v = serde_json::json!(0),
+            serde_json::Value::Array(a) => a.iter_mut().for_each(zero),
+            serde_json::Value::Object(o) => o.values_mut().for_each(zero),
+            _ => {}
+        }
+    }
+    zero(&mut v["rng"]);
+    let e = serde_json::from_value::<Foreign>(v)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("stuck"), "{e}");
+}

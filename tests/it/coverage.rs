@@ -68,9 +68,10 @@ fn exact_cases_cover_at_small_sizes() {
 
 #[test]
 fn model_cases_cover_at_small_sizes() {
-    // The cheap model cases: pi_J, p_s and q_s (the return times and slips need long
-    // runs for their skewed laws: examples/coverage.rs).
-    for (j, sized) in model_cases().iter().take(3).enumerate() {
+    // The cheap model cases: pi_J by batch means and by cycles, the one-call alpha_c at
+    // +-0.01 (200 calls against a run at +-0.0005), p_s and q_s (the return times and
+    // slips need long runs for their skewed laws: examples/coverage.rs).
+    for (j, sized) in model_cases().iter().take(5).enumerate() {
         check(sized, sized.small, MODEL_REPLICAS, 2000 + j as u64);
     }
 }

@@ -631,3 +631,46 @@ fn io_errors_keep_their_path_and_source() {
     assert!(err.to_string().contains("results.jsonl"));
     assert_eq!(err.clone(), err);
 }
+
+/// The support's promise and its exact bound (docs/MODEL.md section 3, "Where it
+/// holds"): a part of at least `2^-818` times its row's total load stays positive; a
+/// part below the smallest double in the row's units is lost. Both sides, on a lattice
+/// where one grain of row 2 is fed by a single chain of two small `q` (periodic sides,
+/// the rule off, every other load steered away from it).
+#[test]
+fn the_support_holds_down_to_its_stated_bound() {
+    use arching::{Lattice, PeriodicSides, Propagator, UniformQ};
+    let params = Params::builder()
+        .with_half_width(2)
+        .with_height(2)
+        .with_threshold(2.0)
+        .build()
+        .unwrap();
+    // Columns j = 0..5 (i = j - 2); row 0 carries 1 per grain (unit injection).
+    let field = |tiny: f64| {
+        let mut q = vec![0.5; 15];
+        // Row 0: grain j = 2 sends `tiny` upper-left to j = 1; j = 0 sends all left
+        // (to j = 4, across the periodic side), so j = 1 of row 1 gets only `tiny`.
+        q[2] = tiny;
+        q[0] = 1.0;
+        // Row 1: j = 1 sends `tiny * tiny` upper-left to j = 0; j = 4 sends all left
+        // (to j = 3), so j = 0 of row 2 gets only `tiny^2`.
+        q[5 + 1] = tiny;
+        q[5 + 4] = 1.0;
+        let lattice = Lattice::from_parts(&params, UniformQ, q, vec![[0.5; 2]; 3]).unwrap();
+        Propagator::with_wall(&params, PeriodicSides)
+            .field(&lattice, 5.0)
+            .unwrap()
+    };
+    // tiny^2 = 2^-818 of the unit: kept (row 2's total is about 5 units).
+    let kept = field(2f64.powi(-409));
+    assert!(kept.is_loaded(-1, 1) && kept.is_loaded(-2, 2));
+    assert_eq!(kept.log2_load(-2, 2), Some(-818.0));
+    // tiny^2 = 2^-1074, the smallest double: still kept.
+    let edge = field(2f64.powi(-537));
+    assert!(edge.is_loaded(-2, 2));
+    // tiny^2 = 2^-1076 is below the smallest double in the row's units: lost (the
+    // exact load is positive). This is the side of the bound the docs warn about.
+    let lost = field(2f64.powi(-538));
+    assert!(lost.is_loaded(-1, 1) && !lost.is_loaded(-2, 2));
+}
