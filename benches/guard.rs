@@ -51,10 +51,13 @@ mod recorded {
     pub const BETA: f64 = 0.4;
 }
 
+/// A guard: its name, the recorded ratio, and the function measuring it now.
+type Guard = (&'static str, f64, fn() -> f64);
+
 fn main() -> ExitCode {
     // `cargo bench` passes `--bench`; a further argument filters the guards by name.
     let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with("--"));
-    let guards: [(&str, f64, fn() -> f64); 4] = [
+    let guards: [Guard; 4] = [
         ("propagate", recorded::PROPAGATE, propagate_guard),
         ("chain", recorded::CHAIN, chain_guard),
         ("sparse", recorded::SPARSE, sparse_guard),

@@ -688,6 +688,10 @@ impl<D> Lattice<D> {
     /// [`Error::GrainOutside`] outside the lattice, [`Error::RowNotDrawn`] in a row not
     /// drawn yet, [`Error::GrainCoefficient`] for a value outside `[0, 1]`.
     pub fn set_q(&mut self, i: isize, n: usize, q: f64) -> Result<()> {
+        #[allow(
+            clippy::unnecessary_lazy_evaluations,
+            reason = "the error value is built only on failure: no work on the hot path"
+        )]
         let j = self
             .column(i)
             .filter(|_| n <= self.height)

@@ -263,10 +263,18 @@ impl<R: Rng, D: QLaw, W: WallRule> StickSlipProcess<D, W, R> {
                 self.last_return = self.t;
             }
         } else {
+            #[allow(
+                clippy::unnecessary_lazy_evaluations,
+                reason = "the error value is built only on failure: no work on the hot path"
+            )]
             let k = self.k.checked_add(1).ok_or_else(|| Error::Overflow {
                 counter: "force index k",
                 value: self.k,
             })?;
+            #[allow(
+                clippy::unnecessary_lazy_evaluations,
+                reason = "the error value is built only on failure: no work on the hot path"
+            )]
             let t = self.t.checked_add(1).ok_or_else(|| Error::Overflow {
                 counter: "time index t",
                 value: self.t,

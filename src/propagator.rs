@@ -250,6 +250,10 @@ struct AsDrawn<'a, D>(&'a Lattice<D>);
 
 impl<D> RowSource for AsDrawn<'_, D> {
     #[inline]
+    #[allow(
+        clippy::unnecessary_lazy_evaluations,
+        reason = "the error value is built only on failure: no work on the hot path"
+    )]
     fn row(&mut self, n: usize) -> Result<(&[f64], [f64; 2])> {
         let drawn = self.0.drawn_rows();
         self.0
