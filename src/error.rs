@@ -165,6 +165,23 @@ pub enum Error {
         /// What is wrong with it.
         message: String,
     },
+    /// A saved results file as a whole, not one of its lines, is unusable: it has no
+    /// header line (it is empty), or a result could not be written to it.
+    #[error("results file {path}: {message}")]
+    SavedFile {
+        /// The file.
+        path: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// The saved results of a sweep taken together are unusable (a point that none of
+    /// the files holds, no file given), or the sweep cannot be saved at all (settings
+    /// that do not serialize); no one file or line is to blame.
+    #[error("saved results: {message}")]
+    SavedSet {
+        /// What is wrong, naming the files concerned.
+        message: String,
+    },
     /// A saved results file was written by another sweep (other points, settings, base
     /// seed or random stream) than the one reading it.
     #[error("results file {path} belongs to another sweep: {differences}")]

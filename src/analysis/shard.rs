@@ -17,6 +17,46 @@
 //! stream), and a file of another sweep is refused with an error listing what differs,
 //! on resume and on merge alike.
 //!
+//! # Saved results
+//!
+//! A results file (format 3) is a header line `{"sweep": fingerprint, "sweep_hash":
+//! hash}` and then one line per point; point 11 of `examples/sharded_sweep.rs --points
+//! 12`:
+//!
+//! ```text
+//! {"index":11,"seed":7991602811397582242,"sweep_hash":"61b13a66a576409e","point":0.88,"result":[0.88,{"value":0.7154,...},200000]}
+//! ```
+//!
+//! Each line is bound to its sweep: `sweep_hash` is the sweep's
+//! [`Fingerprint::digest`] (a stable FNV-1a hash of the fingerprint, in 16 hex digits)
+//! and `point` is the point's own value as the fingerprint holds it (here its `alpha`).
+//! On resume and on merge every line is checked against its file's header (which is
+//! checked against the sweep): the index within the sweep, the seed of that index, the
+//! hash, and the point value. A line pasted in from another sweep, even one with the
+//! same base seed (so the same seeds), is refused with the file, the line and what
+//! differs: the two hashes, and the two point values when they differ (other points),
+//! or that the point agrees so the settings differ (other steps, another stepping).
+//!
+//! Every error names what it is about: [`Error::SavedResults`] a file and a 1-based
+//! line (a corrupt line, a line of another sweep, a conflicting duplicate, and a point
+//! that is missing because the last line that held it was cut mid-write by an
+//! interruption); [`Error::SavedFile`] a whole file (no header: it is empty);
+//! [`Error::OtherSweep`] a file whose header is another sweep's; [`Error::SavedSet`] the
+//! set of files together (points that none of them holds, listed).
+//!
+//! [`Fingerprint::file_name`] gives each shard of each sweep a file name of its own
+//! (`sweep-<hash>-shard-<i>-of-<n>.jsonl`), so that default names never collide.
+//!
+//! ## Files saved before the binding (format 2)
+//!
+//! Files written before this version (format 2) have result lines without
+//! `sweep_hash` and `point`. They still read, resume and merge: their header must match
+//! the sweep as before, and then their unbound lines are accepted (their index and seed
+//! are still checked); such a file cannot reveal a line pasted from another sweep with
+//! the same base seed. Lines a resume appends to such a file are bound and checked.
+//! In a format-3 file a line without the binding is refused. A file of format 1, or
+//! of a format newer than 3, is refused naming both formats.
+//!
 //! # Example: a SLURM array job
 //!
 //! ```text
@@ -32,6 +72,9 @@
 //! results/shard-*.jsonl`. With GNU parallel on one machine:
 //! `parallel cargo run --release --features serde --example sharded_sweep -- --shard {}/4
 //! --out shard-{}.jsonl ::: 0 1 2 3`. The same script is in `docs/sharded_sweep.sh`.
+//! Without `--out`, shard `i/n` writes `output/sweep-<hash>-shard-<i>-of-<n>.jsonl`
+//! ([`Fingerprint::file_name`]), and `--merge` alone merges the files of this sweep
+//! found there.
 
 use core::fmt;
 use core::str::FromStr;
@@ -209,7 +252,8 @@ pub use saved::{Fingerprint, SavedSweep, merge, read_fingerprint, run_resumable}
 #[cfg(feature = "serde")]
 mod saved {
     use core::fmt;
-    use std::collections::BTreeMap;
+    use core::fmt::Write as _;
+    use std::collections::{BTreeMap, BTreeSet};
     use std::fs::{File, OpenOptions};
     use std::io::{Read, Seek, SeekFrom, Write};
     use std::path::Path;
@@ -223,14 +267,22 @@ mod saved {
     use crate::error::{Error, Result};
     use crate::process::STREAM_VERSION;
 
-    /// The layout of a results file: one header line, then one line per point.
-    const FILE_FORMAT: u32 = 2;
+    /// The layout of the results files written now: a header line, then one line per
+    /// point, bound to its sweep by `sweep_hash` and `point`.
+    const FILE_FORMAT: u32 = 3;
+
+    /// The oldest layout still read: format 2, whose result lines carry no binding.
+    const OLDEST_FORMAT: u32 = 2;
+
+    /// The first layout whose result lines all carry their binding.
+    const BOUND_FORMAT: u32 = 3;
 
     /// What makes a sweep: its points, its run settings and parameters, its base seed
     /// and the crate's random stream ([`STREAM_VERSION`]). The first line of every
     /// results file holds it, so that the file says which sweep it belongs to; a file
     /// whose fingerprint differs from the sweep reading it is refused with an error
-    /// that lists what differs.
+    /// that lists what differs. Its [`digest`](Self::digest) binds every result line
+    /// to it.
     ///
     /// The points and settings are kept as they serialize (JSON), compared exactly
     /// (every `f64` bit for bit) and printed by [`Display`](fmt::Display).
@@ -251,15 +303,13 @@ mod saved {
         ///
         /// # Errors
         ///
-        /// [`Error::SavedResults`] if the points or settings cannot be serialized.
+        /// [`Error::SavedSet`] if the points or settings cannot be serialized.
         pub fn new<P: Serialize, S: Serialize + ?Sized>(
             points: &[P],
             base_seed: u64,
             settings: &S,
         ) -> Result<Self> {
-            let json = |what: &str, e: serde_json::Error| Error::SavedResults {
-                path: String::new(),
-                line: 0,
+            let json = |what: &str, e: serde_json::Error| Error::SavedSet {
                 message: format!("the sweep's {what} cannot be serialized: {e}"),
             };
             Ok(Self {
@@ -296,64 +346,229 @@ mod saved {
             &self.settings
         }
 
+        /// The sweep's hash, which every result line carries (as 16 lowercase hex
+        /// digits, its `sweep_hash`) to say which sweep it belongs to.
+        ///
+        /// It is the 64-bit FNV-1a hash of the fingerprint's canonical JSON: the
+        /// object `{"base_seed", "point_values", "points", "settings", "stream"}` (all
+        /// of the fingerprint but the file format, which describes the file, not the
+        /// sweep), with the keys of every object in byte order, no whitespace, and
+        /// numbers and strings as `serde_json` writes them (an `f64` in the shortest
+        /// form that reads back bit for bit). So it does not depend on the platform,
+        /// on the order of a file's fields or on the version of the file's layout, and
+        /// a fingerprint read back from a file has the hash it was written with. It
+        /// guards against mistakes (a line pasted from another sweep's file), not
+        /// against forgery.
+        ///
+        /// # Example
+        ///
+        /// ```
+        /// use arching::analysis::shard::Fingerprint;
+        ///
+        /// let a = Fingerprint::new(&[0.5, 0.6], 7, &"100 steps")?;
+        /// let b = Fingerprint::new(&[0.5, 0.6], 7, &"200 steps")?;
+        /// assert_ne!(a.digest(), b.digest());
+        /// assert_eq!(a.digest(), Fingerprint::new(&[0.5, 0.6], 7, &"100 steps")?.digest());
+        /// # Ok::<(), arching::Error>(())
+        /// ```
+        #[must_use]
+        pub fn digest(&self) -> u64 {
+            let mut text = String::new();
+            let _ = write!(text, "{{\"base_seed\":{},\"point_values\":", self.base_seed);
+            canonical(&self.point_values, &mut text);
+            let _ = write!(text, ",\"points\":{},\"settings\":", self.points);
+            canonical(&self.settings, &mut text);
+            let _ = write!(text, ",\"stream\":{}}}", self.stream);
+            fnv1a(text.as_bytes())
+        }
+
+        /// The default name of the results file of `shard` of this sweep,
+        /// `sweep-<hash>-shard-<i>-of-<n>.jsonl` with the [`digest`](Self::digest) as 16
+        /// hex digits: files of two sweeps, or of two shards (the whole sweep is shard
+        /// `0/1`), never share a name.
+        ///
+        /// # Example
+        ///
+        /// ```
+        /// use arching::analysis::shard::{Fingerprint, Shard};
+        ///
+        /// let sweep = Fingerprint::new(&[0.5, 0.6], 7, &"100 steps")?;
+        /// let name = sweep.file_name(Shard::new(1, 4)?);
+        /// assert_eq!(name, format!("sweep-{:016x}-shard-1-of-4.jsonl", sweep.digest()));
+        /// assert_ne!(sweep.file_name(Shard::WHOLE), sweep.file_name(Shard::new(0, 2)?));
+        /// # Ok::<(), arching::Error>(())
+        /// ```
+        #[must_use]
+        pub fn file_name(&self, shard: Shard) -> String {
+            format!(
+                "sweep-{}-shard-{}-of-{}.jsonl",
+                hex(self.digest()),
+                shard.index(),
+                shard.count()
+            )
+        }
+
         /// What differs between `self` (the sweep running) and `file` (a saved one),
-        /// each as `what: file ..., this sweep ...`; empty when they are the same.
+        /// each as `what: file ..., this sweep ...` (a setting one side leaves out
+        /// reads `does not set it (the default)`); empty when they are the same. The
+        /// file formats this version reads (2 and 3) are not a difference.
         #[must_use]
         pub fn differences(&self, file: &Fingerprint) -> Vec<String> {
             let mut out = Vec::new();
-            let mut put = |what: String, theirs: &dyn fmt::Display, ours: &dyn fmt::Display| {
-                out.push(format!("{what}: file {theirs}, this sweep {ours}"));
+            let mut put = |what: &str, theirs: Option<String>, ours: Option<String>| {
+                out.push(format!(
+                    "{what}: {}, {}",
+                    side("file", theirs),
+                    side("this sweep", ours)
+                ));
             };
-            if file.format != self.format {
-                put("file format".into(), &file.format, &self.format);
+            let readable = |f: u32| (OLDEST_FORMAT..=FILE_FORMAT).contains(&f);
+            if file.format != self.format && !(readable(file.format) && readable(self.format)) {
+                put(
+                    "file format",
+                    Some(file.format.to_string()),
+                    Some(format!(
+                        "{} (this version reads formats {OLDEST_FORMAT} to {FILE_FORMAT})",
+                        self.format
+                    )),
+                );
             }
-            if file.stream != self.stream {
-                put("random stream version".into(), &file.stream, &self.stream);
-            }
-            if file.base_seed != self.base_seed {
-                put("base seed".into(), &file.base_seed, &self.base_seed);
-            }
-            if file.points != self.points {
-                put("number of points".into(), &file.points, &self.points);
-            }
+            let mut number = |what: &str, theirs: u64, ours: u64| {
+                if theirs != ours {
+                    put(what, Some(theirs.to_string()), Some(ours.to_string()));
+                }
+            };
+            number(
+                "random stream version",
+                file.stream.into(),
+                self.stream.into(),
+            );
+            number("base seed", file.base_seed, self.base_seed);
+            number("number of points", file.points, self.points);
             let mut diffs = Vec::new();
-            diff_values("settings", &file.settings, &self.settings, &mut diffs);
-            diff_values("points", &file.point_values, &self.point_values, &mut diffs);
+            diff_values(
+                "settings",
+                Some(&file.settings),
+                Some(&self.settings),
+                &mut diffs,
+            );
+            diff_values(
+                "points",
+                Some(&file.point_values),
+                Some(&self.point_values),
+                &mut diffs,
+            );
+            let more = diffs.len().saturating_sub(8);
             for (what, theirs, ours) in diffs.into_iter().take(8) {
-                put(what, &theirs, &ours);
+                put(&what, theirs, ours);
+            }
+            if more > 0 {
+                out.push(format!("and {more} more differences"));
             }
             out
         }
     }
 
-    /// The places where `a` (file) and `b` (ours) differ, as `(path, a, b)`.
-    fn diff_values(path: &str, a: &Value, b: &Value, out: &mut Vec<(String, String, String)>) {
+    /// `who value`, or that `who` leaves the setting out.
+    fn side(who: &str, value: Option<String>) -> String {
+        match value {
+            Some(v) => format!("{who} {v}"),
+            None => format!("{who} does not set it (the default)"),
+        }
+    }
+
+    /// The places where `a` (file) and `b` (ours) differ, as `(path, a, b)`; `None`
+    /// where one side has no such field.
+    fn diff_values(
+        path: &str,
+        a: Option<&Value>,
+        b: Option<&Value>,
+        out: &mut Vec<(String, Option<String>, Option<String>)>,
+    ) {
         match (a, b) {
-            (Value::Object(x), Value::Object(y)) => {
-                let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
+            (Some(Value::Object(x)), Some(Value::Object(y))) => {
+                let keys: BTreeSet<&String> = x.keys().chain(y.keys()).collect();
                 for k in keys {
-                    let none = Value::String("(absent)".into());
-                    let (va, vb) = (x.get(k).unwrap_or(&none), y.get(k).unwrap_or(&none));
-                    diff_values(&format!("{path}.{k}"), va, vb, out);
+                    diff_values(&format!("{path}.{k}"), x.get(k), y.get(k), out);
                 }
             }
-            (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+            (Some(Value::Array(x)), Some(Value::Array(y))) if x.len() == y.len() => {
                 for (j, (va, vb)) in x.iter().zip(y).enumerate() {
-                    diff_values(&format!("{path}[{j}]"), va, vb, out);
+                    diff_values(&format!("{path}[{j}]"), Some(va), Some(vb), out);
                 }
             }
-            _ if a != b => out.push((path.to_string(), a.to_string(), b.to_string())),
+            _ if a != b => out.push((
+                path.to_string(),
+                a.map(Value::to_string),
+                b.map(Value::to_string),
+            )),
             _ => {}
         }
     }
 
+    /// `value` as canonical JSON: object keys in byte order, no whitespace.
+    fn canonical(value: &Value, out: &mut String) {
+        match value {
+            Value::Object(map) => {
+                let mut keys: Vec<&String> = map.keys().collect();
+                keys.sort();
+                out.push('{');
+                for (j, k) in keys.into_iter().enumerate() {
+                    if j > 0 {
+                        out.push(',');
+                    }
+                    out.push_str(&Value::String(k.clone()).to_string());
+                    out.push(':');
+                    canonical(&map[k], out);
+                }
+                out.push('}');
+            }
+            Value::Array(items) => {
+                out.push('[');
+                for (j, v) in items.iter().enumerate() {
+                    if j > 0 {
+                        out.push(',');
+                    }
+                    canonical(v, out);
+                }
+                out.push(']');
+            }
+            scalar => out.push_str(&scalar.to_string()),
+        }
+    }
+
+    /// 64-bit FNV-1a.
+    fn fnv1a(bytes: &[u8]) -> u64 {
+        bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+        })
+    }
+
+    /// A digest as it is written: 16 lowercase hex digits.
+    fn hex(digest: u64) -> String {
+        format!("{digest:016x}")
+    }
+
+    /// A JSON value for a message, shortened to about 80 characters.
+    fn short(value: &Value) -> String {
+        let text = value.to_string();
+        match text.char_indices().nth(80) {
+            Some((at, _)) => format!("{}...", &text[..at]),
+            None => text,
+        }
+    }
+
     impl fmt::Display for Fingerprint {
-        /// The sweep in a few lines: points, base seed, stream, settings, point values.
+        /// The sweep in a few lines: hash, points, base seed, stream, settings, point
+        /// values.
         fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
             writeln!(
                 f,
-                "sweep of {} points, base seed {}, random stream version {}",
-                self.points, self.base_seed, self.stream
+                "sweep {} of {} points, base seed {}, random stream version {}",
+                hex(self.digest()),
+                self.points,
+                self.base_seed,
+                self.stream
             )?;
             writeln!(f, "settings: {}", self.settings)?;
             write!(f, "points: {}", self.point_values)
@@ -369,10 +584,10 @@ mod saved {
     ///
     /// let dir = std::env::temp_dir().join(format!("arching-doc-{}", std::process::id()));
     /// std::fs::create_dir_all(&dir).unwrap();
-    /// let path = dir.join("squares.jsonl");
     /// let points = [1.0, 2.0, 3.0];
     /// let steps = 10u64; // a run setting: part of the fingerprint
     /// let sweep = SavedSweep::new(&points, 7, &steps)?;
+    /// let path = dir.join(sweep.fingerprint().file_name(Shard::WHOLE));
     /// let done = shard::run_resumable(&sweep, Shard::WHOLE, &path, |_, &x, _| Ok(x * x))?;
     /// assert_eq!(done, vec![(0, 1.0), (1, 4.0), (2, 9.0)]);
     /// // Other settings are refused, with what differs.
@@ -427,22 +642,151 @@ mod saved {
     #[serde(deny_unknown_fields)]
     struct Header {
         sweep: Fingerprint,
+        /// The fingerprint's digest in hex, for the eye: the result lines' `sweep_hash`
+        /// (from format 3 on; checked when present).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        sweep_hash: Option<String>,
     }
 
-    /// One result line.
+    /// One result line as written.
     #[derive(Serialize)]
     struct LineOut<'a, T> {
         index: u64,
         seed: u64,
+        sweep_hash: &'a str,
+        point: &'a Value,
         result: &'a T,
     }
 
-    #[derive(Deserialize)]
-    #[serde(deny_unknown_fields)]
+    /// One result line as read.
     struct LineIn {
         index: u64,
         seed: u64,
+        /// `sweep_hash` and `point`: absent on the lines of format 2.
+        binding: Option<(String, Value)>,
         result: Value,
+    }
+
+    /// The fields of a result line, in the order they are written.
+    const LINE_FIELDS: [&str; 5] = ["index", "seed", "sweep_hash", "point", "result"];
+
+    impl LineIn {
+        /// Reads the fields of a result line; the error says what is wrong.
+        fn new(value: Value) -> core::result::Result<Self, String> {
+            let Value::Object(mut map) = value else {
+                return Err(format!(
+                    "expected a result line {{\"index\", \"seed\", \"sweep_hash\", \"point\", \
+                     \"result\"}}, found {}",
+                    short(&value)
+                ));
+            };
+            if let Some(k) = map.keys().find(|k| !LINE_FIELDS.contains(&k.as_str())) {
+                return Err(format!(
+                    "unknown field {k:?} in a result line (its fields are {})",
+                    LINE_FIELDS.join(", ")
+                ));
+            }
+            let integer = |k: &str| match map.get(k) {
+                Some(v) => v.as_u64().ok_or_else(|| {
+                    format!("{k} {} is not an integer from 0 to 2^64 - 1", short(v))
+                }),
+                None => Err(format!("the result line has no field {k:?}")),
+            };
+            let index = integer("index")?;
+            let seed = integer("seed")?;
+            let binding = match (map.remove("sweep_hash"), map.remove("point")) {
+                (None, None) => None,
+                (Some(Value::String(hash)), Some(point)) => Some((hash, point)),
+                (Some(Value::String(_)), None) => {
+                    return Err(format!("point {index}: a sweep_hash without its point"));
+                }
+                (None, Some(_)) => {
+                    return Err(format!("point {index}: a point without its sweep_hash"));
+                }
+                (Some(hash), _) => {
+                    return Err(format!(
+                        "point {index}: sweep_hash {} is not a string",
+                        short(&hash)
+                    ));
+                }
+            };
+            let result = map
+                .remove("result")
+                .ok_or_else(|| format!("point {index}: the result line has no field \"result\""))?;
+            Ok(Self {
+                index,
+                seed,
+                binding,
+                result,
+            })
+        }
+    }
+
+    /// The header of a file: its fingerprint, its hash in hex and its line number.
+    struct Head {
+        sweep: Fingerprint,
+        hash: String,
+        line: usize,
+    }
+
+    impl Head {
+        /// Checks that `line` belongs to this sweep: its point is in it, its seed is
+        /// the point's, and (format 3 on) its sweep hash and point value are the
+        /// sweep's. The error says what differs.
+        fn check(&self, line: &LineIn) -> core::result::Result<(), String> {
+            let (sweep, index) = (&self.sweep, line.index);
+            if index >= sweep.points {
+                return Err(format!(
+                    "point {index} is beyond the sweep's {} points (0 to {})",
+                    sweep.points,
+                    sweep.points.saturating_sub(1)
+                ));
+            }
+            let seed = point_seed(sweep.base_seed, index);
+            if line.seed != seed {
+                return Err(format!(
+                    "point {index} has the seed {} on this line, {seed} in this sweep (base \
+                     seed {}): a line of a sweep with another base seed?",
+                    line.seed, sweep.base_seed
+                ));
+            }
+            let Some((hash, point)) = &line.binding else {
+                if sweep.format >= BOUND_FORMAT {
+                    return Err(format!(
+                        "point {index}: the line has no sweep_hash and point, which every result \
+                         line of a format-{} file carries (header, line {}): a line copied from \
+                         a file saved before format {BOUND_FORMAT}?",
+                        sweep.format, self.line
+                    ));
+                }
+                return Ok(()); // format 2: lines are not bound; the header is checked
+            };
+            let ours = sweep.point_values.get(index as usize);
+            let theirs = short(point);
+            let ours_text = ours.map_or_else(|| "missing from the header".to_string(), short);
+            match (*hash != self.hash, ours != Some(point)) {
+                (false, false) => Ok(()),
+                (true, true) => Err(format!(
+                    "point {index} belongs to another sweep: sweep hash {hash} on this line, {} \
+                     in the header (line {}); point value {theirs} on this line, {ours_text} in \
+                     this sweep",
+                    self.hash, self.line
+                )),
+                (true, false) => Err(format!(
+                    "point {index} belongs to another sweep: sweep hash {hash} on this line, {} \
+                     in the header (line {}); its point value {theirs} and its seed are this \
+                     sweep's, so the two sweeps differ in their settings (run lengths, \
+                     stepping, parameters), their other points or their random stream",
+                    self.hash, self.line
+                )),
+                (false, true) => Err(format!(
+                    "point {index} has the point value {theirs} on this line, {ours_text} in the \
+                     sweep (header, line {}), under the same sweep hash {hash}: the line was \
+                     edited",
+                    self.line
+                )),
+            }
+        }
     }
 
     fn saved_error(path: &Path, line: usize, message: impl Into<String>) -> Error {
@@ -453,13 +797,37 @@ mod saved {
         }
     }
 
+    fn file_error(path: &Path, message: impl Into<String>) -> Error {
+        Error::SavedFile {
+            path: path.display().to_string(),
+            message: message.into(),
+        }
+    }
+
+    /// A point's result as saved, and the line it is on.
+    struct Saved {
+        value: Value,
+        line: usize,
+    }
+
+    /// A last line without its newline: the trace of an interrupted write.
+    #[derive(Clone, Copy)]
+    struct Cut {
+        /// Its 1-based line number.
+        line: usize,
+        /// The point it held, when its index was written in full.
+        index: Option<u64>,
+    }
+
     /// What a results file holds.
     struct Contents {
-        sweep: Option<Fingerprint>,
+        header: Option<Head>,
         /// Each point's result, as saved.
-        results: BTreeMap<u64, Value>,
+        results: BTreeMap<u64, Saved>,
         /// Bytes up to the end of the last complete line.
         complete: u64,
+        /// The last line, if it was cut.
+        cut: Option<Cut>,
     }
 
     /// Takes the advisory lock of a results file for as long as it lives (where the
@@ -482,19 +850,39 @@ mod saved {
         }
     }
 
+    /// The point a cut line held: the digits after its `"index":`, if they are all
+    /// there (followed by something that is not a digit).
+    fn cut_index(raw: &[u8]) -> Option<u64> {
+        let key = br#""index":"#;
+        let at = raw.windows(key.len()).position(|w| w == key)? + key.len();
+        let rest = &raw[at..];
+        let rest = &rest[rest.iter().take_while(|b| b.is_ascii_whitespace()).count()..];
+        let digits = rest.iter().take_while(|b| b.is_ascii_digit()).count();
+        if digits == 0 || digits == rest.len() {
+            return None; // cut inside the number
+        }
+        core::str::from_utf8(&rest[..digits]).ok()?.parse().ok()
+    }
+
     /// Parses a results file's bytes. Blank lines are skipped; a repeated header or
     /// point is accepted when identical and refused otherwise; a last line without its
-    /// newline is the trace of an interrupted write and ignored.
+    /// newline is the trace of an interrupted write and not read (but remembered).
+    /// Every result line is checked against the file's header ([`Head::check`]).
     fn parse(path: &Path, bytes: &[u8]) -> Result<Contents> {
         let mut contents = Contents {
-            sweep: None,
+            header: None,
             results: BTreeMap::new(),
             complete: 0,
+            cut: None,
         };
         let mut offset = 0usize;
         for (k, raw) in bytes.split_inclusive(|&b| b == b'\n').enumerate() {
             let number = k + 1;
             if raw.last() != Some(&b'\n') {
+                contents.cut = Some(Cut {
+                    line: number,
+                    index: contents.header.as_ref().and_then(|_| cut_index(raw)),
+                });
                 break; // interrupted mid-write
             }
             offset += raw.len();
@@ -510,8 +898,10 @@ mod saved {
             if text.is_empty() {
                 continue;
             }
-            let Some(sweep) = &contents.sweep else {
-                let header: Header = serde_json::from_str(text).map_err(|e| {
+            let value: Value = serde_json::from_str(text)
+                .map_err(|e| saved_error(path, number, format!("not a line of JSON: {e}")))?;
+            let Some(head) = &contents.header else {
+                let header: Header = serde_json::from_value(value).map_err(|e| {
                     saved_error(
                         path,
                         number,
@@ -521,61 +911,103 @@ mod saved {
                         ),
                     )
                 })?;
-                contents.sweep = Some(header.sweep);
-                continue;
-            };
-            if text.starts_with(r#"{"sweep""#) {
-                let header: Header = serde_json::from_str(text)
-                    .map_err(|e| saved_error(path, number, e.to_string()))?;
-                if &header.sweep != sweep {
+                let values = header.sweep.point_values.as_array().map(Vec::len);
+                if values != usize::try_from(header.sweep.points).ok() {
                     return Err(saved_error(
                         path,
                         number,
                         format!(
-                            "a second header of another sweep: {}",
-                            header.sweep.differences(sweep).join("; ")
+                            "the header's sweep has {} points but {} point values: the header \
+                             was edited",
+                            header.sweep.points,
+                            values.map_or_else(|| "no list of".to_string(), |n| n.to_string())
+                        ),
+                    ));
+                }
+                let hash = hex(header.sweep.digest());
+                if let Some(written) = header.sweep_hash.filter(|h| *h != hash) {
+                    return Err(saved_error(
+                        path,
+                        number,
+                        format!(
+                            "the header's sweep_hash {written} is not the hash of its \
+                             fingerprint, {hash}: the header was edited"
+                        ),
+                    ));
+                }
+                contents.header = Some(Head {
+                    sweep: header.sweep,
+                    hash,
+                    line: number,
+                });
+                continue;
+            };
+            if value.get("sweep").is_some() {
+                let header: Header = serde_json::from_value(value)
+                    .map_err(|e| saved_error(path, number, format!("a second header: {e}")))?;
+                let differences = head.sweep.differences(&header.sweep);
+                if !differences.is_empty() {
+                    return Err(saved_error(
+                        path,
+                        number,
+                        format!(
+                            "a second header, of another sweep than the first (line {}): {}",
+                            head.line,
+                            differences.join("; ")
                         ),
                     ));
                 }
                 continue;
             }
-            let line: LineIn =
-                serde_json::from_str(text).map_err(|e| saved_error(path, number, e.to_string()))?;
-            if line.index >= sweep.points {
-                return Err(saved_error(
-                    path,
-                    number,
-                    format!(
-                        "point {} is beyond the sweep's {} points",
-                        line.index, sweep.points
-                    ),
-                ));
-            }
-            if line.seed != point_seed(sweep.base_seed, line.index) {
-                return Err(saved_error(
-                    path,
-                    number,
-                    format!("the seed {} does not match point {}", line.seed, line.index),
-                ));
-            }
+            let line = LineIn::new(value).map_err(|m| saved_error(path, number, m))?;
+            head.check(&line)
+                .map_err(|m| saved_error(path, number, m))?;
             match contents.results.get(&line.index) {
-                Some(earlier) if earlier != &line.result => {
+                Some(earlier) if earlier.value != line.result => {
                     return Err(saved_error(
                         path,
                         number,
                         format!(
-                            "point {} appears twice with different results: {earlier} and {}",
-                            line.index, line.result
+                            "point {} appears twice with different results: {} on line {} and \
+                             {} on this line",
+                            line.index,
+                            short(&earlier.value),
+                            earlier.line,
+                            short(&line.result)
                         ),
                     ));
                 }
                 Some(_) => {} // the same point saved twice (a shard run twice at once)
                 None => {
-                    contents.results.insert(line.index, line.result);
+                    contents.results.insert(
+                        line.index,
+                        Saved {
+                            value: line.result,
+                            line: number,
+                        },
+                    );
                 }
             }
         }
         Ok(contents)
+    }
+
+    /// The error of a file without a header: empty, blank, or cut in its first line.
+    fn no_header(path: &Path, bytes: &[u8], cut: Option<&Cut>) -> Error {
+        match cut {
+            Some(cut) => saved_error(
+                path,
+                cut.line,
+                "no header line: this line, the file's first that is not blank, was cut \
+                 mid-write (it ends without a newline) before the header was complete",
+            ),
+            None if bytes.is_empty() => file_error(
+                path,
+                "no header line: the file is empty (a run that stopped before it wrote \
+                 anything, or not a results file)",
+            ),
+            None => file_error(path, "no header line: the file holds only blank lines"),
+        }
     }
 
     fn read_all(mut file: &File, path: &Path) -> Result<Vec<u8>> {
@@ -599,12 +1031,19 @@ mod saved {
         }
     }
 
-    fn decode<T: DeserializeOwned>(path: &Path, index: u64, value: Value) -> Result<T> {
+    fn decode<T: DeserializeOwned>(
+        path: &Path,
+        line: usize,
+        index: u64,
+        value: Value,
+    ) -> Result<T> {
         serde_json::from_value(value).map_err(|e| {
             saved_error(
                 path,
-                0,
-                format!("the result of point {index} does not read back: {e}"),
+                line,
+                format!(
+                    "the result of point {index} does not read back as this sweep's results: {e}"
+                ),
             )
         })
     }
@@ -614,13 +1053,16 @@ mod saved {
     ///
     /// # Errors
     ///
-    /// [`Error::Io`] if the file cannot be read; [`Error::SavedResults`] if it is
-    /// corrupt or has no header line.
+    /// [`Error::Io`] if the file cannot be read; [`Error::SavedResults`] if a line is
+    /// corrupt or of another sweep; [`Error::SavedFile`] if the file has no header line
+    /// (it is empty).
     pub fn read_fingerprint(path: &Path) -> Result<Fingerprint> {
         let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-        parse(path, &bytes)?
-            .sweep
-            .ok_or_else(|| saved_error(path, 0, "no header line: the file holds no sweep"))
+        let contents = parse(path, &bytes)?;
+        match contents.header {
+            Some(head) => Ok(head.sweep),
+            None => Err(no_header(path, &bytes, contents.cut.as_ref())),
+        }
     }
 
     /// Runs the points of `shard` that `path` does not hold yet, appending each result
@@ -629,26 +1071,31 @@ mod saved {
     ///
     /// # File
     ///
-    /// JSON lines: first the header `{"sweep": fingerprint}`
-    /// ([`Fingerprint`]), then one `{"index", "seed", "result"}` per point. A run that
-    /// is interrupted loses only the points in flight; restarted with the same sweep
-    /// it skips what is done, and its results equal those of an uninterrupted run (the
-    /// seeds depend only on the indices). Each line is appended by one write to the
-    /// file opened for appending, under the file's advisory lock (where the platform
-    /// has one), so runs of the same shard at once (a requeued batch task) interleave
-    /// whole lines; the points they both measured appear twice, identically, which is
-    /// accepted. Blank lines are skipped. Every result is checked to read back before
-    /// it is written.
+    /// JSON lines: first the header `{"sweep": fingerprint, "sweep_hash": hash}`
+    /// ([`Fingerprint`], [`Fingerprint::digest`] in hex), then one
+    /// `{"index", "seed", "sweep_hash", "point", "result"}` per point, where `point` is
+    /// the point's value as the fingerprint holds it (its `alpha`, say). Every line is
+    /// checked against the header when the file is read (see the
+    /// [module docs](crate::analysis::shard#saved-results)). A run that is interrupted loses only the
+    /// points in flight; restarted with the same sweep it skips what is done, and its
+    /// results equal those of an uninterrupted run (the seeds depend only on the
+    /// indices). Each line is appended by one write to the file opened for appending,
+    /// under the file's advisory lock (where the platform has one), so runs of the same
+    /// shard at once (a requeued batch task) interleave whole lines; the points they
+    /// both measured appear twice, identically, which is accepted. Blank lines are
+    /// skipped. Every result is checked to read back before it is written.
+    /// [`Fingerprint::file_name`] is a name that no other sweep or shard uses.
     ///
     /// # Errors
     ///
     /// [`Error::Io`] if the file cannot be read or written; [`Error::OtherSweep`] if it
     /// belongs to another sweep (the message lists what differs);
-    /// [`Error::SavedResults`] if it holds a corrupt line (invalid UTF-8 or JSON), a
-    /// point saved twice with different results, a point outside this shard, or if a
+    /// [`Error::SavedResults`] (with the 1-based line) if it holds a corrupt line
+    /// (invalid UTF-8 or JSON), a line of another sweep, a point saved twice with
+    /// different results, or a point outside this shard; [`Error::SavedFile`] if a
     /// result would not read back (an `f64` holding NaN or an infinity needs
-    /// [`serde_f64`](crate::serde_f64)); the first error of `measure` (the points
-    /// finished before it are saved).
+    /// [`serde_f64`](crate::serde_f64)) and is not written; the first error of
+    /// `measure` (the points finished before it are saved).
     pub fn run_resumable<P, T, F>(
         sweep: &SavedSweep<'_, P>,
         shard: Shard,
@@ -661,6 +1108,7 @@ mod saved {
         F: Fn(u64, &P, u64) -> Result<T> + Sync + Send,
     {
         let fingerprint = &sweep.fingerprint;
+        let hash = hex(fingerprint.digest());
         let file = OpenOptions::new()
             .create(true)
             .read(true)
@@ -677,13 +1125,16 @@ mod saved {
                 file.set_len(contents.complete)
                     .map_err(|e| Error::io(path, e))?;
             }
-            match &contents.sweep {
-                Some(saved) => check_sweep(path, fingerprint, saved)?,
+            match &contents.header {
+                Some(head) => check_sweep(path, fingerprint, &head.sweep)?,
                 None => {
                     let header = serde_json::to_string(&Header {
                         sweep: fingerprint.clone(),
+                        sweep_hash: Some(hash.clone()),
                     })
-                    .map_err(|e| saved_error(path, 0, e.to_string()))?;
+                    .map_err(|e| {
+                        file_error(path, format!("the header cannot be serialized: {e}"))
+                    })?;
                     (&file)
                         .write_all(format!("{header}\n").as_bytes())
                         .map_err(|e| Error::io(path, e))?;
@@ -692,15 +1143,25 @@ mod saved {
             contents
         };
         let mut done = BTreeMap::new();
-        for (index, value) in contents.results {
+        for (index, Saved { value, line }) in contents.results {
             if !shard.contains(index) {
+                let ours: Vec<String> = shard
+                    .indices(fingerprint.points)
+                    .take(4)
+                    .map(|i| i.to_string())
+                    .collect();
                 return Err(saved_error(
                     path,
-                    0,
-                    format!("point {index} is not in shard {shard}"),
+                    line,
+                    format!(
+                        "point {index} is not in shard {shard}, this run's shard (points {}, \
+                         ...): the file holds the points of another shard; give each shard a \
+                         file of its own (the default names say the shard and the sweep)",
+                        ours.join(", ")
+                    ),
                 ));
             }
-            done.insert(index, decode::<T>(path, index, value)?);
+            done.insert(index, decode::<T>(path, line, index, value)?);
         }
         let todo: Vec<u64> = shard
             .indices(fingerprint.points)
@@ -713,24 +1174,32 @@ mod saved {
             fingerprint.base_seed,
             |index, point, seed| {
                 let result = measure(index, point, seed)?;
+                let not_saved = |why: String| {
+                    file_error(
+                        path,
+                        format!("the result of point {index} was not saved: {why}"),
+                    )
+                };
                 let mut line = serde_json::to_string(&LineOut {
                     index,
                     seed,
+                    sweep_hash: &hash,
+                    point: fingerprint
+                        .point_values
+                        .get(index as usize)
+                        .unwrap_or(&Value::Null),
                     result: &result,
                 })
-                .map_err(|e| saved_error(path, 0, e.to_string()))?;
+                .map_err(|e| not_saved(format!("it cannot be serialized ({e})")))?;
                 // Everything written must read back.
-                let back: LineIn =
-                    serde_json::from_str(&line).map_err(|e| saved_error(path, 0, e.to_string()))?;
-                serde_json::from_value::<T>(back.result).map_err(|e| {
-                    saved_error(
-                        path,
-                        0,
-                        format!(
-                            "the result of point {index} would not read back ({e}); an f64 that \
-                         may be NaN or infinite needs #[serde(with = \"arching::serde_f64\")]"
-                        ),
-                    )
+                let mut back: Value = serde_json::from_str(&line)
+                    .map_err(|e| not_saved(format!("its line does not read back ({e})")))?;
+                let back = back.get_mut("result").map(Value::take).unwrap_or_default();
+                serde_json::from_value::<T>(back).map_err(|e| {
+                    not_saved(format!(
+                        "it would not read back ({e}); an f64 that may be NaN or infinite \
+                         needs #[serde(with = \"arching::serde_f64\")]"
+                    ))
                 })?;
                 line.push('\n');
                 // One whole line per write, under the lock: concurrent runs interleave
@@ -749,54 +1218,143 @@ mod saved {
         Ok(done.into_iter().collect())
     }
 
+    /// Where a point's result was found: the value, the file and the line.
+    type Found<'p> = BTreeMap<u64, (Value, &'p Path, usize)>;
+
     /// Reads the results files of the shards of the sweep `sweep` and returns every
     /// point's result in index order.
     ///
     /// # Errors
     ///
     /// [`Error::Io`] for an unreadable file; [`Error::OtherSweep`] for a file of another
-    /// sweep (the message lists what differs); [`Error::SavedResults`] for a corrupt
-    /// line, a file without a header, a point saved with different results (in one
-    /// file or in two), or a point missing from all files.
+    /// sweep (the message lists what differs); [`Error::SavedResults`], naming the file
+    /// and the 1-based line, for a corrupt line, a line of another sweep, a point saved
+    /// with different results (in one file or in two: both places are named), or a
+    /// missing point whose line was cut mid-write (the cut line); [`Error::SavedFile`]
+    /// for a file without a header (an empty one); [`Error::SavedSet`] for points that
+    /// none of the files holds (listed, with the files).
     pub fn merge<T: DeserializeOwned>(sweep: &Fingerprint, paths: &[&Path]) -> Result<Vec<T>> {
-        let mut all: BTreeMap<u64, (Value, &Path)> = BTreeMap::new();
+        let mut all: Found<'_> = BTreeMap::new();
+        let mut cuts: Vec<(&Path, Cut)> = Vec::new();
         for &path in paths {
             let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
             let contents = parse(path, &bytes)?;
-            match &contents.sweep {
-                Some(saved) => check_sweep(path, sweep, saved)?,
-                None if contents.results.is_empty() => continue,
-                None => return Err(saved_error(path, 1, "no header line")),
-            }
-            for (index, result) in contents.results {
+            let Some(head) = &contents.header else {
+                return Err(no_header(path, &bytes, contents.cut.as_ref()));
+            };
+            check_sweep(path, sweep, &head.sweep)?;
+            cuts.extend(contents.cut.map(|cut| (path, cut)));
+            for (index, Saved { value, line }) in contents.results {
                 match all.get(&index) {
-                    Some((earlier, other)) if earlier != &result => {
+                    Some((earlier, other, other_line)) if *earlier != value => {
                         return Err(saved_error(
                             path,
-                            0,
+                            line,
                             format!(
-                                "point {index} has another result in {}: {earlier} and {result}",
+                                "point {index} has the result {} on this line and {} in {}, \
+                                 line {other_line}",
+                                short(&value),
+                                short(earlier),
                                 other.display()
                             ),
                         ));
                     }
                     Some(_) => {}
                     None => {
-                        all.insert(index, (result, path));
+                        all.insert(index, (value, path, line));
                     }
                 }
             }
         }
-        if let Some(missing) = (0..sweep.points).find(|i| !all.contains_key(i)) {
-            let path = paths.first().copied().unwrap_or(Path::new(""));
-            return Err(saved_error(
-                path,
-                0,
-                format!("point {missing} is in none of the files"),
-            ));
+        if (all.len() as u64) < sweep.points {
+            return Err(missing(sweep, paths, &all, &cuts));
         }
         all.into_iter()
-            .map(|(index, (value, path))| decode(path, index, value))
+            .map(|(index, (value, path, line))| decode(path, line, index, value))
             .collect()
+    }
+
+    /// The error for points that none of `paths` holds: the cut line that held one, or
+    /// the list of what is missing.
+    fn missing(
+        sweep: &Fingerprint,
+        paths: &[&Path],
+        all: &Found<'_>,
+        cuts: &[(&Path, Cut)],
+    ) -> Error {
+        let count = sweep.points - all.len() as u64;
+        let absent: Vec<String> = (0..sweep.points)
+            .filter(|i| !all.contains_key(i))
+            .take(10)
+            .map(|i| i.to_string())
+            .collect();
+        let listed = if count > 10 {
+            format!("{}, ... ({count} in all)", absent.join(", "))
+        } else {
+            absent.join(", ")
+        };
+        let files = |n: usize| {
+            let names: Vec<String> = paths
+                .iter()
+                .take(n)
+                .map(|p| p.display().to_string())
+                .collect();
+            let more = if paths.len() > n { ", ..." } else { "" };
+            format!("{}{more}", names.join(", "))
+        };
+        let given = match paths.len() {
+            1 => "the file given".to_string(),
+            n => format!("the {n} files given"),
+        };
+        for &(path, cut) in cuts {
+            if let Some(index) = cut.index
+                && !all.contains_key(&index)
+            {
+                let also = if count > 1 {
+                    format!(" ({count} points are missing in all: {listed})")
+                } else {
+                    String::new()
+                };
+                return saved_error(
+                    path,
+                    cut.line,
+                    format!(
+                        "point {index} is missing: this last line of the file held it but was cut \
+                         mid-write (it ends without a newline: an interrupted run), and none of \
+                         {given} holds it; resume this file's shard to measure it again{also}"
+                    ),
+                );
+            }
+        }
+        let mut message = if paths.is_empty() {
+            format!(
+                "no results files given: all {} points of the sweep are missing",
+                sweep.points
+            )
+        } else if count == 1 {
+            format!(
+                "point {listed} of the sweep's {} points is in none of {given} ({})",
+                sweep.points,
+                files(6)
+            )
+        } else {
+            format!(
+                "{count} of the sweep's {} points are in none of {given} ({}): missing {listed}",
+                sweep.points,
+                files(6)
+            )
+        };
+        for (path, cut) in cuts {
+            let _ = write!(
+                message,
+                "; the last line of {} (line {}) was cut mid-write and may have held one",
+                path.display(),
+                cut.line
+            );
+        }
+        if !paths.is_empty() {
+            message.push_str("; was a shard not run to its end, or its file left out?");
+        }
+        Error::SavedSet { message }
     }
 }

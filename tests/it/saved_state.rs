@@ -136,7 +136,7 @@ fn resume_with_another_stepping_is_refused_naming_it() {
         ),
         (
             None,
-            r#"settings.stepping: file "Dense", this sweep "(absent)""#,
+            r#"settings.stepping: file "Dense", this sweep does not set it (the default)"#,
         ),
     ] {
         let err = shard::run_resumable(&sweep(other), Shard::WHOLE, &path, measure).unwrap_err();
@@ -199,8 +199,9 @@ fn chain_runs_saved_before_the_stepping_field_read_back_and_resume() {
     )
     .unwrap_err();
     assert!(
-        err.to_string()
-            .contains(r#"settings.stepping: file "(absent)", this sweep "Dense""#),
+        err.to_string().contains(
+            r#"settings.stepping: file does not set it (the default), this sweep "Dense""#
+        ),
         "{err}"
     );
     fs::remove_file(&path).unwrap();
@@ -261,9 +262,15 @@ fn results_file(path: &Path, lines: &[&str]) -> (Fingerprint, Vec<u8>) {
     (sweep.fingerprint().clone(), text.into_bytes())
 }
 
+/// A result line of the sweep of `results_file`, bound to it (its hash and point).
 fn line(index: u64, result: f64) -> String {
     let seed = arching::analysis::sweep::point_seed(SEED, index);
-    format!(r#"{{"index":{index},"seed":{seed},"result":{result}}}"#)
+    let sweep = SavedSweep::new(&[10.0, 20.0, 30.0], SEED, &"s").unwrap();
+    let hash = format!("{:016x}", sweep.fingerprint().digest());
+    let point = 10.0 * (index + 1) as f64;
+    format!(
+        r#"{{"index":{index},"seed":{seed},"sweep_hash":"{hash}","point":{point:?},"result":{result}}}"#
+    )
 }
 
 #[test]
@@ -359,6 +366,608 @@ fn an_interrupted_last_line_is_cut_away() {
     assert_eq!(done, vec![(0, 1.0), (1, 2.0)]);
     assert_eq!(fs::read_to_string(&path).unwrap().lines().count(), 3);
     fs::remove_file(&path).unwrap();
+}
+
+// ------------------------------ issue 25: every line bound to its sweep, errors in place
+
+/// The grid of `alpha` of `examples/sharded_sweep.rs`.
+fn grid(points: usize) -> Vec<f64> {
+    (0..points)
+        .map(|j| 0.80 + 0.08 * j as f64 / (points.max(2) - 1) as f64)
+        .collect()
+}
+
+/// A cheap measurement that, like a real one, depends on the run length.
+fn by_steps(steps: u64) -> impl Fn(u64, &f64, u64) -> arching::Result<(f64, u64)> + Sync + Send {
+    move |_, &alpha, seed| Ok((alpha, seed % 1000 + steps))
+}
+
+/// The 1-based number of the line of `path` that holds point `index`.
+fn line_of(path: &Path, index: u64) -> usize {
+    let key = format!(r#"{{"index":{index},"#);
+    fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .position(|l| l.starts_with(&key))
+        .unwrap_or_else(|| panic!("point {index} is not in {}", path.display()))
+        + 1
+}
+
+/// `path` with the line of point `index` replaced by that of `donor` (the line keeps
+/// its place).
+fn splice(path: &Path, donor: &Path, index: u64) {
+    let key = format!(r#"{{"index":{index},"#);
+    let donor = fs::read_to_string(donor).unwrap();
+    let pasted = donor.lines().find(|l| l.starts_with(&key)).unwrap();
+    let text: String = fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| if l.starts_with(&key) { pasted } else { l })
+        .map(|l| format!("{l}\n"))
+        .collect();
+    fs::write(path, text).unwrap();
+}
+
+/// The files of the 12-point sweep at `run`, in three shards.
+fn three_shards(name: &str, run: &ChainRun) -> (Vec<f64>, Vec<PathBuf>) {
+    let points = grid(12);
+    let sweep = SavedSweep::new(&points, SEED, run).unwrap();
+    let paths: Vec<PathBuf> = (0..3).map(|i| temp(&format!("{name}-{i}"))).collect();
+    for (i, path) in paths.iter().enumerate() {
+        let shard = Shard::new(i as u64, 3).unwrap();
+        shard::run_resumable(&sweep, shard, path, by_steps(run.steps)).unwrap();
+    }
+    (points, paths)
+}
+
+fn refs(paths: &[PathBuf]) -> Vec<&Path> {
+    paths.iter().map(PathBuf::as_path).collect()
+}
+
+#[test]
+fn a_line_spliced_from_another_sweep_with_the_same_seed_is_refused_where_it_is() {
+    // Issue 25: point 11 of shard 2 replaced by point 11 of `--points 13 --steps 40000`
+    // (same base seed, so the same seed): on main the merge printed the other sweep's
+    // number. And its variants: other steps, other points, another stepping.
+    let run = ChainRun::for_noise(0.01, 200_000);
+    let (points, paths) = three_shards("splice", &run);
+    let sweep = SavedSweep::new(&points, SEED, &run).unwrap();
+    let ours = format!("{:016x}", sweep.fingerprint().digest());
+    let steps = ChainRun::for_noise(0.01, 40_000);
+    let variants: [(&str, usize, ChainRun, Option<&str>); 4] = [
+        (
+            "13 points, 40000 steps",
+            13,
+            steps,
+            Some("0.8733333333333334"),
+        ),
+        ("other steps", 12, steps, None),
+        ("other points", 13, run, Some("0.8733333333333334")),
+        (
+            "other stepping",
+            12,
+            run.with_stepping(Stepping::Sparse),
+            None,
+        ),
+    ];
+    for (what, count, other_run, other_point) in variants {
+        let other_points = grid(count);
+        let other = SavedSweep::new(&other_points, SEED, &other_run).unwrap();
+        let theirs = format!("{:016x}", other.fingerprint().digest());
+        assert_ne!(theirs, ours, "{what}");
+        let donor = temp("splice-donor");
+        shard::run_resumable(&other, Shard::WHOLE, &donor, by_steps(other_run.steps)).unwrap();
+        let kept = fs::read(&paths[2]).unwrap();
+        let at = line_of(&paths[2], 11);
+        splice(&paths[2], &donor, 11);
+        assert_eq!(line_of(&paths[2], 11), at);
+        let file = paths[2].display().to_string();
+        let expect = |err: Error, when: &str| {
+            match &err {
+                Error::SavedResults { path, line, .. } => {
+                    assert_eq!(
+                        (path.as_str(), *line),
+                        (file.as_str(), at),
+                        "{what}, {when}"
+                    );
+                }
+                other => panic!("{what}, {when}: {other:?}"),
+            }
+            let text = err.to_string();
+            assert!(text.contains(&format!("line {at}:")), "{text}");
+            assert!(text.contains("point 11 belongs to another sweep"), "{text}");
+            assert!(
+                text.contains(&format!(
+                    "sweep hash {theirs} on this line, {ours} in the header"
+                )),
+                "{what}, {when}: {text}"
+            );
+            match other_point {
+                Some(p) => assert!(
+                    text.contains(&format!("point value {p} on this line, 0.88 in this sweep")),
+                    "{what}, {when}: {text}"
+                ),
+                None => assert!(
+                    text.contains("its point value 0.88 and its seed are this sweep's"),
+                    "{what}, {when}: {text}"
+                ),
+            }
+        };
+        expect(
+            shard::merge::<(f64, u64)>(sweep.fingerprint(), &refs(&paths)).unwrap_err(),
+            "merge",
+        );
+        let resumed = shard::run_resumable(
+            &sweep,
+            Shard::new(2, 3).unwrap(),
+            &paths[2],
+            by_steps(run.steps),
+        );
+        expect(resumed.unwrap_err(), "resume");
+        fs::write(&paths[2], kept).unwrap();
+        fs::remove_file(&donor).unwrap();
+    }
+    // Put back, the files merge into the sweep's own numbers.
+    let merged: Vec<(f64, u64)> = shard::merge(sweep.fingerprint(), &refs(&paths)).unwrap();
+    assert_eq!(merged[11].0, 0.88);
+    for p in &paths {
+        fs::remove_file(p).unwrap();
+    }
+}
+
+#[test]
+fn a_line_whose_point_value_was_edited_is_refused() {
+    let path = temp("edited-point");
+    let edited = line(1, 2.5).replace(r#""point":20.0"#, r#""point":21.0"#);
+    let (fp, _) = results_file(&path, &[&line(0, 1.5), &edited, &line(2, 3.5)]);
+    let err = shard::merge::<f64>(&fp, &[&path]).unwrap_err();
+    assert!(
+        matches!(err, Error::SavedResults { line: 3, .. }),
+        "{err:?}"
+    );
+    assert!(
+        err.to_string()
+            .contains("point 1 has the point value 21.0 on this line, 20.0 in the sweep"),
+        "{err}"
+    );
+    fs::remove_file(&path).unwrap();
+}
+
+/// `path` with its last line cut after `keep` bytes (no newline).
+fn cut_last_line(path: &Path, keep: usize) -> (u64, usize) {
+    let text = fs::read_to_string(path).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let last = lines[lines.len() - 1];
+    let index: u64 = serde_json::from_str::<Value>(last).unwrap()["index"]
+        .as_u64()
+        .unwrap();
+    let mut cut = String::new();
+    for l in &lines[..lines.len() - 1] {
+        cut.push_str(l);
+        cut.push('\n');
+    }
+    cut.push_str(&last[..keep]);
+    fs::write(path, cut).unwrap();
+    (index, lines.len())
+}
+
+#[test]
+fn a_point_lost_in_a_cut_last_line_is_blamed_on_that_line() {
+    // On main: "results file shard-0.jsonl, line 0: point 4 is in none of the files".
+    let run = ChainRun::for_noise(0.01, 1000);
+    let (points, paths) = three_shards("cut-point", &run);
+    let sweep = SavedSweep::new(&points, SEED, &run).unwrap();
+    let kept = fs::read(&paths[1]).unwrap();
+    // Cut after `{"index":N,"se`: the point is known, its line is not complete.
+    let key_len = |p: &Path| {
+        let text = fs::read_to_string(p).unwrap();
+        let last = text.lines().last().unwrap().to_string();
+        last.find(r#""seed""#).unwrap() + 3
+    };
+    let keep = key_len(&paths[1]);
+    let (index, number) = cut_last_line(&paths[1], keep);
+    let err = shard::merge::<(f64, u64)>(sweep.fingerprint(), &refs(&paths)).unwrap_err();
+    let file = paths[1].display().to_string();
+    assert!(
+        matches!(&err, Error::SavedResults { path, line, .. } if *path == file && *line == number),
+        "{err:?}"
+    );
+    let text = err.to_string();
+    assert!(
+        text.contains(&format!(
+            "point {index} is missing: this last line of the file held it but was cut"
+        )),
+        "{text}"
+    );
+    // Cut inside `"index"`: which point it held is unknown; the set is blamed, and the
+    // cut file named with its line.
+    fs::write(&paths[1], &kept).unwrap();
+    let (index, number) = cut_last_line(&paths[1], 5);
+    let err = shard::merge::<(f64, u64)>(sweep.fingerprint(), &refs(&paths)).unwrap_err();
+    assert!(matches!(err, Error::SavedSet { .. }), "{err:?}");
+    let text = err.to_string();
+    assert!(
+        text.contains(&format!(
+            "point {index} of the sweep's 12 points is in none of the 3 files given"
+        )),
+        "{text}"
+    );
+    assert!(
+        text.contains(&format!(
+            "the last line of {file} (line {number}) was cut mid-write"
+        )),
+        "{text}"
+    );
+    // A cut line whose point another file holds costs nothing: merged, and resumed (the
+    // cut line cut away and its point measured again).
+    let whole = temp("cut-point-whole");
+    shard::run_resumable(&sweep, Shard::WHOLE, &whole, by_steps(run.steps)).unwrap();
+    let mut with_whole = refs(&paths);
+    with_whole.push(&whole);
+    assert_eq!(
+        shard::merge::<(f64, u64)>(sweep.fingerprint(), &with_whole)
+            .unwrap()
+            .len(),
+        12
+    );
+    let again = shard::run_resumable(
+        &sweep,
+        Shard::new(1, 3).unwrap(),
+        &paths[1],
+        by_steps(run.steps),
+    )
+    .unwrap();
+    assert!(again.iter().any(|&(i, _)| i == index));
+    assert_eq!(fs::read(&paths[1]).unwrap().last(), Some(&b'\n'));
+    let merged: Vec<(f64, u64)> = shard::merge(sweep.fingerprint(), &refs(&paths)).unwrap();
+    assert_eq!(merged.len(), 12);
+    for p in paths.iter().chain([&whole]) {
+        fs::remove_file(p).unwrap();
+    }
+}
+
+#[test]
+fn points_missing_from_every_file_are_listed_for_the_set() {
+    let run = ChainRun::for_noise(0.01, 1000);
+    let (points, paths) = three_shards("missing", &run);
+    let sweep = SavedSweep::new(&points, SEED, &run).unwrap();
+    let err = shard::merge::<(f64, u64)>(sweep.fingerprint(), &refs(&paths[..2])).unwrap_err();
+    assert!(matches!(err, Error::SavedSet { .. }), "{err:?}");
+    let text = err.to_string();
+    assert!(
+        text.contains("4 of the sweep's 12 points are in none of the 2 files given")
+            && text.contains("missing 2, 5, 8, 11"),
+        "{text}"
+    );
+    assert!(!text.contains("line 0"), "{text}");
+    let err = shard::merge::<(f64, u64)>(sweep.fingerprint(), &[]).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "saved results: no results files given: all 12 points of the sweep are missing"
+    );
+    for p in &paths {
+        fs::remove_file(p).unwrap();
+    }
+}
+
+#[test]
+fn a_file_without_a_header_says_so_not_that_points_are_missing() {
+    // On main an empty file merged alone gave "line 0: point 0 is in none of the files".
+    let points = [10.0, 20.0, 30.0];
+    let sweep = SavedSweep::new(&points, SEED, &"s").unwrap();
+    let path = temp("no-header");
+    for (bytes, words) in [
+        (&b""[..], "no header line: the file is empty"),
+        (
+            &b"\n  \n\n"[..],
+            "no header line: the file holds only blank lines",
+        ),
+    ] {
+        fs::write(&path, bytes).unwrap();
+        for err in [
+            shard::merge::<f64>(sweep.fingerprint(), &[&path]).unwrap_err(),
+            shard::read_fingerprint(&path).unwrap_err(),
+        ] {
+            assert!(
+                matches!(&err, Error::SavedFile { path: p, .. } if *p == path.display().to_string()),
+                "{err:?}"
+            );
+            assert!(err.to_string().contains(words), "{err}");
+        }
+    }
+    // A header cut mid-write: its line is named.
+    let header = serde_json::to_string(&json!({ "sweep": sweep.fingerprint() })).unwrap();
+    fs::write(&path, format!("\n{}", &header[..40])).unwrap();
+    let err = shard::merge::<f64>(sweep.fingerprint(), &[&path]).unwrap_err();
+    assert!(
+        matches!(err, Error::SavedResults { line: 2, .. }),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("no header line"), "{err}");
+    // An empty file next to complete ones is refused too, by name.
+    let full = temp("no-header-full");
+    shard::run_resumable(&sweep, Shard::WHOLE, &full, |_, &x, _| Ok(x)).unwrap();
+    fs::write(&path, "").unwrap();
+    let err = shard::merge::<f64>(sweep.fingerprint(), &[&full, &path]).unwrap_err();
+    assert!(matches!(err, Error::SavedFile { .. }), "{err:?}");
+    // Resuming it writes the header: it is the start of a run.
+    shard::run_resumable(&sweep, Shard::WHOLE, &path, |_, &x, _| Ok(x)).unwrap();
+    assert_eq!(
+        shard::merge::<f64>(sweep.fingerprint(), &[&path])
+            .unwrap()
+            .len(),
+        3
+    );
+    fs::remove_file(&path).unwrap();
+    fs::remove_file(&full).unwrap();
+}
+
+#[test]
+fn every_error_about_a_line_gives_its_1_based_number() {
+    let path = temp("line-numbers");
+    let other = temp("line-numbers-other");
+    let (l0, l1, l2) = (line(0, 1.5), line(1, 2.5), line(2, 3.5));
+    let seed0 = arching::analysis::sweep::point_seed(SEED, 0);
+    let wrong_seed = l0.replace(&format!(r#""seed":{seed0}"#), r#""seed":5"#);
+    let beyond = line(7, 1.0);
+    let unbound = format!(r#"{{"index":0,"seed":{seed0},"result":1.5}}"#);
+    let conflicting = line(1, 9.0);
+    let cases: Vec<(Vec<&str>, usize, &str)> = vec![
+        (vec![&l0, "", "not json"], 4, "not a line of JSON"),
+        (
+            vec![&l0, &wrong_seed],
+            3,
+            "point 0 has the seed 5 on this line",
+        ),
+        (
+            vec![&beyond],
+            2,
+            "point 7 is beyond the sweep's 3 points (0 to 2)",
+        ),
+        (
+            vec![&l1, &unbound],
+            3,
+            "the line has no sweep_hash and point",
+        ),
+        (
+            vec![&l0, r#"{"index":1,"seed":2,"result":1,"extra":0}"#],
+            3,
+            "unknown field \"extra\"",
+        ),
+        (
+            vec![&l0, &l1, &conflicting],
+            4,
+            "point 1 appears twice with different results: 2.5 on line 3 and 9 on this line",
+        ),
+    ];
+    for (lines, number, words) in cases {
+        let (fp, _) = results_file(&path, &lines);
+        let err = shard::merge::<f64>(&fp, &[&path]).unwrap_err();
+        assert!(
+            matches!(err, Error::SavedResults { line, .. } if line == number),
+            "{words}: {err:?}"
+        );
+        let text = err.to_string();
+        assert!(text.contains(&format!("line {number}: ")), "{text}");
+        assert!(text.contains(words), "{text}");
+    }
+    // A result that does not read back as the sweep's type: its line.
+    let (fp, _) = results_file(&path, &[&l0, &line(1, 2.5).replace("2.5", "\"x\""), &l2]);
+    let err = shard::merge::<f64>(&fp, &[&path]).unwrap_err();
+    assert!(
+        matches!(err, Error::SavedResults { line: 3, .. }),
+        "{err:?}"
+    );
+    // A conflict between two files: this line, and the other file's line.
+    results_file(&path, &[&l0, &l1, &l2]);
+    results_file(&other, &[&l2, "", &line(1, 9.0), &l0]);
+    let err = shard::merge::<f64>(&fp, &[&path, &other]).unwrap_err();
+    assert!(
+        matches!(err, Error::SavedResults { line: 4, .. }),
+        "{err:?}"
+    );
+    assert!(
+        err.to_string().contains(&format!(
+            "point 1 has the result 9 on this line and 2.5 in {}, line 3",
+            path.display()
+        )),
+        "{err}"
+    );
+    // A resume of another shard's file: the line of the first point outside it.
+    let sweep = SavedSweep::new(&[10.0, 20.0, 30.0], SEED, &"s").unwrap();
+    results_file(&path, &[&l0, &l1]);
+    let err = shard::run_resumable(&sweep, Shard::new(0, 2).unwrap(), &path, |_, &x, _| Ok(x))
+        .unwrap_err();
+    assert!(
+        matches!(err, Error::SavedResults { line: 3, .. }),
+        "{err:?}"
+    );
+    assert!(
+        err.to_string()
+            .contains("point 1 is not in shard 0/2, this run's shard (points 0, 2, ...)"),
+        "{err}"
+    );
+    fs::remove_file(&path).unwrap();
+    fs::remove_file(&other).unwrap();
+}
+
+#[test]
+fn a_result_that_would_not_read_back_names_the_file_not_a_line() {
+    let points = [0.0, 1.0];
+    let path = temp("not-saved");
+    let sweep = SavedSweep::new(&points, SEED, &()).unwrap();
+    let err = shard::run_resumable(&sweep, Shard::WHOLE, &path, |_, &x, _| Ok(x / x)).unwrap_err();
+    assert!(
+        matches!(&err, Error::SavedFile { path: p, message } if *p == path.display().to_string()
+            && message.contains("the result of point 0 was not saved")),
+        "{err:?}"
+    );
+    fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn the_sweep_hash_is_stable_and_survives_a_file() {
+    // Pinned to its documented definition (64-bit FNV-1a of the canonical JSON), so
+    // that files written by one version are read by the next.
+    let fp = Fingerprint::new(&[0.5, 0.6], 7, &json!({"steps": 100, "batch": 10})).unwrap();
+    let canonical = format!(
+        r#"{{"base_seed":7,"point_values":[0.5,0.6],"points":2,"settings":{{"batch":10,"steps":100}},"stream":{}}}"#,
+        arching::process::STREAM_VERSION
+    );
+    let fnv1a = canonical.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
+    });
+    assert_eq!(fp.digest(), fnv1a);
+    if arching::process::STREAM_VERSION == 2 {
+        assert_eq!(format!("{:016x}", fp.digest()), "b41fb669b473bdd8");
+    }
+    // Only what the sweep is enters it: not the order of keys, not the file format.
+    let mut value = serde_json::to_value(&fp).unwrap();
+    value["settings"] = serde_json::from_str(r#"{"batch": 10, "steps": 100}"#).unwrap();
+    value["format"] = json!(2);
+    let old: Fingerprint = serde_json::from_value(value).unwrap();
+    assert_eq!(old.digest(), fp.digest());
+    for other in [
+        Fingerprint::new(&[0.5, 0.6], 8, &json!({"steps": 100, "batch": 10})).unwrap(),
+        Fingerprint::new(&[0.5, 0.61], 7, &json!({"steps": 100, "batch": 10})).unwrap(),
+        Fingerprint::new(&[0.5, 0.6], 7, &json!({"steps": 101, "batch": 10})).unwrap(),
+        Fingerprint::new(&[0.5], 7, &json!({"steps": 100, "batch": 10})).unwrap(),
+    ] {
+        assert_ne!(other.digest(), fp.digest(), "{other}");
+    }
+    // Written and read back: the same hash, on the header and on every line.
+    let points = grid(7);
+    let sweep = SavedSweep::new(&points, SEED, &ChainRun::for_noise(0.01, 1000)).unwrap();
+    let path = temp("hash");
+    shard::run_resumable(&sweep, Shard::WHOLE, &path, by_steps(1000)).unwrap();
+    let read = shard::read_fingerprint(&path).unwrap();
+    assert_eq!(read.digest(), sweep.fingerprint().digest());
+    let hash = format!("{:016x}", read.digest());
+    let text = fs::read_to_string(&path).unwrap();
+    assert_eq!(
+        text.matches(&format!(r#""sweep_hash":"{hash}""#)).count(),
+        1 + 7
+    );
+    assert!(
+        read.to_string()
+            .starts_with(&format!("sweep {hash} of 7 points"))
+    );
+    // An edited header hash is refused on its line.
+    let edited = text.replacen(&hash, "0000000000000000", 1);
+    fs::write(&path, edited).unwrap();
+    let err = shard::read_fingerprint(&path).unwrap_err();
+    assert!(
+        matches!(err, Error::SavedResults { line: 1, .. }),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("the header was edited"), "{err}");
+    // So is a header whose number of points is not its number of point values.
+    fs::write(&path, text.replacen(r#""points":7"#, r#""points":8"#, 1)).unwrap();
+    let err = shard::read_fingerprint(&path).unwrap_err();
+    assert!(
+        matches!(err, Error::SavedResults { line: 1, .. }),
+        "{err:?}"
+    );
+    assert!(
+        err.to_string()
+            .contains("the header's sweep has 8 points but 7 point values"),
+        "{err}"
+    );
+    fs::remove_file(&path).unwrap();
+}
+
+/// A file as this crate wrote them before lines were bound: format 2, no `sweep_hash`.
+fn format_2_file(path: &Path, sweep: &Fingerprint, lines: &[(u64, f64)]) {
+    let mut header = serde_json::to_value(sweep).unwrap();
+    header["format"] = json!(2);
+    let mut text = format!("{}\n", json!({ "sweep": header }));
+    for &(index, result) in lines {
+        let seed = arching::analysis::sweep::point_seed(sweep.base_seed(), index);
+        text.push_str(&format!(
+            "{{\"index\":{index},\"seed\":{seed},\"result\":{result:?}}}\n"
+        ));
+    }
+    fs::write(path, text).unwrap();
+}
+
+#[test]
+fn files_saved_before_the_binding_read_resume_and_merge() {
+    let points = [10.0, 20.0, 30.0];
+    let sweep = SavedSweep::new(&points, SEED, &"s").unwrap();
+    let fp = sweep.fingerprint();
+    let path = temp("format-2");
+    format_2_file(&path, fp, &[(0, 10.0), (2, 30.0)]);
+    // Its header matches the sweep (the format aside): read, resumed, merged.
+    assert_eq!(
+        shard::read_fingerprint(&path).unwrap().digest(),
+        fp.digest()
+    );
+    assert!(
+        fp.differences(&shard::read_fingerprint(&path).unwrap())
+            .is_empty()
+    );
+    let calls = std::sync::atomic::AtomicUsize::new(0);
+    let done = shard::run_resumable(&sweep, Shard::WHOLE, &path, |_, &x, _| {
+        calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Ok(x)
+    })
+    .unwrap();
+    assert_eq!(done, vec![(0, 10.0), (1, 20.0), (2, 30.0)]);
+    assert_eq!(calls.into_inner(), 1, "only point 1 was missing");
+    let text = fs::read_to_string(&path).unwrap();
+    assert!(
+        text.lines().last().unwrap().contains(r#""point":20.0"#),
+        "{text}"
+    );
+    assert_eq!(
+        shard::merge::<f64>(fp, &[&path]).unwrap(),
+        vec![10.0, 20.0, 30.0]
+    );
+    // Its header still has to be this sweep's.
+    let other = SavedSweep::new(&points, SEED, &"t").unwrap();
+    let err = shard::merge::<f64>(other.fingerprint(), &[&path]).unwrap_err();
+    assert!(matches!(err, Error::OtherSweep { .. }), "{err:?}");
+    // A format it does not read is refused naming both.
+    let mut header = serde_json::to_value(fp).unwrap();
+    header["format"] = json!(1);
+    fs::write(&path, format!("{}\n", json!({ "sweep": header }))).unwrap();
+    let err = shard::merge::<f64>(fp, &[&path]).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("file format: file 1, this sweep 3 (this version reads formats 2 to 3)"),
+        "{err}"
+    );
+    fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn shards_and_sweeps_have_default_file_names_of_their_own() {
+    // On main an unsharded run and shard 0/2 both wrote `output/shard-0.jsonl`.
+    let points = grid(12);
+    let a = Fingerprint::new(&points, SEED, &ChainRun::for_noise(0.01, 1000)).unwrap();
+    let b = Fingerprint::new(&points, SEED, &ChainRun::for_noise(0.01, 2000)).unwrap();
+    let shards = [
+        Shard::WHOLE,
+        Shard::new(0, 2).unwrap(),
+        Shard::new(1, 2).unwrap(),
+        Shard::new(0, 3).unwrap(),
+    ];
+    let mut names = std::collections::BTreeSet::new();
+    for fp in [&a, &b] {
+        for shard in shards {
+            let name = fp.file_name(shard);
+            assert!(
+                name.contains(&format!("{:016x}", fp.digest()))
+                    && name.contains(&format!("shard-{}-of-{}", shard.index(), shard.count())),
+                "{name}"
+            );
+            assert!(names.insert(name));
+        }
+    }
+    assert_eq!(
+        a.file_name(Shard::new(1, 2).unwrap()),
+        format!("sweep-{:016x}-shard-1-of-2.jsonl", a.digest())
+    );
 }
 
 // --------------------------------------------- item 7: deserialization keeps invariants
