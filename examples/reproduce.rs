@@ -2,8 +2,8 @@
 //! prints the reproduced critical point next to the paper's.
 //!
 //! ```text
-//! cargo run --release --example reproduce            # about 10 minutes on 2 cores
-//! cargo run --release --example reproduce -- --quick # about 1 minute
+//! cargo run --release --example reproduce            # about 78 s on an idle 2-core machine
+//! cargo run --release --example reproduce -- --quick # about 12 s
 //! cargo run --release --example reproduce -- --full  # publication quality (hours)
 //! cargo run --release --example reproduce -- --out DIR --seed S
 //! ```
