@@ -59,7 +59,7 @@ use core::fmt;
 #[cfg(feature = "serde")]
 use crate::error::{Error, Result};
 
-mod regenerative;
+pub mod regenerative;
 pub use regenerative::Regenerative;
 
 /// The fewest batches (of at least [`BATCH_TAUS`] autocorrelation times each) from which

@@ -901,7 +901,7 @@ impl WallRule for AnchoringExceptRows {
 /// measured at the same `alpha` values with the same seeds (common random numbers), so
 /// the differences are sharper than the errors of each value suggest.
 pub fn conventions(ctx: &Ctx) -> BoxResult<Vec<(String, Estimate)>> {
-    let steps = ctx.mode.pick(60_000, 300_000, 3_000_000);
+    let steps = ctx.mode.pick(40_000, 150_000, 3_000_000);
     let run = ChainRun::for_noise(0.01, steps);
     // Wide enough for every variant's root (one moves it to about 0.86).
     let alphas: Vec<f64> = (0..12).map(|j| 0.80 + 0.0075 * f64::from(j)).collect();

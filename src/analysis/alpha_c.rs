@@ -690,7 +690,7 @@ where
             };
             per = ((need as u64).saturating_sub(recorded) / m).max(probe);
         }
-        let fit = best.ok_or_else(|| Error::InsufficientData {
+        let fit = best.ok_or(Error::InsufficientData {
             estimator: "alpha_c refine stage",
             what: "rounds within the time budget",
             needed: 1,

@@ -387,7 +387,7 @@ impl TriangularQ {
     }
 
     #[inline]
-    fn from_uniform(&self, u: f64) -> f64 {
+    fn of_uniform(&self, u: f64) -> f64 {
         let c = self.mode;
         if u < c {
             (c * u).sqrt()
@@ -399,7 +399,7 @@ impl TriangularQ {
 
 impl Distribution<f64> for TriangularQ {
     fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
-        self.from_uniform(open01(rng.next_u64()))
+        self.of_uniform(open01(rng.next_u64()))
     }
 }
 
@@ -410,7 +410,7 @@ impl QLaw for TriangularQ {
             let bytes = &mut bytes[..8 * chunk.len()];
             rng.fill_bytes(bytes);
             for (q, w) in chunk.iter_mut().zip(bytes.as_chunks::<8>().0) {
-                *q = self.from_uniform(open01_bits(u64::from_le_bytes(*w)));
+                *q = self.of_uniform(open01_bits(u64::from_le_bytes(*w)));
             }
         }
         Ok(())

@@ -7,7 +7,6 @@
 use arching::coefficients::{BetaQ, PertQ, QLaw, TriangularQ};
 use arching::{DefaultRng, Error};
 use rand::SeedableRng;
-use rand_distr::Distribution;
 
 const DRAWS: usize = 10_000_000;
 const BINS: usize = 100;
