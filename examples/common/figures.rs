@@ -131,7 +131,7 @@ pub fn critical_point(ctx: &Ctx) -> BoxResult<CriticalPoint> {
         &params,
         &sliding_alphas,
         &ProcessRun {
-            t_end: m.pick(50_000, 400_000, 4_000_000),
+            t_end: m.pick(150_000, 400_000, 4_000_000),
             replicas: m.pick(2, 2, 8),
         },
         sweep::point_seed(ctx.seed, 2),
