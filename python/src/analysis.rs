@@ -2,8 +2,10 @@
 //! many parameter points (in parallel, without the GIL, the same numbers on any
 //! number of threads).
 
-use arching::analysis::critical::{self, ChainRun, DriftZeroSearch};
-use arching::analysis::{mean_field, sweep};
+use std::time::Duration;
+
+use arching::analysis::critical::{self, ChainRun, DriftPoint};
+use arching::analysis::{AlphaC, alpha_c_with, mean_field, sweep};
 use arching::{Estimate, Params, Stepping};
 use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
@@ -12,65 +14,105 @@ use pyo3::prelude::*;
 use crate::params::PyParams;
 use crate::process::parse_stepping;
 use crate::rules::{Law, LawSpec, Wall, WallSpec, WithRules, with_rules};
-use crate::{PyEstimate, to_py_err};
+use crate::{PyEstimate, Seed, to_py_err};
 
-/// The settings of the critical-point search, as Python gives them.
+/// The settings of the alpha_c search (`analysis::alpha_c_with`), as Python gives them.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct AlphaCSettings {
-    pub(crate) steps: u64,
-    pub(crate) lower: f64,
-    pub(crate) upper: f64,
+    pub(crate) target_error: f64,
+    /// `None`: no time budget.
+    pub(crate) time_budget: Option<Duration>,
+    pub(crate) bracket: (f64, f64),
     pub(crate) points_per_round: usize,
-    pub(crate) rounds: usize,
-    pub(crate) tolerance: f64,
-    pub(crate) min_half_width: f64,
+    pub(crate) max_rounds: usize,
     /// `None` for `"auto"` (each point's `Stepping::for_params`).
     pub(crate) stepping: Option<Stepping>,
 }
 
-/// What the critical-point search found.
-#[derive(Debug, Clone)]
-pub(crate) struct AlphaCData {
-    estimate: Estimate,
-    alphas: Vec<f64>,
-    stick_fractions: Vec<f64>,
-    errors: Vec<f64>,
-    rounds: usize,
+impl AlphaCSettings {
+    /// The settings from the Python arguments; the crate checks them when the search
+    /// runs, except the time budget, which must become a `Duration` first.
+    fn new(
+        target_error: f64,
+        time_budget: Option<f64>,
+        bracket: (f64, f64),
+        points_per_round: usize,
+        max_rounds: usize,
+        stepping: &str,
+    ) -> PyResult<Self> {
+        Ok(Self {
+            target_error,
+            time_budget: time_budget.map(parse_time_budget).transpose()?,
+            bracket,
+            points_per_round,
+            max_rounds,
+            stepping: parse_stepping(stepping)?,
+        })
+    }
 }
 
-/// The ONE place the package computes alpha_c: every Python entry point that needs it
-/// calls this function, so switching the estimator behind it (for instance to a
-/// one-call `alpha_c` of the crate) changes one body.
-pub(crate) fn critical_point(
-    params: &Params,
-    s: &AlphaCSettings,
-    seed: u64,
-) -> arching::Result<AlphaCData> {
-    let search = DriftZeroSearch {
-        lower: s.lower,
-        upper: s.upper,
-        points_per_round: s.points_per_round,
-        rounds: s.rounds,
-        tolerance: s.tolerance,
-        min_half_width: s.min_half_width,
-        run: ChainRun {
-            stepping: s.stepping,
-            ..ChainRun::for_noise(params.noise(), s.steps)
-        },
-    };
-    let found = critical::find_drift_zero(params, &search, seed)?;
-    let mut points = found.points;
-    points.sort_by(|a, b| a.alpha.total_cmp(&b.alpha));
-    Ok(AlphaCData {
-        estimate: found.estimate.alpha_c,
-        alphas: points.iter().map(|d| d.alpha).collect(),
-        stick_fractions: points.iter().map(|d| d.stick_fraction.value).collect(),
-        errors: points.iter().map(|d| d.stick_fraction.std_error).collect(),
-        rounds: found.rounds,
+/// A time budget in seconds as a `Duration`. Below 1 ms it is the crate that refuses it
+/// (with its message); what cannot be a `Duration` at all is refused here.
+fn parse_time_budget(seconds: f64) -> PyResult<Duration> {
+    Duration::try_from_secs_f64(seconds).map_err(|_| {
+        PyValueError::new_err(format!(
+            "time budget = {seconds:?} s is out of range: allowed finite seconds >= 0.001 \
+             (or None for no budget)"
+        ))
     })
 }
 
-/// The critical point alpha_c with its standard error, and the points measured.
+/// The alpha_c search with the chosen rules.
+#[derive(Clone, Copy)]
+struct Search<'a> {
+    params: &'a Params,
+    settings: &'a AlphaCSettings,
+    seed: u64,
+}
+
+impl WithRules for Search<'_> {
+    type Out = arching::Result<AlphaC>;
+    fn call<D: Law, W: Wall>(self, law: D, wall: W) -> Self::Out {
+        let s = self.settings;
+        let mut search = alpha_c_with(self.params, law, wall)
+            .with_target_error(s.target_error)
+            .with_bracket(s.bracket.0, s.bracket.1)
+            .with_points_per_round(s.points_per_round)
+            .with_max_rounds(s.max_rounds)
+            .with_seed(self.seed);
+        if let Some(budget) = s.time_budget {
+            search = search.with_time_budget(budget);
+        }
+        if let Some(stepping) = s.stepping {
+            search = search.with_stepping(stepping);
+        }
+        search.run()
+    }
+}
+
+/// The ONE place the package computes alpha_c: every Python entry point that needs it
+/// calls this function, which runs the crate's one-call search
+/// (`analysis::alpha_c_with`) with the chosen q law and wall rule.
+pub(crate) fn critical_point(
+    params: &Params,
+    law: &LawSpec,
+    wall: WallSpec,
+    settings: &AlphaCSettings,
+    seed: u64,
+) -> arching::Result<AlphaC> {
+    with_rules(
+        law,
+        wall,
+        Search {
+            params,
+            settings,
+            seed,
+        },
+    )
+}
+
+/// The critical point alpha_c with its standard error, how the search went, and the
+/// points it measured.
 #[pyclass(module = "arching", name = "CriticalPoint", frozen)]
 pub struct PyCriticalPoint {
     /// alpha_c.
@@ -79,18 +121,78 @@ pub struct PyCriticalPoint {
     /// Its standard error.
     #[pyo3(get)]
     std_error: f64,
-    /// float64[n]: every alpha measured, in increasing order.
+    /// Whether the standard error can be trusted.
+    #[pyo3(get)]
+    reliable: bool,
+    /// Why the standard error can or cannot be trusted, in words ("reliable" when it can).
+    #[pyo3(get)]
+    reliability: String,
+    /// Whether the search stopped on a reliable standard error within the target (false
+    /// only when the time budget or the largest number of rounds ran out first).
+    #[pyo3(get)]
+    target_met: bool,
+    /// Chain steps run in all (both stages).
+    #[pyo3(get)]
+    steps: u64,
+    /// Refine rounds run (0 when the bracket's probes met the target already).
+    #[pyo3(get)]
+    rounds: usize,
+    /// Wall time of the search, in seconds.
+    #[pyo3(get)]
+    elapsed: f64,
+    /// float64[n]: every alpha measured (both stages), in increasing order.
     #[pyo3(get)]
     alphas: Py<PyArray1<f64>>,
     /// float64[n]: the stick fraction pi_J at each alpha.
     #[pyo3(get)]
     stick_fractions: Py<PyArray1<f64>>,
-    /// float64[n]: the batch-means standard error of each pi_J.
+    /// float64[n]: the regenerative standard error of each pi_J.
     #[pyo3(get)]
     errors: Py<PyArray1<f64>>,
-    /// The number of rounds the search ran.
+    /// str[n]: the stage that measured each point, ``"bracket"`` or ``"refine"``.
     #[pyo3(get)]
-    rounds: usize,
+    stage: Py<PyAny>,
+    /// uint64[n]: the chain steps recorded at each point.
+    #[pyo3(get)]
+    chain_steps: Py<PyArray1<u64>>,
+    /// The crate's one-line summary of the result.
+    summary: String,
+}
+
+impl PyCriticalPoint {
+    fn new(py: Python<'_>, found: &AlphaC) -> PyResult<Self> {
+        let mut points: Vec<(&DriftPoint, &'static str)> = found
+            .bracket
+            .points
+            .iter()
+            .map(|d| (d, "bracket"))
+            .chain(found.points.iter().map(|d| (d, "refine")))
+            .collect();
+        // Stable: a refine point at the alpha of a probe comes after it.
+        points.sort_by(|a, b| a.0.alpha.total_cmp(&b.0.alpha));
+        let column = |f: fn(&DriftPoint) -> f64| {
+            PyArray1::from_iter(py, points.iter().map(|(d, _)| f(d))).unbind()
+        };
+        let stages: Vec<&str> = points.iter().map(|(_, s)| *s).collect();
+        let stage = py.import("numpy")?.getattr("array")?.call1((stages,))?;
+        let e = found.alpha_c;
+        Ok(Self {
+            value: e.value,
+            std_error: e.std_error,
+            reliable: e.is_reliable(),
+            reliability: e.reliability.to_string(),
+            target_met: found.target_met,
+            steps: found.steps,
+            rounds: found.rounds,
+            elapsed: found.elapsed.as_secs_f64(),
+            alphas: column(|d| d.alpha),
+            stick_fractions: column(|d| d.stick_fraction.value),
+            errors: column(|d| d.stick_fraction.std_error),
+            stage: stage.unbind(),
+            chain_steps: PyArray1::from_iter(py, points.iter().map(|(d, _)| d.steps)).unbind(),
+            summary: found.to_string(),
+        })
+    }
 }
 
 #[pymethods]
@@ -102,10 +204,24 @@ impl PyCriticalPoint {
     }
     fn __repr__(&self) -> String {
         format!(
-            "CriticalPoint(value={:?}, std_error={:?}, rounds={})",
-            self.value, self.std_error, self.rounds
+            "CriticalPoint(value={:?}, std_error={:?}, reliable={}, target_met={}, steps={}, \
+             rounds={})",
+            self.value,
+            self.std_error,
+            py_bool(self.reliable),
+            py_bool(self.target_met),
+            self.steps,
+            self.rounds
         )
     }
+    fn __str__(&self) -> &str {
+        &self.summary
+    }
+}
+
+/// A bool as Python writes it.
+fn py_bool(b: bool) -> &'static str {
+    if b { "True" } else { "False" }
 }
 
 fn chain_run(
@@ -131,56 +247,63 @@ fn chain_run(
 #[allow(clippy::too_many_arguments)]
 #[pyfunction]
 #[pyo3(signature = (
-    params, *, seed, steps = 200_000, lower = 0.0, upper = 1.0, points_per_round = 6,
-    rounds = 6, tolerance = 0.002, min_half_width = 0.01, stepping = "auto",
-))]
+    params, *, target_error = 0.001, law = None, wall = None, time_budget = None,
+    seed = Seed(0), stepping = "auto", bracket = (0.0, 1.0), points_per_round = 4,
+    max_rounds = 8,
+), text_signature = "(params, *, target_error=0.001, law=None, wall=None, time_budget=None, \
+    seed=0, stepping='auto', bracket=(0.0, 1.0), points_per_round=4, max_rounds=8)")]
 /// alpha_c(p, R_c, b) where the stick fraction pi_J of the configuration chain crosses
-/// 1/2 (docs/MODEL.md section 5), by a bracketing search whose points run in parallel.
+/// 1/2 (docs/MODEL.md section 5), by the crate's one-call search
+/// (``analysis::alpha_c_with``): the same numbers as the Rust crate for the same seed.
 ///
-/// The search starts from ``[lower, upper]`` with ``points_per_round`` values of alpha
-/// per round, each run for ``steps`` recorded steps of the chain (burn-in and batch
-/// length scaled to the noise p), narrows the bracket round by round, and stops when
-/// the error is at most ``tolerance`` or after ``rounds`` rounds. ``params.alpha`` is
-/// ignored; the q law and walls are the paper's. Every chain of the search steps as
-/// ``stepping`` says: ``"auto"`` (sparse from ``half_width = 150``, dense below),
-/// ``"dense"`` or ``"sparse"``, as for ``Process``. Returns a ``CriticalPoint`` (value,
-/// std_error, and every point measured). Raises ``ValueError`` for invalid settings or
-/// when no crossing can be fitted.
+/// A bracket stage of short probes over ``bracket`` finds the crossing, then refine
+/// rounds of ``points_per_round`` chains around it, each pi_J with its regenerative
+/// error, fit a line through the points and stop when the standard error of alpha_c is
+/// reliable and at most ``target_error`` (``target_met``), after ``max_rounds`` refine
+/// rounds, or when the next round would end after ``time_budget`` seconds (``None``: no
+/// budget; with one, the steps depend on the machine's speed). The cost follows the
+/// target. ``params.alpha`` is ignored. ``law`` (default ``UniformQ()``) and ``wall``
+/// (default ``AnchoringWall()``) are the rules, as for ``Process``; every chain steps
+/// as ``stepping`` says (``"auto"``: sparse from ``half_width = 150``, dense below;
+/// ``"dense"`` or ``"sparse"``). ``seed``: an integer, 0 <= seed < 2**64.
+///
+/// Returns a ``CriticalPoint``: value, std_error, reliable and reliability,
+/// target_met, steps, rounds, elapsed, and every point measured (alphas,
+/// stick_fractions, errors, stage, chain_steps). Raises ``ValueError`` for an invalid
+/// setting (with the crate's message: the setting, its value and the allowed range) or
+/// when pi_J does not cross 1/2 in [0, 1].
+///
+/// The knobs of the former search (``steps``, ``lower``/``upper``, ``rounds``,
+/// ``tolerance``, ``min_half_width``) are gone: the chain lengths follow the target
+/// error, ``bracket`` is ``(lower, upper)``, ``max_rounds`` bounds the refine rounds
+/// and ``target_error`` replaces ``tolerance``.
 pub fn alpha_c(
     py: Python<'_>,
     params: &PyParams,
-    seed: u64,
-    steps: u64,
-    lower: f64,
-    upper: f64,
-    points_per_round: usize,
-    rounds: usize,
-    tolerance: f64,
-    min_half_width: f64,
+    target_error: f64,
+    law: Option<&Bound<'_, PyAny>>,
+    wall: Option<&Bound<'_, PyAny>>,
+    time_budget: Option<f64>,
+    seed: Seed,
     stepping: &str,
+    bracket: (f64, f64),
+    points_per_round: usize,
+    max_rounds: usize,
 ) -> PyResult<PyCriticalPoint> {
-    let settings = AlphaCSettings {
-        steps,
-        lower,
-        upper,
+    let (law, wall) = (LawSpec::extract(law)?, WallSpec::extract(wall)?);
+    let settings = AlphaCSettings::new(
+        target_error,
+        time_budget,
+        bracket,
         points_per_round,
-        rounds,
-        tolerance,
-        min_half_width,
-        stepping: parse_stepping(stepping)?,
-    };
+        max_rounds,
+        stepping,
+    )?;
     let p = params.0;
-    let d = py
-        .detach(|| critical_point(&p, &settings, seed))
+    let found = py
+        .detach(|| critical_point(&p, &law, wall, &settings, seed.0))
         .map_err(to_py_err)?;
-    Ok(PyCriticalPoint {
-        value: d.estimate.value,
-        std_error: d.estimate.std_error,
-        alphas: PyArray1::from_vec(py, d.alphas).unbind(),
-        stick_fractions: PyArray1::from_vec(py, d.stick_fractions).unbind(),
-        errors: PyArray1::from_vec(py, d.errors).unbind(),
-        rounds: d.rounds,
-    })
+    PyCriticalPoint::new(py, &found)
 }
 
 /// The stick fraction of the chosen rules at one point (the stepping is the run's).
@@ -214,7 +337,7 @@ impl WithRules for StickFraction<'_> {
 pub fn stick_fraction(
     py: Python<'_>,
     params: &PyParams,
-    seed: u64,
+    seed: Seed,
     steps: u64,
     burn_in: Option<u64>,
     batch: Option<u64>,
@@ -227,7 +350,7 @@ pub fn stick_fraction(
     let f = StickFraction {
         params: &p,
         run: chain_run(&p, steps, burn_in, batch, parse_stepping(stepping)?),
-        seed,
+        seed: seed.0,
     };
     py.detach(|| with_rules(&law, wall, f))
         .map(PyEstimate::from)
@@ -237,9 +360,9 @@ pub fn stick_fraction(
 #[pyfunction]
 #[pyo3(signature = (params, *, seed, samples = 100_000))]
 /// p_s: the fraction of fresh configurations that slip, with its binomial error.
-pub fn p_s(py: Python<'_>, params: &PyParams, seed: u64, samples: u64) -> PyResult<PyEstimate> {
+pub fn p_s(py: Python<'_>, params: &PyParams, seed: Seed, samples: u64) -> PyResult<PyEstimate> {
     let p = params.0;
-    py.detach(|| mean_field::p_s(&p, samples, seed))
+    py.detach(|| mean_field::p_s(&p, samples, seed.0))
         .map(PyEstimate::from)
         .map_err(to_py_err)
 }
@@ -251,13 +374,13 @@ pub fn p_s(py: Python<'_>, params: &PyParams, seed: u64, samples: u64) -> PyResu
 pub fn q_s(
     py: Python<'_>,
     params: &PyParams,
-    seed: u64,
+    seed: Seed,
     samples: u64,
     noise: Option<f64>,
 ) -> PyResult<PyEstimate> {
     let p = params.0;
     let noise = noise.unwrap_or(p.noise());
-    py.detach(|| mean_field::q_s_fresh(&p, noise, samples, seed))
+    py.detach(|| mean_field::q_s_fresh(&p, noise, samples, seed.0))
         .map(PyEstimate::from)
         .map_err(to_py_err)
 }
@@ -317,7 +440,7 @@ fn estimates_to_arrays(py: Python<'_>, e: Vec<Estimate>) -> Arrays<'_> {
 pub fn stick_fraction_sweep<'py>(
     py: Python<'py>,
     points: Vec<PyParams>,
-    seed: u64,
+    seed: Seed,
     steps: u64,
     burn_in: Option<u64>,
     batch: Option<u64>,
@@ -328,7 +451,7 @@ pub fn stick_fraction_sweep<'py>(
 ) -> PyResult<Arrays<'py>> {
     let (law, wall) = (LawSpec::extract(law)?, WallSpec::extract(wall)?);
     let stepping = parse_stepping(stepping)?;
-    let e = run_sweep(py, &points, seed, threads, |p, s| {
+    let e = run_sweep(py, &points, seed.0, threads, |p, s| {
         let f = StickFraction {
             params: p,
             run: chain_run(p, steps, burn_in, batch, stepping),
@@ -345,11 +468,11 @@ pub fn stick_fraction_sweep<'py>(
 pub fn p_s_sweep(
     py: Python<'_>,
     points: Vec<PyParams>,
-    seed: u64,
+    seed: Seed,
     samples: u64,
     threads: Option<usize>,
 ) -> PyResult<Arrays<'_>> {
-    let e = run_sweep(py, &points, seed, threads, |p, s| {
+    let e = run_sweep(py, &points, seed.0, threads, |p, s| {
         mean_field::p_s(p, samples, s)
     })?;
     Ok(estimates_to_arrays(py, e))
@@ -362,11 +485,11 @@ pub fn p_s_sweep(
 pub fn q_s_sweep(
     py: Python<'_>,
     points: Vec<PyParams>,
-    seed: u64,
+    seed: Seed,
     samples: u64,
     threads: Option<usize>,
 ) -> PyResult<Arrays<'_>> {
-    let e = run_sweep(py, &points, seed, threads, |p, s| {
+    let e = run_sweep(py, &points, seed.0, threads, |p, s| {
         mean_field::q_s_fresh(p, p.noise(), samples, s)
     })?;
     Ok(estimates_to_arrays(py, e))
@@ -375,38 +498,43 @@ pub fn q_s_sweep(
 #[allow(clippy::too_many_arguments)]
 #[pyfunction]
 #[pyo3(signature = (
-    points, *, seed, steps = 200_000, lower = 0.0, upper = 1.0, points_per_round = 6,
-    rounds = 6, tolerance = 0.002, min_half_width = 0.01, threads = None, stepping = "auto",
-))]
+    points, *, target_error = 0.001, law = None, wall = None, time_budget = None, seed = Seed(0),
+    stepping = "auto", bracket = (0.0, 1.0), points_per_round = 4, max_rounds = 8,
+    threads = None,
+), text_signature = "(points, *, target_error=0.001, law=None, wall=None, time_budget=None, \
+    seed=0, stepping='auto', bracket=(0.0, 1.0), points_per_round=4, max_rounds=8, \
+    threads=None)")]
 /// ``alpha_c`` at every point of ``points`` (their own alpha is ignored), in parallel:
-/// (values, standard errors). ``stepping`` as for ``alpha_c`` (``"auto"`` chooses per
-/// point, from its own half-width).
+/// (values, standard errors) as two float64 arrays. The settings are those of
+/// ``alpha_c``, for every point (``time_budget``: each point's search gets it;
+/// ``"auto"`` stepping chooses per point, from its own half-width); point ``j`` is
+/// ``alpha_c(points[j], seed=point_seed(seed, j), ...)``, so call that for a point's
+/// ``target_met`` and measured points.
 pub fn alpha_c_sweep<'py>(
     py: Python<'py>,
     points: Vec<PyParams>,
-    seed: u64,
-    steps: u64,
-    lower: f64,
-    upper: f64,
-    points_per_round: usize,
-    rounds: usize,
-    tolerance: f64,
-    min_half_width: f64,
-    threads: Option<usize>,
+    target_error: f64,
+    law: Option<&Bound<'py, PyAny>>,
+    wall: Option<&Bound<'py, PyAny>>,
+    time_budget: Option<f64>,
+    seed: Seed,
     stepping: &str,
+    bracket: (f64, f64),
+    points_per_round: usize,
+    max_rounds: usize,
+    threads: Option<usize>,
 ) -> PyResult<Arrays<'py>> {
-    let settings = AlphaCSettings {
-        steps,
-        lower,
-        upper,
+    let (law, wall) = (LawSpec::extract(law)?, WallSpec::extract(wall)?);
+    let settings = AlphaCSettings::new(
+        target_error,
+        time_budget,
+        bracket,
         points_per_round,
-        rounds,
-        tolerance,
-        min_half_width,
-        stepping: parse_stepping(stepping)?,
-    };
-    let e = run_sweep(py, &points, seed, threads, |p, s| {
-        critical_point(p, &settings, s).map(|d| d.estimate)
+        max_rounds,
+        stepping,
+    )?;
+    let e = run_sweep(py, &points, seed.0, threads, |p, s| {
+        critical_point(p, &law, wall, &settings, s).map(|found| found.alpha_c)
     })?;
     Ok(estimates_to_arrays(py, e))
 }

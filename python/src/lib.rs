@@ -1,10 +1,10 @@
 //! Python bindings of `arching`: the module `arching._arching`, re-exported by the
-//! Python package `arching` (see `arching/__init__.py` and its type stubs).
+//! Python package `arching` (see `python/arching/__init__.py` and its type stubs).
 //!
 //! Every call runs whole in Rust with the GIL released; the numbers are the Rust
 //! crate's own for the same seed. The library crate knows nothing of Python.
 
-use pyo3::exceptions::{PyOSError, PyOverflowError, PyValueError};
+use pyo3::exceptions::{PyOSError, PyOverflowError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
@@ -24,6 +24,34 @@ pub(crate) fn to_py_err(e: arching::Error) -> PyErr {
         arching::Error::Io { .. } => PyOSError::new_err(msg),
         arching::Error::Overflow { .. } => PyOverflowError::new_err(msg),
         _ => PyValueError::new_err(msg),
+    }
+}
+
+/// A seed argument: any Python integer with `0 <= seed < 2**64` (what the crate's
+/// `u64` seeds take). The one place seeds are read from Python: every entry point that
+/// takes a seed takes a `Seed`, so an integer out of range raises `ValueError` naming
+/// the range (not the `OverflowError` of a plain `u64`), and a value that is not an
+/// integer raises `TypeError` naming it too.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Seed(pub(crate) u64);
+
+/// The allowed range of a seed, in the messages.
+const SEED_RANGE: &str = "allowed integers 0 <= seed < 2**64 (0..2^64)";
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Seed {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        match obj.extract::<u64>() {
+            Ok(seed) => Ok(Self(seed)),
+            Err(e) if e.is_instance_of::<PyOverflowError>(obj.py()) => Err(PyValueError::new_err(
+                format!("seed = {} is out of range: {SEED_RANGE}", obj.repr()?),
+            )),
+            Err(e) if e.is_instance_of::<PyTypeError>(obj.py()) => Err(PyTypeError::new_err(
+                format!("seed = {} is not an integer: {SEED_RANGE}", obj.repr()?),
+            )),
+            Err(e) => Err(e),
+        }
     }
 }
 
@@ -83,8 +111,8 @@ impl PyEstimate {
 /// The seed a sweep gives its point ``index``: ``stick_fraction(p, seed=point_seed(s, j))``
 /// is point ``j`` of ``stick_fraction_sweep(points, seed=s)``.
 #[pyfunction]
-fn point_seed(seed: u64, index: u64) -> u64 {
-    arching::analysis::sweep::point_seed(seed, index)
+fn point_seed(seed: Seed, index: u64) -> u64 {
+    arching::analysis::sweep::point_seed(seed.0, index)
 }
 
 /// The number of threads sweeps run on by default (all cores).

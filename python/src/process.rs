@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::params::PyParams;
 use crate::rules::{Law, LawSpec, Wall, WallSpec, WithRules, with_rules};
-use crate::{DefaultRng, to_py_err};
+use crate::{DefaultRng, Seed, to_py_err};
 
 /// Everything one call of `run` / `run_until` hands back, collected in Rust.
 ///
@@ -625,7 +625,7 @@ impl PyProcess {
     #[pyo3(signature = (params, seed, *, law = None, wall = None, stepping = "auto", drawing = None))]
     fn py_new(
         params: &PyParams,
-        seed: u64,
+        seed: Seed,
         law: Option<&Bound<'_, PyAny>>,
         wall: Option<&Bound<'_, PyAny>>,
         stepping: &str,
@@ -637,7 +637,7 @@ impl PyProcess {
         let stepping = choice.unwrap_or_else(|| Stepping::for_params(&params.0));
         let build = Build {
             params: params.0,
-            seed,
+            seed: seed.0,
             drawing: resolve_drawing(drawing, choice, stepping, &params.0)?,
             stepping,
         };
@@ -863,7 +863,7 @@ fn time_index(time: f64, dt: f64) -> PyResult<u64> {
 pub fn load_field(
     py: Python<'_>,
     params: &PyParams,
-    seed: u64,
+    seed: Seed,
     force: f64,
     law: Option<&Bound<'_, PyAny>>,
     wall: Option<&Bound<'_, PyAny>>,
@@ -885,7 +885,7 @@ pub fn load_field(
     let wall = WallSpec::extract(wall)?;
     let fresh = Fresh {
         params: params.0,
-        seed,
+        seed: seed.0,
         force,
     };
     let data = py
@@ -901,12 +901,12 @@ pub fn load_field(
 pub fn _rust_run_seconds(
     py: Python<'_>,
     params: &PyParams,
-    seed: u64,
+    seed: Seed,
     steps: u64,
 ) -> PyResult<f64> {
     let params = params.0;
     py.detach(|| {
-        let mut p = StickSlipProcess::new(params, seed)?;
+        let mut p = StickSlipProcess::new(params, seed.0)?;
         let start = std::time::Instant::now();
         p.run_steps(steps, &mut ())?;
         std::hint::black_box(p.k());

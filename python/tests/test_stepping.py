@@ -12,6 +12,11 @@ import pytest
 import arching
 
 SMALL = arching.Params(half_width=8, alpha=0.5, noise=0.05)
+
+
+def assert_same(estimate, value, std_error):
+    """The same numbers, bit for bit (NaN, the error of a chain with no cycle, included)."""
+    np.testing.assert_array_equal([estimate.value, estimate.std_error], [value, std_error])
 # The smallest half-width the default steps sparse at (Rust: Stepping::SPARSE_FROM_HALF_WIDTH).
 SPARSE_FROM = 150
 ARRAYS = ["trace_t", "trace_k", "return_times", "slip_heights", "transitions"]
@@ -186,27 +191,37 @@ def test_dense_and_sparse_agree_on_the_stick_fraction():
         assert (values[0], errors[0]) == (again.value, again.std_error)
 
 
-def first_round(found):
-    """The four points of the first round of an alpha_c search of SMALL with seed=3,
-    lower=0.3, upper=1.0, points_per_round=4: (index in found, params, chain seed)."""
-    for j in range(4):
-        alpha = 0.3 + (1.0 - 0.3) * j / 3
-        i = int(np.argmin(np.abs(found.alphas - alpha)))
-        assert abs(found.alphas[i] - alpha) < 1e-12
-        yield i, SMALL.replace(alpha=float(found.alphas[i])), arching.point_seed(3, j)
+# alpha_c of SMALL at this target: a search of a few hundredths of a second.
+ALPHA_C = dict(target_error=0.01)
+# The bracket stage's probes at SMALL's noise: a quarter of max(8000, 80 / p) steps.
+PROBE_STEPS = 2000
+
+
+def first_round(found, seed):
+    """The six probes of the bracket stage's first round of an alpha_c search of SMALL
+    over [0, 1] with ``seed``: (index in found, params, chain seed)."""
+    stage_seed = arching.point_seed(seed, 0)
+    for j in range(6):
+        alpha = j / 5
+        i = int(np.argmin(np.where(found.stage == "bracket", np.abs(found.alphas - alpha), np.inf)))
+        assert abs(found.alphas[i] - alpha) < 1e-12 and found.chain_steps[i] == PROBE_STEPS
+        yield i, SMALL.replace(alpha=float(found.alphas[i])), arching.point_seed(stage_seed, j)
+
+
+def probe(params, seed, stepping):
+    return arching.stick_fraction(
+        params, seed=seed, steps=PROBE_STEPS, burn_in=0, batch=1, stepping=stepping
+    )
 
 
 def test_stick_fraction_at_the_default_is_the_librarys_chain():
     # alpha_c's points and stick_fraction are the Rust crate's own stick fraction: at
     # the default stepping, forced or not, the same bits.
-    found = arching.alpha_c(
-        SMALL, seed=3, steps=5000, lower=0.3, upper=1.0, points_per_round=4, rounds=2,
-        tolerance=0.01, min_half_width=0.05,
-    )
-    for i, params, seed in first_round(found):
+    found = arching.alpha_c(SMALL, seed=3, **ALPHA_C)
+    for i, params, seed in first_round(found, 3):
         for stepping in ["auto", "dense"]:
-            mine = arching.stick_fraction(params, seed=seed, steps=5000, stepping=stepping)
-            assert (mine.value, mine.std_error) == (found.stick_fractions[i], found.errors[i])
+            mine = probe(params, seed, stepping)
+            assert_same(mine, found.stick_fractions[i], found.errors[i])
     # The library's checks, with its messages.
     with pytest.raises(ValueError, match="chain steps = 10 is out of range"):
         arching.stick_fraction(SMALL, seed=1, steps=10, batch=1000, stepping="sparse")
@@ -217,33 +232,31 @@ def test_stick_fraction_at_the_default_is_the_librarys_chain():
 
 
 def test_alpha_c_forces_the_stepping_of_every_chain():
-    kw = dict(steps=5000, lower=0.3, upper=1.0, points_per_round=4, rounds=2,
-              tolerance=0.01, min_half_width=0.05)
-    fields = ["value", "std_error", "rounds"]
-    arrays = ["alphas", "stick_fractions", "errors"]
-    auto = arching.alpha_c(SMALL, seed=3, **kw)
-    dense = arching.alpha_c(SMALL, seed=3, stepping="dense", **kw)
-    sparse = arching.alpha_c(SMALL, seed=3, stepping="sparse", **kw)
+    fields = ["value", "std_error", "rounds", "steps", "target_met"]
+    arrays = ["alphas", "stick_fractions", "errors", "stage", "chain_steps"]
+    auto = arching.alpha_c(SMALL, seed=3, **ALPHA_C)
+    dense = arching.alpha_c(SMALL, seed=3, stepping="dense", **ALPHA_C)
+    sparse = arching.alpha_c(SMALL, seed=3, stepping="sparse", **ALPHA_C)
     # Dense is the default at half_width = 8: the same search, bit for bit.
     assert [getattr(auto, f) for f in fields] == [getattr(dense, f) for f in fields]
     for name in arrays:
         np.testing.assert_array_equal(getattr(auto, name), getattr(dense, name), err_msg=name)
     assert (sparse.value, sparse.std_error) != (auto.value, auto.std_error)
-    # The first round's four points are sparse chains with seeds point_seed(3, j).
-    for i, params, seed in first_round(sparse):
-        mine = arching.stick_fraction(params, seed=seed, steps=5000, stepping="sparse")
-        assert (mine.value, mine.std_error) == (sparse.stick_fractions[i], sparse.errors[i])
+    # The first round's six probes are sparse chains with the search's seeds.
+    for i, params, seed in first_round(sparse, 3):
+        mine = probe(params, seed, "sparse")
+        assert_same(mine, sparse.stick_fractions[i], sparse.errors[i])
         if mine.std_error > 0:  # a point with spread: the dense chain is another one
-            other = arching.stick_fraction(params, seed=seed, steps=5000, stepping="dense")
+            other = probe(params, seed, "dense")
             assert (other.value, other.std_error) != (mine.value, mine.std_error)
     # The sweep forces it too: point j is the single call with point_seed(4, j).
-    values, errors = arching.alpha_c_sweep([SMALL], seed=4, stepping="sparse", **kw)
-    single = arching.alpha_c(SMALL, seed=arching.point_seed(4, 0), stepping="sparse", **kw)
+    values, errors = arching.alpha_c_sweep([SMALL], seed=4, stepping="sparse", **ALPHA_C)
+    single = arching.alpha_c(SMALL, seed=arching.point_seed(4, 0), stepping="sparse", **ALPHA_C)
     assert (values[0], errors[0]) == (single.value, single.std_error)
-    auto_values, _ = arching.alpha_c_sweep([SMALL], seed=4, **kw)
+    auto_values, _ = arching.alpha_c_sweep([SMALL], seed=4, **ALPHA_C)
     assert auto_values[0] != values[0]
     for bad in ["Sparse", "fast"]:
         with pytest.raises(ValueError, match=f'stepping = "{bad}" is out of range'):
-            arching.alpha_c(SMALL, seed=1, stepping=bad, **kw)
+            arching.alpha_c(SMALL, seed=1, stepping=bad, **ALPHA_C)
         with pytest.raises(ValueError, match=f'stepping = "{bad}" is out of range'):
-            arching.alpha_c_sweep([SMALL], seed=1, stepping=bad, **kw)
+            arching.alpha_c_sweep([SMALL], seed=1, stepping=bad, **ALPHA_C)

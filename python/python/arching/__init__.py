@@ -19,7 +19,8 @@ Quick start::
     field = arching.load_field(params, seed=1)
     # matplotlib.pyplot.imshow(field.loads, origin="lower", extent=field.extent)
 
-    arching.alpha_c(params, seed=1)       # the critical point with its error
+    found = arching.alpha_c(params, target_error=0.001, seed=1)
+    found.value, found.std_error, found.target_met   # the critical point with its error
 """
 
 from ._arching import (

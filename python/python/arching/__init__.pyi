@@ -9,6 +9,8 @@ __version__: str
 
 F64 = npt.NDArray[np.float64]
 U64 = npt.NDArray[np.uint64]
+# Every seed is an integer with 0 <= seed < 2**64: one out of that range raises
+# ValueError naming it (TypeError for a value that is not an integer).
 # How a process keeps its configuration and steps; "auto" is sparse from half_width = 150.
 SteppingChoice = Literal["auto", "dense", "sparse"]
 
@@ -244,14 +246,36 @@ class Process:
     def __setstate__(self, state: bytes) -> None: ...
 
 class CriticalPoint:
-    """alpha_c with its standard error and the points the search measured."""
+    """alpha_c with its standard error, how the search went, and the points it measured.
+
+    ``str(point)`` is the crate's one-line summary.
+    """
 
     value: float
     std_error: float
-    alphas: F64
-    stick_fractions: F64
-    errors: F64
+    reliable: bool
+    """Whether the standard error can be trusted."""
+    reliability: str
+    """Why it can or cannot, in words (``"reliable"`` when it can)."""
+    target_met: bool
+    """A reliable standard error within the target (false when the time budget or
+    ``max_rounds`` ran out first)."""
+    steps: int
+    """Chain steps run in all (both stages)."""
     rounds: int
+    """Refine rounds run (0 when the bracket's probes met the target)."""
+    elapsed: float
+    """Wall time of the search, in seconds."""
+    alphas: F64
+    """Every alpha measured (both stages), in increasing order."""
+    stick_fractions: F64
+    """pi_J at each alpha."""
+    errors: F64
+    """The regenerative standard error of each pi_J."""
+    stage: npt.NDArray[np.str_]
+    """``"bracket"`` or ``"refine"``: the stage that measured each point."""
+    chain_steps: U64
+    """The chain steps recorded at each point."""
     @property
     def estimate(self) -> Estimate: ...
 
@@ -268,20 +292,25 @@ def load_field(
 def alpha_c(
     params: Params,
     *,
-    seed: int,
-    steps: int = 200_000,
-    lower: float = 0.0,
-    upper: float = 1.0,
-    points_per_round: int = 6,
-    rounds: int = 6,
-    tolerance: float = 0.002,
-    min_half_width: float = 0.01,
+    target_error: float = 0.001,
+    law: Optional[Law] = None,
+    wall: Optional[Wall] = None,
+    time_budget: Optional[float] = None,
+    seed: int = 0,
     stepping: SteppingChoice = "auto",
+    bracket: Tuple[float, float] = (0.0, 1.0),
+    points_per_round: int = 4,
+    max_rounds: int = 8,
 ) -> CriticalPoint:
-    """alpha_c where the chain's stick fraction crosses 1/2 (paper's q law and walls).
+    """alpha_c where the chain's stick fraction crosses 1/2, by the crate's one-call
+    search (``analysis::alpha_c_with``): a bracket stage, then refine rounds until the
+    standard error is reliable and at most ``target_error``, ``max_rounds`` refine
+    rounds have run, or ``time_budget`` seconds would be exceeded. ``seed``: an
+    integer, 0 <= seed < 2**64 (``ValueError`` otherwise).
 
-    Every chain of the search steps as ``stepping`` says (``"auto"``: sparse from
-    ``half_width = 150``, dense below).
+    The former knobs ``steps``, ``lower``, ``upper``, ``rounds``, ``tolerance`` and
+    ``min_half_width`` are gone: chain lengths follow the target, ``bracket`` is
+    ``(lower, upper)`` and ``target_error`` replaces ``tolerance``.
     """
 
 def stick_fraction(
@@ -332,18 +361,19 @@ def q_s_sweep(
 def alpha_c_sweep(
     points: Sequence[Params],
     *,
-    seed: int,
-    steps: int = 200_000,
-    lower: float = 0.0,
-    upper: float = 1.0,
-    points_per_round: int = 6,
-    rounds: int = 6,
-    tolerance: float = 0.002,
-    min_half_width: float = 0.01,
-    threads: Optional[int] = None,
+    target_error: float = 0.001,
+    law: Optional[Law] = None,
+    wall: Optional[Wall] = None,
+    time_budget: Optional[float] = None,
+    seed: int = 0,
     stepping: SteppingChoice = "auto",
+    bracket: Tuple[float, float] = (0.0, 1.0),
+    points_per_round: int = 4,
+    max_rounds: int = 8,
+    threads: Optional[int] = None,
 ) -> Tuple[F64, F64]:
-    """(values, errors) of ``alpha_c`` at each point, in parallel (``"auto"`` per point)."""
+    """(values, errors) of ``alpha_c`` at each point, in parallel: point ``j`` is
+    ``alpha_c(points[j], seed=point_seed(seed, j), ...)`` (``"auto"`` stepping per point)."""
 
 def point_seed(seed: int, index: int) -> int:
     """The seed a sweep with base ``seed`` gives its point ``index``."""
