@@ -814,15 +814,19 @@ impl StickCycles {
     }
 
     /// `pi_J` with its regenerative standard error (`effective_samples` is the number
-    /// of cycles). The value is the stick fraction of every step from the first
-    /// regeneration point on, the unfinished cycle included (every recorded step when
-    /// there was none: 1 when the chain never slipped; NaN before any step), so that a
-    /// jammed chain reads as jammed; the
-    /// error is the regenerative one of the complete cycles, with their reliability.
+    /// of cycles): the ratio estimator over the complete cycles. Before the first
+    /// complete cycle, the stick fraction of the steps recorded (1 when the chain never
+    /// slipped, NaN before any step), so that a jammed chain reads as jammed, with no
+    /// error bar.
     #[must_use]
     pub fn estimate(&self) -> Estimate {
         let mut e = self.cycles.estimate();
-        e.value = if self.counted > 0 {
+        e.value = if self.cycles.cycles() > 0 {
+            // The ratio over complete cycles: the unfinished one is a run of sticks cut
+            // at an arbitrary time, longer than a typical cycle (length-biased), and
+            // counting it would bias pi_J up by about its length over the run's.
+            e.value
+        } else if self.counted > 0 {
             self.counted_sticks as f64 / self.counted as f64
         } else if self.steps > 0 {
             // No regeneration point yet (no slip since the burn-in): every step stuck.

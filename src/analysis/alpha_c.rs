@@ -544,10 +544,21 @@ where
             }
             bracket_points.extend(new);
             if !near.is_empty() {
-                // The probes cannot tell the root from these: centre the refine stage on them.
+                // The probes cannot tell the root from these: the root is among them, or
+                // next to them. Narrow the bracket to them (and a probe's spacing either
+                // side), and stop once that is narrow or nothing narrows any more.
                 center = Some(near.iter().sum::<f64>() / near.len() as f64);
-                break;
+                let spacing = (hi - lo) / (m + 1) as f64;
+                let (first, last) = (near[0], near[near.len() - 1]);
+                let (new_lo, new_hi) = ((first - spacing).max(lo), (last + spacing).min(hi));
+                let shrunk = new_hi - new_lo < 0.75 * (hi - lo);
+                (lo, hi) = (new_lo, new_hi);
+                if !shrunk || hi - lo <= stop_width {
+                    break;
+                }
+                continue;
             }
+            center = None;
             if hi - lo <= stop_width {
                 break;
             }

@@ -259,10 +259,10 @@ enum Support {
     /// Between the smallest and the largest `alpha` measured (an interpolation: the
     /// drift zero, whose points bracket the root).
     Within,
-    /// At most one span of the measured `alpha` beyond them (the paper's extrapolations
-    /// of `1/<tau>` and `<s>` to zero, from one side of the transition). Not clipped to
-    /// `[0, 1]`: near an end, an unbiased estimate may fall just outside.
-    OneSpan,
+    /// At most twice the span of the measured `alpha` beyond them (the paper's
+    /// extrapolations of `1/<tau>` and `<s>` to zero, from one side of the transition).
+    /// Not clipped to `[0, 1]`: near an end, an unbiased estimate may fall just outside.
+    TwoSpans,
 }
 
 fn critical_from_fit(
@@ -292,7 +292,7 @@ fn critical_from_fit(
     });
     let (min, max) = match support {
         Support::Within => (lo, hi),
-        Support::OneSpan => (lo - (hi - lo), hi + (hi - lo)),
+        Support::TwoSpans => (lo - 2.0 * (hi - lo), hi + 2.0 * (hi - lo)),
     };
     if !(alpha_c.value >= min && alpha_c.value <= max) {
         return Err(Error::Unsupported {
@@ -792,8 +792,8 @@ pub fn measure_process_sweep(
 /// # Errors
 ///
 /// [`Error::InsufficientData`] with fewer than two usable points;
-/// [`Error::Unsupported`] when the line's root lies more than the points' span beyond
-/// them (a nearly flat line).
+/// [`Error::Unsupported`] when the line's root lies more than twice the points' span
+/// beyond them (a nearly flat line).
 pub fn tau_fit(points: &[ProcessPoint]) -> Result<CriticalEstimate> {
     let used: Vec<&ProcessPoint> = points.iter().filter(|p| p.returns.count() >= 2).collect();
     let taus: Vec<Estimate> = used.iter().map(|p| p.mean_tau()).collect();
@@ -813,7 +813,7 @@ pub fn tau_fit(points: &[ProcessPoint]) -> Result<CriticalEstimate> {
         0.0,
         "1/<tau> fit",
         Reliability::of_inputs(&taus),
-        Support::OneSpan,
+        Support::TwoSpans,
     )
 }
 
@@ -832,7 +832,7 @@ pub fn tau_fit(points: &[ProcessPoint]) -> Result<CriticalEstimate> {
 /// let points = measure_process_sweep(&params, &[0.85, 0.9, 0.95], &run, 4)?;
 /// match slope_fit(&points) {
 ///     Ok(found) => assert!(found.fit.slope().value > 0.0),
-///     // A root further below the points than their span is not an estimate.
+///     // A root further below the points than twice their span is not an estimate.
 ///     Err(e) => assert!(matches!(e, arching::Error::Unsupported { .. }), "{e}"),
 /// }
 /// # Ok::<(), arching::Error>(())
@@ -841,15 +841,15 @@ pub fn tau_fit(points: &[ProcessPoint]) -> Result<CriticalEstimate> {
 /// # Errors
 ///
 /// [`Error::InsufficientData`] with fewer than two points with finite errors (at least
-/// two replicas each); [`Error::Unsupported`] when the line's root lies more than the
-/// points' span beyond them.
+/// two replicas each); [`Error::Unsupported`] when the line's root lies more than twice
+/// the points' span beyond them.
 pub fn slope_fit(points: &[ProcessPoint]) -> Result<CriticalEstimate> {
     let pts = points
         .iter()
         .map(|p| Point::from_estimate(p.alpha, p.slope))
         .collect();
     let reliability = Reliability::of_inputs(points.iter().map(|p| &p.slope));
-    critical_from_fit(pts, 0.0, "<s> fit", reliability, Support::OneSpan)
+    critical_from_fit(pts, 0.0, "<s> fit", reliability, Support::TwoSpans)
 }
 
 #[cfg(test)]

@@ -366,3 +366,43 @@ fn q_s_of_a_full_redraw_is_p_s() {
         Err(Error::Noise { .. })
     ));
 }
+
+/// A fit never returns a root its points do not support: the nearly flat stick
+/// fractions that once gave alpha_c = -2.92 from points in [0, 1] are refused, and so is
+/// an extrapolation of 1/<tau> or <s> more than twice the points' span away.
+#[test]
+fn fits_refuse_roots_their_points_do_not_support() {
+    use arching::analysis::critical::{DriftPoint, drift_zero_fit};
+    use arching::{Error, Estimate};
+    let flat: Vec<DriftPoint> = [(0.2, 0.3002), (0.4, 0.3003), (0.6, 0.3001), (0.8, 0.3004)]
+        .iter()
+        .map(|&(alpha, pi)| DriftPoint {
+            alpha,
+            stick_fraction: Estimate::new(pi, 0.0005),
+            steps: 10_000,
+        })
+        .collect();
+    match drift_zero_fit(&flat) {
+        Err(Error::Unsupported {
+            value,
+            lower,
+            upper,
+            ..
+        }) => {
+            assert_eq!((lower, upper), (0.2, 0.8));
+            assert!(!(lower..=upper).contains(&value), "{value}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // A crossing inside the points is an estimate.
+    let steep: Vec<DriftPoint> = [(0.2, 0.3), (0.4, 0.45), (0.6, 0.55), (0.8, 0.7)]
+        .iter()
+        .map(|&(alpha, pi)| DriftPoint {
+            alpha,
+            stick_fraction: Estimate::new(pi, 0.01),
+            steps: 10_000,
+        })
+        .collect();
+    let root = drift_zero_fit(&steep).unwrap().alpha_c.value;
+    assert!((0.49..0.51).contains(&root), "{root}");
+}
