@@ -756,7 +756,7 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "alpha_c (analysis::alpha_c)",
                 law: "model L = 5, p = 0.05, target 1/size",
                 unit: "1 / target error",
-                truth: reference!(alpha_c_model, 2_000),
+                truth: reference!(alpha_c_model, 5_000),
                 replica: alpha_c_model,
             },
             small: 100,
