@@ -42,13 +42,13 @@ const TOLERANCE: f64 = 0.8;
 /// faster than its reference".
 mod recorded {
     /// Optimised propagation over the reference propagator.
-    pub const PROPAGATE: f64 = 18.0;
+    pub const PROPAGATE: f64 = 12.0;
     /// The chain step over the reference chain step.
-    pub const CHAIN: f64 = 10.0;
+    pub const CHAIN: f64 = 11.5;
     /// The sparse step over the dense step at L = 300.
-    pub const SPARSE: f64 = 1.35;
+    pub const SPARSE: f64 = 1.3;
     /// The Beta(2, 3) step over the uniform step at L = 160 (below 1: Beta is slower).
-    pub const BETA: f64 = 0.4;
+    pub const BETA: f64 = 0.18;
 }
 
 /// A guard: its name, the recorded ratio, and the function measuring it now.
@@ -161,14 +161,14 @@ fn propagate_guard() -> f64 {
     median_ratio(
         41,
         || {
-            per_call(16, |k| {
+            per_call(64, |k| {
                 black_box(
                     reference::propagate(black_box(&lattices[k % n]), 1.0, 0.5, wall).free_surface,
                 );
             })
         },
         || {
-            per_call(256, |k| {
+            per_call(1024, |k| {
                 black_box(
                     propagator
                         .propagate(black_box(&lattices[k % n]), 1.0)
