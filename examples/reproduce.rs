@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! cargo run --release --example reproduce            # about 74 s on an idle 2-core machine
-//! cargo run --release --example reproduce -- --quick # about 12 s
+//! cargo run --release --example reproduce -- --quick # about 22 s
 //! cargo run --release --example reproduce -- --full  # publication quality (hours)
 //! cargo run --release --example reproduce -- --out DIR --seed S
 //! ```
