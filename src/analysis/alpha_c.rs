@@ -18,8 +18,10 @@
 //!    `max(2000, 20 / p)` steps. A probe whose `pi_J` is more than three standard
 //!    errors from 1/2 (six when its error is not reliable yet) says on which side the
 //!    root is, and the bracket shrinks to the probes that straddle it; a probe that
-//!    cannot tell is near the root, and the stage ends there, or when the bracket is
-//!    narrower than `8 target` (between 0.004 and 0.05). When `pi_J` is on one side of
+//!    cannot tell is near the root: the bracket narrows to such probes and a probe's
+//!    spacing either side. The stage ends when the bracket is narrower than
+//!    `8 target` (between 0.004 and 0.05), or when probes near the root no longer
+//!    narrow it by a quarter. When `pi_J` is on one side of
 //!    1/2 at both ends, the search moves to the neighbouring interval of the same width.
 //!    A loose target may be met here already, by a line through the reliable probes
 //!    near the root: then the refine stage is skipped.
