@@ -2,6 +2,7 @@
 //! threads; an interrupted run resumes without redoing or losing points.
 #![cfg(feature = "parallel")]
 
+#[cfg(feature = "serde")]
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 #[cfg(feature = "serde")]
