@@ -687,18 +687,26 @@ impl StickFraction {
     }
 }
 
-impl Observer for StickFraction {
-    fn on_stick(&mut self, step: &Step) {
-        if step.tested {
-            self.record(Phase::Stick);
+/// An accumulator of the configuration chain's phases is an observer of the tested steps
+/// (a step at `k = 0` sticks without a test, and is not a step of the chain).
+macro_rules! observes_tested_phases {
+    ($($t:ty),*) => {$(
+        impl Observer for $t {
+            fn on_stick(&mut self, step: &Step) {
+                if step.tested {
+                    self.record(Phase::Stick);
+                }
+            }
+            fn on_slip(&mut self, step: &Step) {
+                if step.tested {
+                    self.record(Phase::Slip);
+                }
+            }
         }
-    }
-    fn on_slip(&mut self, step: &Step) {
-        if step.tested {
-            self.record(Phase::Slip);
-        }
-    }
+    )*};
 }
+
+observes_tested_phases!(StickFraction, StickCycles);
 
 /// The stick fraction `pi_J` by the regenerative method: the configuration chain
 /// starts afresh at every slip, so its steps fall into i.i.d. cycles of `S` sticks and
@@ -848,19 +856,6 @@ impl StickCycles {
     #[must_use]
     pub fn drift(&self) -> Estimate {
         self.estimate().affine(-1.0, 2.0)
-    }
-}
-
-impl Observer for StickCycles {
-    fn on_stick(&mut self, step: &Step) {
-        if step.tested {
-            self.record(Phase::Stick);
-        }
-    }
-    fn on_slip(&mut self, step: &Step) {
-        if step.tested {
-            self.record(Phase::Slip);
-        }
     }
 }
 
