@@ -38,17 +38,18 @@ mod reference;
 const TOLERANCE: f64 = 0.8;
 
 /// The figures recorded in BENCHMARKS.md ("The bench guard"), measured on the project's
-/// machine on the final code of the change that set them. Each is "how many times
-/// faster than its reference".
+/// machine on the final code of the change that set them: the lowest of five idle runs
+/// (the CI run included), so that a guard fails on a regression, not on the spread of
+/// the runs. Each is "how many times faster than its reference".
 mod recorded {
     /// Optimised propagation over the reference propagator.
-    pub const PROPAGATE: f64 = 12.0;
+    pub const PROPAGATE: f64 = 11.5;
     /// The chain step over the reference chain step.
-    pub const CHAIN: f64 = 11.5;
+    pub const CHAIN: f64 = 11.2;
     /// The sparse step over the dense step at L = 300.
-    pub const SPARSE: f64 = 1.3;
+    pub const SPARSE: f64 = 1.2;
     /// The Beta(2, 3) step over the uniform step at L = 160 (below 1: Beta is slower).
-    pub const BETA: f64 = 0.18;
+    pub const BETA: f64 = 0.17;
 }
 
 /// A guard: its name, the recorded ratio, and the function measuring it now.
