@@ -472,7 +472,6 @@ where
         let target = self.target;
         let m = self.points as u64;
         let mut steps = 0u64;
-        let mut planned = 0u64;
 
         // 1. Bracket: rounds of `m` probes spread over the bracket, in parallel. A probe
         // whose pi_J is more than three standard errors from 1/2 tells on which side of
@@ -496,7 +495,7 @@ where
             if !checked_hi {
                 alphas.push(hi);
             }
-            planned = steps + alphas.len() as u64 * bracket_probe;
+            let planned = steps + alphas.len() as u64 * bracket_probe;
             let before = self.report(start, Stage::Bracket, 0, steps, planned, None);
             self.notify(&before);
             let run = ChainRun {
@@ -568,15 +567,12 @@ where
         let mut center = center.unwrap_or(0.5 * (lo + hi)).clamp(0.0, 1.0);
         // A loose target may be met by the probes themselves: a line through the
         // reliable ones near the root.
-        let near_root: Vec<DriftPoint> = {
-            let mut v: Vec<DriftPoint> = bracket_points
-                .iter()
-                .filter(|d| d.stick_fraction.is_reliable() && (d.alpha - center).abs() <= 0.05)
-                .copied()
-                .collect();
-            v.sort_by(|a, b| a.alpha.total_cmp(&b.alpha));
-            v
-        };
+        bracket_points.sort_by(|a, b| a.alpha.total_cmp(&b.alpha));
+        let near_root: Vec<DriftPoint> = bracket_points
+            .iter()
+            .filter(|d| d.stick_fraction.is_reliable() && (d.alpha - center).abs() <= 0.05)
+            .copied()
+            .collect();
         let quick = (near_root.len() >= 3)
             .then(|| drift_zero_fit(&near_root).ok())
             .flatten()
@@ -591,14 +587,12 @@ where
         );
         self.notify(&done);
         if let Some(fit) = quick {
-            let mut points = bracket_points;
-            points.sort_by(|a, b| a.alpha.total_cmp(&b.alpha));
             return Ok(AlphaC {
                 alpha_c: fit.alpha_c,
                 target_met: true,
                 bracket: DriftZero {
                     estimate: fit.clone(),
-                    points,
+                    points: bracket_points,
                     rounds: bracket_rounds,
                 },
                 fit,
@@ -638,7 +632,7 @@ where
             let alphas: Vec<f64> = (0..m)
                 .map(|j| (center - half + 2.0 * half * j as f64 / (m - 1) as f64).clamp(0.0, 1.0))
                 .collect();
-            planned = steps + m * per;
+            let planned = steps + m * per;
             let latest = best.as_ref().map(|b| b.alpha_c);
             let before = self.report(start, Stage::Refine, rounds, steps, planned, latest);
             self.notify(&before);
@@ -709,14 +703,9 @@ where
             needed: 1,
             got: 0,
         })?;
-        let _ = planned;
         let bracket = DriftZero {
             estimate: fit.clone(),
-            points: {
-                let mut b = bracket_points;
-                b.sort_by(|a, b| a.alpha.total_cmp(&b.alpha));
-                b
-            },
+            points: bracket_points,
             rounds: bracket_rounds,
         };
         Ok(AlphaC {
@@ -747,7 +736,6 @@ where
         })
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn report(
         &self,
         start: Instant,
