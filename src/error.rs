@@ -79,6 +79,54 @@ pub enum Error {
         /// The value given.
         value: f64,
     },
+    /// A noise rule gave a number a redraw probability outside `[0, 1]` (or NaN).
+    #[error(
+        "noise rule: redraw probability of {number} = {value} is out of range: allowed 0 <= p_x <= 1"
+    )]
+    NoiseProbability {
+        /// The number.
+        number: crate::noise::Number,
+        /// The probability the rule gave.
+        value: f64,
+    },
+    /// A parameter of a built-in noise rule is out of range.
+    #[error("{rule} noise rule: {name} = {value} is out of range: allowed {allowed}")]
+    NoiseParameter {
+        /// The rule.
+        rule: &'static str,
+        /// The parameter's name.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The allowed range, in words.
+        allowed: &'static str,
+    },
+    /// A depth profile's probability for a row is outside `[0, 1]` (or NaN).
+    #[error("depth noise rule: p(n = {row}) = {value} is out of range: allowed 0 <= p(n) <= 1")]
+    NoiseRow {
+        /// The row.
+        row: usize,
+        /// The value given.
+        value: f64,
+    },
+    /// A depth profile does not have one probability per row of the lattice.
+    #[error("depth noise rule: {rows} rows in the profile: allowed exactly H + 1 = {expected}")]
+    NoiseProfile {
+        /// The rows given.
+        rows: usize,
+        /// The rows of the lattice.
+        expected: usize,
+    },
+    /// Sparse stepping was asked for with a noise rule that reads the whole
+    /// configuration.
+    #[error(
+        "stepping Sparse with the {rule} noise rule: allowed Dense only (the rule gives \
+         numbers their own probabilities; only a uniform rule steps sparsely)"
+    )]
+    SparseNoise {
+        /// The rule's name.
+        rule: &'static str,
+    },
     /// The force step `dF` is outside `[1e-150, 1e150]` (or NaN).
     #[error("force step dF = {value} is out of range: allowed 1e-150 <= dF <= 1e150")]
     ForceStep {

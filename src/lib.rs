@@ -90,8 +90,10 @@ pub mod coefficients;
 pub mod error;
 pub mod events;
 pub mod lattice;
+pub mod noise;
 pub mod observables;
 pub mod params;
+pub mod precursors;
 pub mod process;
 pub mod propagator;
 pub mod rng;
@@ -111,6 +113,7 @@ pub use rand_distr;
 pub use coefficients::{AnyLaw, BetaQ, ConstantQ, PertQ, QLaw, TriangularQ, UniformQ};
 pub use error::{Error, Result};
 pub use lattice::{Drawing, Lattice, Side, SparseLattice};
+pub use noise::{DepthNoise, LoadNoise, NoiseRule, UniformNoise, WallNoise};
 pub use observables::{
     Estimate, ForceTrace, Histogram, Moments, Observables, Observer, ReturnTimes, SlipStats, Slope,
     StickCycles, StickFraction, Transitions,

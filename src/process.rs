@@ -5,6 +5,7 @@ use rand::{Rng, SeedableRng};
 use crate::coefficients::{QLaw, UniformQ};
 use crate::error::{Error, Result};
 use crate::lattice::{Drawing, Lattice, SparseLattice};
+use crate::noise::{self, NoiseRule, Stuck, UniformNoise};
 use crate::observables::Observer;
 use crate::params::Params;
 use crate::propagator::{LoadField, Propagator};
@@ -130,9 +131,9 @@ impl<D> Config<D> {
 /// overflow (the state is left unchanged), with [`Error::Coefficient`] if the q law
 /// misbehaves, and with [`Error::WallFraction`] if the wall rule does.
 #[derive(Debug, Clone)]
-pub struct StickSlipProcess<D = UniformQ, W = AnchoringWall, R = DefaultRng> {
+pub struct StickSlipProcess<D = UniformQ, W = AnchoringWall, R = DefaultRng, N = UniformNoise> {
     /// The configurations: tested and redrawn by the rules of the unreflected chain.
-    chain: ConfigurationChain<D, W, R>,
+    chain: ConfigurationChain<D, W, R, N>,
     k: u64,
     t: u64,
     slip_height: u64,
@@ -185,6 +186,40 @@ impl<R: Rng, D: QLaw, W: WallRule> StickSlipProcess<D, W, R> {
             slip_k_before: 0,
             last_return: 0,
             last_tested: None,
+        })
+    }
+}
+
+impl<R: Rng, D: QLaw, W: WallRule, N: NoiseRule> StickSlipProcess<D, W, R, N> {
+    /// The same process with the noise rule `rule` for the redraws after a stick
+    /// ([`noise`](crate::noise#writing-a-rule)); the state and the configuration are kept. A rule that is
+    /// not [uniform](NoiseRule::uniform) needs the whole configuration: a sparse process
+    /// becomes dense (its unknown numbers are drawn).
+    ///
+    /// ```
+    /// use arching::noise::LoadNoise;
+    /// use arching::{Params, StickSlipProcess};
+    ///
+    /// let params = Params::builder().with_half_width(8).with_alpha(0.8).build()?;
+    /// let mut process = StickSlipProcess::new(params, 7)?.with_noise(LoadNoise::new(2.0, 0.0)?)?;
+    /// process.run_steps(500, &mut ())?;
+    /// assert!(process.t() > 0);
+    /// # Ok::<(), arching::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// The rule's [`check`](NoiseRule::check) (a depth profile of the wrong length);
+    /// [`Error::Coefficient`] if the q law misbehaves while the unknown numbers are drawn.
+    pub fn with_noise<M: NoiseRule>(self, rule: M) -> Result<StickSlipProcess<D, W, R, M>> {
+        Ok(StickSlipProcess {
+            chain: self.chain.with_noise(rule)?,
+            k: self.k,
+            t: self.t,
+            slip_height: self.slip_height,
+            slip_k_before: self.slip_k_before,
+            last_return: self.last_return,
+            last_tested: self.last_tested,
         })
     }
 
@@ -376,7 +411,7 @@ impl<R: Rng, D: QLaw, W: WallRule> StickSlipProcess<D, W, R> {
     }
 }
 
-impl<R, D, W> StickSlipProcess<D, W, R> {
+impl<R, D, W, N> StickSlipProcess<D, W, R, N> {
     /// The parameters.
     #[must_use]
     pub fn params(&self) -> &Params {
@@ -446,6 +481,22 @@ impl<R, D, W> StickSlipProcess<D, W, R> {
         &self.chain.propagator
     }
 
+    /// The noise rule of the redraws after a stick.
+    #[must_use]
+    pub fn noise(&self) -> &N {
+        &self.chain.noise
+    }
+
+    /// The mean share of the numbers a stick redraws (see
+    /// [`ConfigurationChain::redraw_share`]).
+    #[must_use]
+    pub fn redraw_share(&self) -> crate::stats::Estimate
+    where
+        N: NoiseRule,
+    {
+        self.chain.redraw_share()
+    }
+
     /// The generator.
     #[must_use]
     pub fn rng(&self) -> &R {
@@ -485,16 +536,18 @@ mod checkpoint {
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
     use super::{
-        Config, ConfigurationChain, Drawing, Error, Lattice, Params, Phase, Propagator,
+        Config, ConfigurationChain, Drawing, Error, Lattice, NoiseRule, Params, Phase, Propagator,
         SparseLattice, Stepping, StickSlipProcess, WallRule,
     };
     use rand_distr::Distribution;
 
     #[derive(Serialize)]
-    struct ProcessRef<'a, R, D, W> {
+    struct ProcessRef<'a, R, D, W, N> {
         params: &'a Params,
         lattice: &'a Lattice<D>,
         wall: &'a W,
+        /// The noise rule (`null` for the paper's).
+        noise: &'a N,
         rng: &'a R,
         k: u64,
         t: u64,
@@ -513,12 +566,15 @@ mod checkpoint {
 
     #[derive(Deserialize)]
     #[serde(bound(
-        deserialize = "R: Deserialize<'de>, D: Deserialize<'de> + Distribution<f64>, W: Deserialize<'de>"
+        deserialize = "R: Deserialize<'de>, D: Deserialize<'de> + Distribution<f64>, W: Deserialize<'de>, N: Deserialize<'de>"
     ))]
-    struct ProcessRepr<R, D, W> {
+    struct ProcessRepr<R, D, W, N> {
         params: Params,
         lattice: Lattice<D>,
         wall: W,
+        /// Checkpoints from before noise rules have none: the paper's rule.
+        #[serde(default)]
+        noise: Option<N>,
         rng: R,
         k: u64,
         t: u64,
@@ -565,7 +621,7 @@ mod checkpoint {
     /// before it is `k + slip_height`, `k > 0` and the last tested step slipped; outside
     /// one, a last tested stick leaves `k >= 2`; an untested last step (`None`) leaves
     /// `k = 1`, or nothing has happened (`k = t = 0`); `k dF` and `t dt` are finite.
-    fn check_counters<R, D, W>(r: &ProcessRepr<R, D, W>) -> Result<(), Error> {
+    fn check_counters<R, D, W, N>(r: &ProcessRepr<R, D, W, N>) -> Result<(), Error> {
         let corrupt = |message: String| Error::corrupt("process checkpoint", message);
         let (lp, hp) = (r.params.half_width(), r.params.height());
         let (ll, hl) = (r.lattice.half_width(), r.lattice.height());
@@ -626,13 +682,16 @@ mod checkpoint {
         Ok(())
     }
 
-    impl<R: Serialize, D: Serialize, W: WallRule + Serialize> Serialize for StickSlipProcess<D, W, R> {
+    impl<R: Serialize, D: Serialize, W: WallRule + Serialize, N: Serialize> Serialize
+        for StickSlipProcess<D, W, R, N>
+    {
         fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
             let chain = &self.chain;
             ProcessRef {
                 params: &chain.params,
                 lattice: chain.config.lattice(),
                 wall: chain.propagator.wall(),
+                noise: &chain.noise,
                 rng: &chain.rng,
                 k: self.k,
                 t: self.t,
@@ -681,17 +740,35 @@ mod checkpoint {
         Ok(())
     }
 
-    impl<'de, R, D, W> Deserialize<'de> for StickSlipProcess<D, W, R>
+    impl<'de, R, D, W, N> Deserialize<'de> for StickSlipProcess<D, W, R, N>
     where
         R: Deserialize<'de> + rand::Rng + Clone,
         D: Deserialize<'de> + Distribution<f64>,
         W: Deserialize<'de> + WallRule,
+        N: Deserialize<'de> + NoiseRule,
     {
         fn deserialize<De: Deserializer<'de>>(deserializer: De) -> Result<Self, De::Error> {
-            let r = ProcessRepr::<R, D, W>::deserialize(deserializer)?;
+            let r = ProcessRepr::<R, D, W, N>::deserialize(deserializer)?;
             let bad = |e: Error| serde::de::Error::custom(e);
             check_counters(&r).map_err(bad)?;
             check_generator(&r.rng).map_err(bad)?;
+            // No rule saved (a checkpoint from before noise rules, or the paper's rule
+            // written as `null`): a rule that is a unit value (the paper's) reads from
+            // nothing; any other is missing.
+            let noise = match r.noise {
+                Some(noise) => noise,
+                None => N::deserialize(serde::de::value::UnitDeserializer::<De::Error>::new())
+                    .map_err(|_| {
+                        bad(Error::corrupt(
+                            "process checkpoint",
+                            "no noise rule saved, and the process's rule is not the paper's",
+                        ))
+                    })?,
+            };
+            noise.check(&r.params).map_err(bad)?;
+            if r.stepping == Stepping::Sparse && noise.uniform(&r.params).is_none() {
+                return Err(bad(Error::SparseNoise { rule: noise.name() }));
+            }
             let propagator = Propagator::with_wall(&r.params, r.wall);
             let config = match (r.stepping, r.known) {
                 (Stepping::Dense, None) => Config::Dense(r.lattice),
@@ -722,6 +799,12 @@ mod checkpoint {
                     propagator,
                     rng: r.rng,
                     drawing: r.drawing,
+                    noise,
+                    noise_scratch: super::noise::Scratch::default(),
+                    relative: Vec::new(),
+                    share: crate::stats::Regenerative::new(),
+                    share_open: (0.0, 0),
+                    share_range: (f64::INFINITY, f64::NEG_INFINITY),
                 },
                 k: r.k,
                 t: r.t,
@@ -737,11 +820,12 @@ mod checkpoint {
 /// Checkpoint helpers: JSON strings and files, with the crate's own errors (see
 /// [`checkpoint`](crate::checkpoint)).
 #[cfg(feature = "serde")]
-impl<R, D, W> StickSlipProcess<D, W, R>
+impl<R, D, W, N> StickSlipProcess<D, W, R, N>
 where
     R: serde::Serialize + serde::de::DeserializeOwned + Rng + Clone,
     D: serde::Serialize + serde::de::DeserializeOwned + rand_distr::Distribution<f64>,
     W: serde::Serialize + serde::de::DeserializeOwned + WallRule,
+    N: serde::Serialize + serde::de::DeserializeOwned + NoiseRule,
 {
     /// The process as a JSON checkpoint: parameters, configuration, wall rule,
     /// generator state and counters.
@@ -828,12 +912,25 @@ impl StickSlipProcess<UniformQ, AnchoringWall, DefaultRng> {
 /// # Ok::<(), arching::Error>(())
 /// ```
 #[derive(Debug, Clone)]
-pub struct ConfigurationChain<D = UniformQ, W = AnchoringWall, R = DefaultRng> {
+pub struct ConfigurationChain<D = UniformQ, W = AnchoringWall, R = DefaultRng, N = UniformNoise> {
     params: Params,
     config: Config<D>,
     propagator: Propagator<W>,
     rng: R,
     drawing: Drawing,
+    noise: N,
+    /// Buffers of a noise rule that is not uniform.
+    noise_scratch: noise::Scratch,
+    /// The relative loads a rule that reads loads sees.
+    relative: Vec<f64>,
+    /// The share of the numbers a stick redraws, `sum p_x / N`, over the cycles "sticks,
+    /// then a slip" (with a rule that is not uniform).
+    share: crate::stats::Regenerative,
+    /// The open cycle's sum of shares and number of sticks.
+    share_open: (f64, u64),
+    /// The smallest and largest share of one stick: equal for a rule whose share never
+    /// changes, which is then exact.
+    share_range: (f64, f64),
 }
 
 impl ConfigurationChain<UniformQ, AnchoringWall, DefaultRng> {
@@ -873,15 +970,65 @@ impl<R: Rng, D: QLaw, W: WallRule> ConfigurationChain<D, W, R> {
             propagator,
             rng,
             drawing: Drawing::for_law::<D>(),
+            noise: UniformNoise,
+            noise_scratch: noise::Scratch::default(),
+            relative: Vec::new(),
+            share: crate::stats::Regenerative::new(),
+            share_open: (0.0, 0),
+            share_range: (f64::INFINITY, f64::NEG_INFINITY),
         })
+    }
+}
+
+impl<R: Rng, D: QLaw, W: WallRule, N: NoiseRule> ConfigurationChain<D, W, R, N> {
+    /// The same chain with the noise rule `rule` for the redraws after a stick (see
+    /// [`StickSlipProcess::with_noise`]).
+    ///
+    /// # Errors
+    ///
+    /// The rule's [`check`](NoiseRule::check); [`Error::Coefficient`] if the q law
+    /// misbehaves while the unknown numbers of a sparse chain are drawn.
+    pub fn with_noise<M: NoiseRule>(mut self, rule: M) -> Result<ConfigurationChain<D, W, R, M>> {
+        rule.check(&self.params)?;
+        if rule.uniform(&self.params).is_none() {
+            self = self.into_dense()?;
+        }
+        Ok(ConfigurationChain {
+            params: self.params,
+            config: self.config,
+            propagator: self.propagator,
+            rng: self.rng,
+            drawing: self.drawing,
+            noise: rule,
+            noise_scratch: self.noise_scratch,
+            relative: self.relative,
+            share: crate::stats::Regenerative::new(),
+            share_open: (0.0, 0),
+            share_range: (f64::INFINITY, f64::NEG_INFINITY),
+        })
+    }
+
+    fn into_dense(mut self) -> Result<Self> {
+        self.config = match self.config {
+            Config::Sparse(s) => Config::Dense(s.into_lattice(&mut self.rng)?),
+            config => config,
+        };
+        Ok(self)
     }
 
     /// Chooses dense or sparse stepping (see [`StickSlipProcess::with_stepping`]).
     ///
     /// # Errors
     ///
-    /// [`Error::Coefficient`] if the q law produces a value outside `[0, 1]`.
+    /// [`Error::Coefficient`] if the q law produces a value outside `[0, 1]`;
+    /// [`Error::SparseNoise`] for sparse stepping with a noise rule that is not
+    /// [uniform](NoiseRule::uniform).
     pub fn with_stepping(mut self, stepping: Stepping) -> Result<Self> {
+        if stepping == Stepping::Sparse && self.noise.uniform(&self.params).is_none() {
+            return Err(Error::SparseNoise {
+                rule: self.noise.name(),
+            });
+        }
         self.config = match (self.config, stepping) {
             (Config::Dense(l), Stepping::Sparse) => {
                 Config::Sparse(Box::new(SparseLattice::from_lattice(l)))
@@ -940,7 +1087,9 @@ impl<R: Rng, D: QLaw, W: WallRule> ConfigurationChain<D, W, R> {
     /// The redraw that follows a stick (each number with probability `p`) or a slip
     /// (every number; rules 2 and 3).
     fn redraw(&mut self, after: Phase) -> Result<()> {
-        let p = self.params.noise();
+        let Some(p) = self.noise.uniform(&self.params) else {
+            return self.redraw_by_rule(after);
+        };
         match (&mut self.config, after) {
             (Config::Dense(l), Phase::Slip) => l.redraw_all_with(self.drawing, &mut self.rng),
             (Config::Dense(l), Phase::Stick) => l.redraw_fraction(p, &mut self.rng),
@@ -951,9 +1100,73 @@ impl<R: Rng, D: QLaw, W: WallRule> ConfigurationChain<D, W, R> {
             (Config::Sparse(s), Phase::Stick) => s.forget_fraction(p, &mut self.rng),
         }
     }
+
+    /// The redraws with a rule that is not uniform (dense stepping only): after a
+    /// stick, every number is asked for its probability, from the whole stuck
+    /// configuration (drawn whole first: rows not drawn yet are fresh, and drawing them
+    /// now changes nothing in distribution) and, for a rule that reads loads, its
+    /// field at `F = 1`.
+    #[cold]
+    fn redraw_by_rule(&mut self, after: Phase) -> Result<()> {
+        let Config::Dense(lattice) = &mut self.config else {
+            return Err(Error::SparseNoise {
+                rule: self.noise.name(),
+            });
+        };
+        if after == Phase::Slip {
+            let (sum, sticks) = core::mem::take(&mut self.share_open);
+            self.share.add(sum, sticks as f64);
+            return lattice.redraw_all_with(self.drawing, &mut self.rng);
+        }
+        lattice.draw_rows(lattice.rows(), &mut self.rng)?;
+        let field = if N::READS_LOADS {
+            Some(self.propagator.field(lattice, 1.0)?)
+        } else {
+            None
+        };
+        let stuck = Stuck::new(&self.params, field.as_ref(), &mut self.relative);
+        let sum = noise::redraw_by_rule(
+            lattice,
+            &self.noise,
+            &stuck,
+            &mut self.noise_scratch,
+            &mut self.rng,
+        )?;
+        let share = sum / self.params.random_numbers() as f64;
+        self.share_open.0 += share;
+        self.share_open.1 += 1;
+        self.share_range = (self.share_range.0.min(share), self.share_range.1.max(share));
+        Ok(())
+    }
 }
 
-impl<R, D, W> ConfigurationChain<D, W, R> {
+impl<R, D, W, N: NoiseRule> ConfigurationChain<D, W, R, N> {
+    /// The noise rule.
+    #[must_use]
+    pub fn noise(&self) -> &N {
+        &self.noise
+    }
+
+    /// The mean share of the `N` numbers a stick redraws, `sum_x p_x / N` averaged
+    /// over the sticks, with its regenerative error bar (over the cycles "sticks, then
+    /// a slip" completed so far): `p` exactly, with no error, for a
+    /// [uniform](NoiseRule::uniform) rule, and exact too when every stick redrew the same
+    /// share (a rule that does not read loads). Rules are compared fairly at the same
+    /// share.
+    #[must_use]
+    pub fn redraw_share(&self) -> crate::stats::Estimate {
+        match self.noise.uniform(&self.params) {
+            Some(p) => crate::stats::Estimate::new(p, 0.0),
+            // Every stick redrew the same share (a rule that does not read loads, say).
+            None if self.share_range.0 == self.share_range.1 => {
+                crate::stats::Estimate::new(self.share_range.0, 0.0)
+            }
+            None => self.share.estimate(),
+        }
+    }
+}
+
+impl<R, D, W, N> ConfigurationChain<D, W, R, N> {
     /// The parameters.
     #[must_use]
     pub fn params(&self) -> &Params {

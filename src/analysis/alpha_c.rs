@@ -70,11 +70,12 @@ use std::time::{Duration, Instant};
 
 use crate::analysis::critical::{
     ChainRun, CriticalEstimate, DriftPoint, DriftZero, DriftZeroSearch, drift_zero_fit,
-    stick_fraction_with,
+    stick_fraction_with_noise,
 };
 use crate::analysis::sweep::{self, point_seed};
 use crate::coefficients::{QLaw, UniformQ};
 use crate::error::{Error, Result};
+use crate::noise::{NoiseRule, UniformNoise};
 use crate::observables::Estimate;
 use crate::params::Params;
 use crate::process::Stepping;
@@ -140,6 +141,7 @@ where
         seed: 0,
         stepping: None,
         progress: None,
+        noise: UniformNoise,
     }
 }
 
@@ -257,7 +259,7 @@ impl fmt::Display for AlphaC {
 /// The settings of one `alpha_c` estimate; made by [`alpha_c`] or [`alpha_c_with`],
 /// run by [`run`](Self::run). Every setter documents its default.
 #[must_use]
-pub struct AlphaCSearch<'a, D, W> {
+pub struct AlphaCSearch<'a, D, W, N = UniformNoise> {
     params: Params,
     law: D,
     wall: W,
@@ -269,12 +271,13 @@ pub struct AlphaCSearch<'a, D, W> {
     seed: u64,
     stepping: Option<Stepping>,
     progress: Option<ProgressCallback<'a>>,
+    noise: N,
 }
 
 /// The boxed progress callback of [`AlphaCSearch::with_progress`].
 type ProgressCallback<'a> = Box<dyn FnMut(&Progress) + 'a>;
 
-impl<D: fmt::Debug, W: fmt::Debug> fmt::Debug for AlphaCSearch<'_, D, W> {
+impl<D: fmt::Debug, W: fmt::Debug, N: fmt::Debug> fmt::Debug for AlphaCSearch<'_, D, W, N> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("AlphaCSearch")
             .field("params", &self.params)
@@ -287,16 +290,48 @@ impl<D: fmt::Debug, W: fmt::Debug> fmt::Debug for AlphaCSearch<'_, D, W> {
             .field("max_rounds", &self.max_rounds)
             .field("seed", &self.seed)
             .field("stepping", &self.stepping)
+            .field("noise", &self.noise)
             .field("progress", &self.progress.as_ref().map(|_| "callback"))
             .finish()
     }
 }
 
-impl<'a, D, W> AlphaCSearch<'a, D, W>
+impl<'a, D, W, N> AlphaCSearch<'a, D, W, N>
 where
     D: QLaw + Clone + Send + Sync,
     W: WallRule + Clone,
+    N: NoiseRule + Clone,
 {
+    /// Every chain of the search redraws after a stick by `rule` instead of the
+    /// paper's uniform noise ([`noise`](crate::noise#writing-a-rule)); a rule that is not uniform
+    /// steps densely.
+    ///
+    /// ```
+    /// use arching::{Params, WallNoise};
+    /// use arching::analysis::alpha_c;
+    ///
+    /// let params = Params::builder().with_half_width(5).with_noise(0.1).build()?;
+    /// let found = alpha_c(&params).with_target_error(0.02).with_noise(WallNoise).run()?;
+    /// assert!(found.alpha_c.value > 0.0 && found.alpha_c.value < 1.0);
+    /// # Ok::<(), arching::Error>(())
+    /// ```
+    pub fn with_noise<M: NoiseRule + Clone>(self, rule: M) -> AlphaCSearch<'a, D, W, M> {
+        AlphaCSearch {
+            params: self.params,
+            law: self.law,
+            wall: self.wall,
+            target: self.target,
+            budget: self.budget,
+            bracket: self.bracket,
+            points: self.points,
+            max_rounds: self.max_rounds,
+            seed: self.seed,
+            stepping: self.stepping,
+            progress: self.progress,
+            noise: rule,
+        }
+    }
+
     /// Stop when the standard error of `alpha_c` is at most `target` (finite, > 0;
     /// default [`DEFAULT_TARGET_ERROR`] = 0.001).
     pub fn with_target_error(mut self, target: f64) -> Self {
@@ -380,7 +415,7 @@ where
     pub fn with_progress<'b, F: FnMut(&Progress) + 'b>(
         self,
         callback: F,
-    ) -> AlphaCSearch<'b, D, W> {
+    ) -> AlphaCSearch<'b, D, W, N> {
         AlphaCSearch {
             params: self.params,
             law: self.law,
@@ -393,6 +428,7 @@ where
             seed: self.seed,
             stepping: self.stepping,
             progress: Some(Box::new(callback)),
+            noise: self.noise,
         }
     }
 
@@ -729,10 +765,10 @@ where
         seed: u64,
         run: &ChainRun,
     ) -> Result<Vec<DriftPoint>> {
-        let (law, wall, params) = (&self.law, &self.wall, &self.params);
+        let (law, wall, noise, params) = (&self.law, &self.wall, &self.noise, &self.params);
         sweep::run_range(alphas, first, seed, |_, &a, s| {
             let pa = params.to_builder().with_alpha(a).build()?;
-            stick_fraction_with(&pa, law.clone(), wall.clone(), run, s)
+            stick_fraction_with_noise(&pa, law.clone(), wall.clone(), noise.clone(), run, s)
         })
     }
 

@@ -21,6 +21,7 @@ use crate::analysis::fit::{LinearFit, Point, fit_line};
 use crate::analysis::sweep::{self, point_seed};
 use crate::coefficients::{QLaw, UniformQ};
 use crate::error::{Error, Result};
+use crate::noise::{NoiseRule, UniformNoise};
 use crate::observables::{Estimate, Moments, ReturnTimes, Slope, StickCycles};
 use crate::params::Params;
 use crate::process::{ConfigurationChain, DefaultRng, Stepping, StickSlipProcess};
@@ -214,10 +215,37 @@ where
     D: QLaw,
     W: WallRule,
 {
+    stick_fraction_with_noise(params, law, wall, UniformNoise, run, seed)
+}
+
+/// [`stick_fraction_with`] with a noise rule too ([`noise`](crate::noise#writing-a-rule)); a rule that
+/// is not uniform steps densely, whatever the run's stepping.
+///
+/// # Errors
+///
+/// As [`stick_fraction`]; the rule's [`check`](NoiseRule::check).
+pub fn stick_fraction_with_noise<D, W, N>(
+    params: &Params,
+    law: D,
+    wall: W,
+    noise: N,
+    run: &ChainRun,
+    seed: u64,
+) -> Result<DriftPoint>
+where
+    D: QLaw,
+    W: WallRule,
+    N: NoiseRule,
+{
     run.validate()?;
     let rng = DefaultRng::seed_from_u64(seed);
+    let stepping = match noise.uniform(params) {
+        Some(_) => run.stepping_for(params),
+        None => Stepping::Dense,
+    };
     let mut chain = ConfigurationChain::with_rules(*params, law, wall, rng)?
-        .with_stepping(run.stepping_for(params))?;
+        .with_stepping(stepping)?
+        .with_noise(noise)?;
     for _ in 0..run.burn_in {
         chain.step()?;
     }

@@ -296,3 +296,40 @@ impl LoadField {
         })
     }
 }
+
+impl LoadField {
+    /// Each grain's load over the mean load of the loaded grains, `w(i, n) / w_mean`,
+    /// row by row as in [`loads`](Self::loads) (0 for an unloaded grain), and the number
+    /// of loaded grains. Exact where [`loads`](Self::loads) would underflow: the ratio
+    /// is formed before the row's binary exponent is applied, and reads 0 only when the
+    /// ratio itself is below the smallest `f64`.
+    pub(crate) fn relative_loads(&self, out: &mut Vec<f64>) -> usize {
+        let w = 2 * self.half_width + 1;
+        out.clear();
+        let rows = self.mantissa.chunks_exact(w).zip(&self.row_exp);
+        let top = rows
+            .clone()
+            .filter(|(row, _)| row.iter().any(|&m| m > 0.0))
+            .map(|(_, &e)| e)
+            .max();
+        let Some(top) = top.filter(|_| self.unit > 0.0) else {
+            out.resize(self.mantissa.len(), 0.0);
+            return 0;
+        };
+        let mut loaded = 0usize;
+        let mut sum = 0.0;
+        for (row, &e) in rows.clone() {
+            let mut s = 0.0;
+            for &m in row {
+                loaded += usize::from(m > 0.0);
+                s += m;
+            }
+            sum += scale_by_pow2(s, e - top);
+        }
+        let mean = sum / loaded as f64;
+        for (row, &e) in rows {
+            out.extend(row.iter().map(|&m| scale_by_pow2(m / mean, e - top)));
+        }
+        loaded
+    }
+}
