@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 
 use crate::params::PyParams;
 use crate::process::parse_stepping;
-use crate::rules::{Law, LawSpec, Wall, WallSpec, WithRules, with_rules};
+use crate::rules::{Law, LawSpec, NoiseSpec, Wall, WallSpec, WithRules, with_rules};
 use crate::{PyEstimate, Seed, to_py_err};
 
 /// The settings of the alpha_c search (`analysis::alpha_c_with`), as Python gives them.
@@ -66,6 +66,7 @@ fn parse_time_budget(seconds: f64) -> PyResult<Duration> {
 #[derive(Clone, Copy)]
 struct Search<'a> {
     params: &'a Params,
+    noise: &'a NoiseSpec,
     settings: &'a AlphaCSettings,
     seed: u64,
 }
@@ -75,6 +76,7 @@ impl WithRules for Search<'_> {
     fn call<D: Law, W: Wall>(self, law: D, wall: W) -> Self::Out {
         let s = self.settings;
         let mut search = alpha_c_with(self.params, law, wall)
+            .with_noise(self.noise.clone())
             .with_target_error(s.target_error)
             .with_bracket(s.bracket.0, s.bracket.1)
             .with_points_per_round(s.points_per_round)
@@ -92,11 +94,12 @@ impl WithRules for Search<'_> {
 
 /// The ONE place the package computes alpha_c: every Python entry point that needs it
 /// calls this function, which runs the crate's one-call search
-/// (`analysis::alpha_c_with`) with the chosen q law and wall rule.
+/// (`analysis::alpha_c_with`) with the chosen q law, wall rule and noise rule.
 pub(crate) fn critical_point(
     params: &Params,
     law: &LawSpec,
     wall: WallSpec,
+    noise: &NoiseSpec,
     settings: &AlphaCSettings,
     seed: u64,
 ) -> arching::Result<AlphaC> {
@@ -105,6 +108,7 @@ pub(crate) fn critical_point(
         wall,
         Search {
             params,
+            noise,
             settings,
             seed,
         },
@@ -247,11 +251,12 @@ fn chain_run(
 #[allow(clippy::too_many_arguments)]
 #[pyfunction]
 #[pyo3(signature = (
-    params, *, target_error = 0.001, law = None, wall = None, time_budget = None,
+    params, *, target_error = 0.001, law = None, wall = None, noise = None, time_budget = None,
     seed = Seed(0), stepping = "auto", bracket = (0.0, 1.0), points_per_round = 4,
     max_rounds = 8,
-), text_signature = "(params, *, target_error=0.001, law=None, wall=None, time_budget=None, \
-    seed=0, stepping='auto', bracket=(0.0, 1.0), points_per_round=4, max_rounds=8)")]
+), text_signature = "(params, *, target_error=0.001, law=None, wall=None, noise=None, \
+    time_budget=None, seed=0, stepping='auto', bracket=(0.0, 1.0), points_per_round=4, \
+    max_rounds=8)")]
 /// alpha_c(p, R_c, b) where the stick fraction pi_J of the configuration chain crosses
 /// 1/2 (docs/MODEL.md section 5), by the crate's one-call search
 /// (``analysis::alpha_c_with``): the same numbers as the Rust crate for the same seed.
@@ -262,10 +267,12 @@ fn chain_run(
 /// reliable and at most ``target_error`` (``target_met``), after ``max_rounds`` refine
 /// rounds, or when the next round would end after ``time_budget`` seconds (``None``: no
 /// budget; with one, the steps depend on the machine's speed). The cost follows the
-/// target. ``params.alpha`` is ignored. ``law`` (default ``UniformQ()``) and ``wall``
-/// (default ``AnchoringWall()``) are the rules, as for ``Process``; every chain steps
-/// as ``stepping`` says (``"auto"``: sparse from ``half_width = 150``, dense below;
-/// ``"dense"`` or ``"sparse"``). ``seed``: an integer, 0 <= seed < 2**64.
+/// target. ``params.alpha`` is ignored. ``law`` (default ``UniformQ()``), ``wall``
+/// (default ``AnchoringWall()``) and ``noise`` (default ``UniformNoise()``) are the
+/// rules, as for ``Process``; every chain steps as ``stepping`` says (``"auto"``:
+/// sparse from ``half_width = 150``, dense below; ``"dense"`` or ``"sparse"``), except
+/// that a noise rule other than the uniform one steps densely whatever ``stepping``
+/// says (the crate's search). ``seed``: an integer, 0 <= seed < 2**64.
 ///
 /// Returns a ``CriticalPoint``: value, std_error, reliable and reliability,
 /// target_met, steps, rounds, elapsed, and every point measured (alphas,
@@ -283,6 +290,7 @@ pub fn alpha_c(
     target_error: f64,
     law: Option<&Bound<'_, PyAny>>,
     wall: Option<&Bound<'_, PyAny>>,
+    noise: Option<&Bound<'_, PyAny>>,
     time_budget: Option<f64>,
     seed: Seed,
     stepping: &str,
@@ -291,6 +299,7 @@ pub fn alpha_c(
     max_rounds: usize,
 ) -> PyResult<PyCriticalPoint> {
     let (law, wall) = (LawSpec::extract(law)?, WallSpec::extract(wall)?);
+    let noise = NoiseSpec::extract(noise)?;
     let settings = AlphaCSettings::new(
         target_error,
         time_budget,
@@ -301,15 +310,17 @@ pub fn alpha_c(
     )?;
     let p = params.0;
     let found = py
-        .detach(|| critical_point(&p, &law, wall, &settings, seed.0))
+        .detach(|| critical_point(&p, &law, wall, &noise, &settings, seed.0))
         .map_err(to_py_err)?;
     PyCriticalPoint::new(py, &found)
 }
 
-/// The stick fraction of the chosen rules at one point (the stepping is the run's).
+/// The stick fraction of the chosen rules at one point (the stepping is the run's, or
+/// dense for a noise rule that is not uniform).
 #[derive(Clone, Copy)]
 struct StickFraction<'a> {
     params: &'a Params,
+    noise: &'a NoiseSpec,
     run: ChainRun,
     seed: u64,
 }
@@ -317,7 +328,8 @@ struct StickFraction<'a> {
 impl WithRules for StickFraction<'_> {
     type Out = arching::Result<Estimate>;
     fn call<D: Law, W: Wall>(self, law: D, wall: W) -> Self::Out {
-        critical::stick_fraction_with(self.params, law, wall, &self.run, self.seed)
+        let noise = self.noise.clone();
+        critical::stick_fraction_with_noise(self.params, law, wall, noise, &self.run, self.seed)
             .map(|d| d.stick_fraction)
     }
 }
@@ -326,13 +338,15 @@ impl WithRules for StickFraction<'_> {
 #[pyfunction]
 #[pyo3(signature = (
     params, *, seed, steps = 200_000, burn_in = None, batch = None, law = None, wall = None,
-    stepping = "auto",
+    noise = None, stepping = "auto",
 ))]
 /// The stationary stick fraction pi_J of the configuration chain (the dynamics without
 /// the floor at F = 0), with its batch-means standard error, over ``steps`` recorded
 /// steps after ``burn_in`` (batches of ``batch`` steps; both default to the noise's
-/// correlation time). ``stepping`` is ``"auto"`` (sparse from ``half_width = 150``,
-/// dense below), ``"dense"`` or ``"sparse"``, as for ``Process``. Returns an
+/// correlation time). ``law``, ``wall`` and ``noise`` are the rules, as for
+/// ``Process``. ``stepping`` is ``"auto"`` (sparse from ``half_width = 150``, dense
+/// below), ``"dense"`` or ``"sparse"``, as for ``Process``; a noise rule other than the
+/// uniform one steps densely whatever it says (the crate's chain). Returns an
 /// ``Estimate``.
 pub fn stick_fraction(
     py: Python<'_>,
@@ -343,12 +357,15 @@ pub fn stick_fraction(
     batch: Option<u64>,
     law: Option<&Bound<'_, PyAny>>,
     wall: Option<&Bound<'_, PyAny>>,
+    noise: Option<&Bound<'_, PyAny>>,
     stepping: &str,
 ) -> PyResult<PyEstimate> {
     let (law, wall) = (LawSpec::extract(law)?, WallSpec::extract(wall)?);
+    let noise = NoiseSpec::extract(noise)?;
     let p = params.0;
     let f = StickFraction {
         params: &p,
+        noise: &noise,
         run: chain_run(&p, steps, burn_in, batch, parse_stepping(stepping)?),
         seed: seed.0,
     };
@@ -432,7 +449,7 @@ fn estimates_to_arrays(py: Python<'_>, e: Vec<Estimate>) -> Arrays<'_> {
 #[pyfunction]
 #[pyo3(signature = (
     points, *, seed, steps = 200_000, burn_in = None, batch = None, law = None, wall = None,
-    threads = None, stepping = "auto",
+    noise = None, threads = None, stepping = "auto",
 ))]
 /// ``stick_fraction`` at every point of ``points``, in parallel; returns the values
 /// and their standard errors as two float64 arrays. ``stepping`` as for
@@ -446,14 +463,17 @@ pub fn stick_fraction_sweep<'py>(
     batch: Option<u64>,
     law: Option<&Bound<'py, PyAny>>,
     wall: Option<&Bound<'py, PyAny>>,
+    noise: Option<&Bound<'py, PyAny>>,
     threads: Option<usize>,
     stepping: &str,
 ) -> PyResult<Arrays<'py>> {
     let (law, wall) = (LawSpec::extract(law)?, WallSpec::extract(wall)?);
+    let noise = NoiseSpec::extract(noise)?;
     let stepping = parse_stepping(stepping)?;
     let e = run_sweep(py, &points, seed.0, threads, |p, s| {
         let f = StickFraction {
             params: p,
+            noise: &noise,
             run: chain_run(p, steps, burn_in, batch, stepping),
             seed: s,
         };
@@ -498,12 +518,12 @@ pub fn q_s_sweep(
 #[allow(clippy::too_many_arguments)]
 #[pyfunction]
 #[pyo3(signature = (
-    points, *, target_error = 0.001, law = None, wall = None, time_budget = None, seed = Seed(0),
-    stepping = "auto", bracket = (0.0, 1.0), points_per_round = 4, max_rounds = 8,
-    threads = None,
-), text_signature = "(points, *, target_error=0.001, law=None, wall=None, time_budget=None, \
-    seed=0, stepping='auto', bracket=(0.0, 1.0), points_per_round=4, max_rounds=8, \
-    threads=None)")]
+    points, *, target_error = 0.001, law = None, wall = None, noise = None, time_budget = None,
+    seed = Seed(0), stepping = "auto", bracket = (0.0, 1.0), points_per_round = 4,
+    max_rounds = 8, threads = None,
+), text_signature = "(points, *, target_error=0.001, law=None, wall=None, noise=None, \
+    time_budget=None, seed=0, stepping='auto', bracket=(0.0, 1.0), points_per_round=4, \
+    max_rounds=8, threads=None)")]
 /// ``alpha_c`` at every point of ``points`` (their own alpha is ignored), in parallel:
 /// (values, standard errors) as two float64 arrays. The settings are those of
 /// ``alpha_c``, for every point (``time_budget``: each point's search gets it;
@@ -516,6 +536,7 @@ pub fn alpha_c_sweep<'py>(
     target_error: f64,
     law: Option<&Bound<'py, PyAny>>,
     wall: Option<&Bound<'py, PyAny>>,
+    noise: Option<&Bound<'py, PyAny>>,
     time_budget: Option<f64>,
     seed: Seed,
     stepping: &str,
@@ -525,6 +546,7 @@ pub fn alpha_c_sweep<'py>(
     threads: Option<usize>,
 ) -> PyResult<Arrays<'py>> {
     let (law, wall) = (LawSpec::extract(law)?, WallSpec::extract(wall)?);
+    let noise = NoiseSpec::extract(noise)?;
     let settings = AlphaCSettings::new(
         target_error,
         time_budget,
@@ -534,7 +556,7 @@ pub fn alpha_c_sweep<'py>(
         stepping,
     )?;
     let e = run_sweep(py, &points, seed.0, threads, |p, s| {
-        critical_point(p, &law, wall, &settings, s).map(|found| found.alpha_c)
+        critical_point(p, &law, wall, &noise, &settings, s).map(|found| found.alpha_c)
     })?;
     Ok(estimates_to_arrays(py, e))
 }

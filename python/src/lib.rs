@@ -136,6 +136,10 @@ fn _arching(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<rules::FrictionWallPy>()?;
     m.add_class::<rules::ReflectingWallPy>()?;
     m.add_class::<rules::PeriodicSidesPy>()?;
+    m.add_class::<rules::UniformNoisePy>()?;
+    m.add_class::<rules::LoadNoisePy>()?;
+    m.add_class::<rules::WallNoisePy>()?;
+    m.add_class::<rules::DepthNoisePy>()?;
     m.add_function(wrap_pyfunction!(process::load_field, m)?)?;
     m.add_function(wrap_pyfunction!(process::_rust_run_seconds, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::alpha_c, m)?)?;

@@ -2,9 +2,10 @@
 
 use std::fmt::Debug;
 
+use arching::noise::NoiseRule;
 use arching::{
-    Drawing, Lattice, LoadField, Observer, Params, Phase, Propagator, Return, Side, SlipEvent,
-    Step, Stepping, StickSlipProcess, Transitions,
+    Drawing, Estimate, Lattice, LoadField, Observer, Params, Phase, Propagator, Return, Side,
+    SlipEvent, Step, Stepping, StickSlipProcess, Transitions,
 };
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyUntypedArrayMethods};
@@ -15,7 +16,7 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use crate::params::PyParams;
-use crate::rules::{Law, LawSpec, Wall, WallSpec, WithRules, with_rules};
+use crate::rules::{Law, LawSpec, NoiseSpec, Wall, WallSpec, WithRules, with_rules};
 use crate::{DefaultRng, Seed, to_py_err};
 
 /// Everything one call of `run` / `run_until` hands back, collected in Rust.
@@ -236,8 +237,9 @@ impl PyField {
     }
 }
 
-/// What the Python object needs of a process of any q law and wall rule. The loops
-/// run inside one call (monomorphised); only the call itself goes through the vtable.
+/// What the Python object needs of a process of any q law and wall rule (and any noise
+/// rule: one type, [`NoiseSpec`]). The loops run inside one call (monomorphised); only
+/// the call itself goes through the vtable.
 trait ProcessOps: Send + Sync + Debug {
     fn run_steps(&mut self, steps: u64, c: &mut Collector) -> arching::Result<()>;
     fn run_until(&mut self, t_end: u64, c: &mut Collector) -> arching::Result<()>;
@@ -248,12 +250,14 @@ trait ProcessOps: Send + Sync + Debug {
     fn params(&self) -> Params;
     fn drawing(&self) -> Drawing;
     fn stepping(&self) -> Stepping;
+    fn noise(&self) -> NoiseSpec;
+    fn redraw_share(&self) -> Estimate;
     fn field(&self, force: f64) -> arching::Result<FieldData>;
     fn to_json(&self) -> serde_json::Result<String>;
     fn box_clone(&self) -> Box<dyn ProcessOps>;
 }
 
-impl<D: Law, W: Wall> ProcessOps for StickSlipProcess<D, W, DefaultRng> {
+impl<D: Law, W: Wall> ProcessOps for StickSlipProcess<D, W, DefaultRng, NoiseSpec> {
     fn run_steps(&mut self, steps: u64, c: &mut Collector) -> arching::Result<()> {
         StickSlipProcess::run_steps(self, steps, c)
     }
@@ -280,6 +284,12 @@ impl<D: Law, W: Wall> ProcessOps for StickSlipProcess<D, W, DefaultRng> {
     }
     fn stepping(&self) -> Stepping {
         StickSlipProcess::stepping(self)
+    }
+    fn noise(&self) -> NoiseSpec {
+        StickSlipProcess::noise(self).clone()
+    }
+    fn redraw_share(&self) -> Estimate {
+        StickSlipProcess::redraw_share(self)
     }
     /// The field of the configuration the next step tests, as the library's
     /// `StickSlipProcess::field` computes it: the numbers not drawn yet (rows of lazy
@@ -321,6 +331,7 @@ impl<D: Law, W: Wall> ProcessOps for StickSlipProcess<D, W, DefaultRng> {
 struct Build {
     params: Params,
     seed: u64,
+    noise: NoiseSpec,
     drawing: Drawing,
     stepping: Stepping,
 }
@@ -329,7 +340,10 @@ impl WithRules for Build {
     type Out = arching::Result<Box<dyn ProcessOps>>;
     fn call<D: Law, W: Wall>(self, law: D, wall: W) -> Self::Out {
         let rng = DefaultRng::seed_from_u64(self.seed);
+        // The rule first: sparse stepping with a rule that is not uniform is then the
+        // crate's `Error::SparseNoise`.
         let p = StickSlipProcess::with_rules(self.params, law, wall, rng)?
+            .with_noise(self.noise)?
             .with_stepping(self.stepping)?
             .with_drawing(self.drawing);
         Ok(Box::new(p))
@@ -342,7 +356,9 @@ struct Restore<'a>(&'a str);
 impl WithRules for Restore<'_> {
     type Out = serde_json::Result<Box<dyn ProcessOps>>;
     fn call<D: Law, W: Wall>(self, _law: D, _wall: W) -> Self::Out {
-        let p: StickSlipProcess<D, W, DefaultRng> = serde_json::from_str(self.0)?;
+        // The noise rule is the body's own field (none in a checkpoint from before noise
+        // rules: the uniform rule).
+        let p: StickSlipProcess<D, W, DefaultRng, NoiseSpec> = serde_json::from_str(self.0)?;
         Ok(Box::new(p))
     }
 }
@@ -431,18 +447,26 @@ fn resolve_drawing(
 /// The stick-slip process (docs/MODEL.md section 4), seeded: the same seed gives the
 /// same numbers as the Rust crate's ``StickSlipProcess``.
 ///
-/// ``Process(params, seed, *, law=None, wall=None, stepping="auto", drawing=None)``:
-/// ``law`` is the q law (``UniformQ()`` by default, ``ConstantQ(q)``, ``BetaQ(a, b)``),
-/// ``wall`` the wall rule (``AnchoringWall()`` by default, ``FrictionWall(mu)``,
-/// ``ReflectingWall()``, ``PeriodicSides()``).
+/// ``Process(params, seed, *, law=None, wall=None, noise=None, stepping="auto",
+/// drawing=None)``: ``law`` is the q law (``UniformQ()`` by default, ``ConstantQ(q)``,
+/// ``BetaQ(a, b)``), ``wall`` the wall rule (``AnchoringWall()`` by default,
+/// ``FrictionWall(mu)``, ``ReflectingWall()``, ``PeriodicSides()``), ``noise`` the rule
+/// of which numbers a stick redraws (docs/MODEL.md, "Noise rules"): ``UniformNoise()``
+/// by default (the paper's: each number with probability ``params.noise``),
+/// ``LoadNoise(gamma, floor, wall=None)``, ``WallNoise()``, ``DepthNoise(profile)``.
+/// A rule other than the uniform one is drawn number by number from the whole
+/// configuration, so the process steps densely: ``"auto"`` is then dense at any size,
+/// and ``stepping="sparse"`` raises ``ValueError``. ``redraw_share`` is the mean share
+/// of the numbers a stick redraws.
 ///
 /// ``stepping`` is how the process keeps its configuration and steps: ``"dense"``
 /// stores and redraws all N numbers (a step costs O(N)); ``"sparse"`` draws a number
 /// only when propagation reads it and forgets numbers instead of redrawing them (a
 /// step costs what the loaded grains cost, much faster at large L); ``"auto"`` (the
 /// default) is sparse from ``half_width = 150`` up and dense below, from the geometry
-/// alone, so a seed gives the same numbers on every machine. Both are exact (the same
-/// law for everything observed) but give different numbers for the same seed.
+/// alone (and the noise rule), so a seed gives the same numbers on every machine. Both
+/// are exact (the same law for everything observed) but give different numbers for the
+/// same seed.
 ///
 /// ``drawing`` is how a dense process's slips redraw the configuration (``"eager"``,
 /// the default: all numbers at once; ``"lazy"``: a row when propagation reaches it, the
@@ -452,7 +476,7 @@ fn resolve_drawing(
 /// ``run(steps)`` and ``run_until(time)`` run whole in Rust with the GIL released and
 /// return a ``Run`` of numpy arrays. The process pickles: the pickle is a checkpoint
 /// (parameters, configuration, generator state, counters) from which the copy goes on
-/// bit for bit; ``copy.deepcopy`` works the same way.
+/// bit for bit, noise rule included; ``copy.deepcopy`` works the same way.
 #[pyclass(module = "arching", name = "Process")]
 #[derive(Debug)]
 pub struct PyProcess {
@@ -622,22 +646,31 @@ fn warn_if_truncated(py: Python<'_>, run: &PyRun) -> PyResult<()> {
 #[pymethods]
 impl PyProcess {
     #[new]
-    #[pyo3(signature = (params, seed, *, law = None, wall = None, stepping = "auto", drawing = None))]
+    #[pyo3(signature = (
+        params, seed, *, law = None, wall = None, noise = None, stepping = "auto", drawing = None,
+    ))]
     fn py_new(
         params: &PyParams,
         seed: Seed,
         law: Option<&Bound<'_, PyAny>>,
         wall: Option<&Bound<'_, PyAny>>,
+        noise: Option<&Bound<'_, PyAny>>,
         stepping: &str,
         drawing: Option<&str>,
     ) -> PyResult<Self> {
         let law = LawSpec::extract(law)?;
         let wall = WallSpec::extract(wall)?;
+        let noise = NoiseSpec::extract(noise)?;
         let choice = parse_stepping(stepping)?;
-        let stepping = choice.unwrap_or_else(|| Stepping::for_params(&params.0));
+        // "auto": the geometry's choice for the uniform rule; any other steps densely.
+        let stepping = choice.unwrap_or_else(|| match noise.uniform(&params.0) {
+            Some(_) => Stepping::for_params(&params.0),
+            None => Stepping::Dense,
+        });
         let build = Build {
             params: params.0,
             seed: seed.0,
+            noise,
             drawing: resolve_drawing(drawing, choice, stepping, &params.0)?,
             stepping,
         };
@@ -765,14 +798,31 @@ impl PyProcess {
     fn wall(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         self.wall.to_py(py)
     }
+    /// The noise rule of the redraws after a stick.
+    #[getter]
+    fn noise(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        self.inner.noise().to_py(py)
+    }
+    /// The mean share of the N numbers a stick redraws, sum_x p_x / N averaged over the
+    /// sticks, as an ``Estimate`` with its regenerative error (over the cycles "sticks,
+    /// then a slip"): ``params.noise`` exactly for the uniform rule, and exact (error 0)
+    /// whenever every stick redrew the same share (a rule that does not read loads).
+    /// Counted since the process was built or restored (a checkpoint does not carry it);
+    /// NaN while there is nothing to count: before the first stick, and for a share that
+    /// varies (the load rule) before the first cycle has ended.
+    #[getter]
+    fn redraw_share(&self) -> crate::PyEstimate {
+        self.inner.redraw_share().into()
+    }
 
     fn __repr__(&self) -> String {
         format!(
-            "Process(k={}, t={}, {:?}, {:?}, stepping={:?}, drawing={:?})",
+            "Process(k={}, t={}, {:?}, {:?}, noise={}, stepping={:?}, drawing={:?})",
             self.inner.k(),
             self.inner.t(),
             self.law,
             self.wall,
+            self.inner.noise().repr(),
             self.stepping(),
             self.drawing()
         )

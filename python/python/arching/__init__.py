@@ -21,6 +21,11 @@ Quick start::
 
     found = arching.alpha_c(params, target_error=0.001, seed=1)
     found.value, found.std_error, found.target_met   # the critical point with its error
+
+    # Other rules of which numbers a stick redraws (docs/MODEL.md, "Noise rules").
+    shaken = arching.Process(params, seed=1, noise=arching.LoadNoise(gamma=1.0, floor=0.001))
+    shaken.run(10_000)
+    shaken.redraw_share                   # the mean share of numbers a stick redrew
 """
 
 from ._arching import (
@@ -28,15 +33,19 @@ from ._arching import (
     BetaQ,
     ConstantQ,
     CriticalPoint,
+    DepthNoise,
     Estimate,
     FrictionWall,
     LoadField,
+    LoadNoise,
     Params,
     PeriodicSides,
     Process,
     ReflectingWall,
     Run,
+    UniformNoise,
     UniformQ,
+    WallNoise,
     __version__,
     _rust_run_seconds,
     alpha_c,
@@ -57,15 +66,19 @@ __all__ = [
     "BetaQ",
     "ConstantQ",
     "CriticalPoint",
+    "DepthNoise",
     "Estimate",
     "FrictionWall",
     "LoadField",
+    "LoadNoise",
     "Params",
     "PeriodicSides",
     "Process",
     "ReflectingWall",
     "Run",
+    "UniformNoise",
     "UniformQ",
+    "WallNoise",
     "__version__",
     "alpha_c",
     "alpha_c_sweep",

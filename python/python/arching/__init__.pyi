@@ -115,8 +115,51 @@ class PeriodicSides:
 
     def __init__(self) -> None: ...
 
+class UniformNoise:
+    """The paper's noise: a stick redraws each number with probability ``params.noise``
+    (the default)."""
+
+    def __init__(self) -> None: ...
+
+class LoadNoise:
+    """Load-dependent noise: a loaded grain's q is redrawn with probability
+    min(1, p (w / w_mean)^gamma), an unloaded grain's with the floor p_0, a wall number
+    with ``wall`` (the floor when ``None``). -64 <= gamma <= 64; floor and wall in
+    [0, 1]."""
+
+    def __init__(self, gamma: float, floor: float, wall: Optional[float] = None) -> None: ...
+    @property
+    def gamma(self) -> float: ...
+    @property
+    def floor(self) -> float: ...
+    @property
+    def wall(self) -> float:
+        """The probability of a wall number (the floor unless ``wall`` was given)."""
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+
+class WallNoise:
+    """Only the walls move: each wall number with probability ``params.noise``, no q."""
+
+    def __init__(self) -> None: ...
+
+class DepthNoise:
+    """A depth profile: every number of row n redrawn with probability ``profile[n]``,
+    one probability in [0, 1] per row 0..=H (it replaces ``params.noise``)."""
+
+    def __init__(self, profile: Sequence[float]) -> None: ...
+    @staticmethod
+    def linear(params: Params, bottom: float, top: float) -> "DepthNoise":
+        """A straight profile for ``params``: ``bottom`` at row 0, ``top`` at row H."""
+    @property
+    def profile(self) -> F64:
+        """[H + 1]: the probability of each row, from the bottom (a copy)."""
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+
 Law = Union[UniformQ, ConstantQ, BetaQ]
 Wall = Union[AnchoringWall, FrictionWall, ReflectingWall, PeriodicSides]
+Noise = Union[UniformNoise, LoadNoise, WallNoise, DepthNoise]
 
 class Estimate:
     """A value with its standard error; unpacks as ``value, std_error = e``."""
@@ -192,8 +235,11 @@ class Process:
     drawn when propagation reads it; a step costs what the loaded grains cost) or
     ``"auto"`` (sparse from ``half_width = 150``, dense below). ``drawing`` (``"eager"``
     by default, or ``"lazy"``) is how a dense process's slips redraw; naming it for a
-    sparse process raises ``ValueError``. Pickles (a checkpoint with the generator's
-    state and the stepping: the copy continues bit for bit).
+    sparse process raises ``ValueError``. ``noise`` is the rule of which numbers a stick
+    redraws (``UniformNoise()`` by default); any other rule steps densely (``"auto"`` is
+    then dense at any size, ``"sparse"`` raises ``ValueError``). Pickles (a checkpoint
+    with the generator's state, the stepping and the noise rule: the copy continues bit
+    for bit).
     """
 
     def __init__(
@@ -203,6 +249,7 @@ class Process:
         *,
         law: Optional[Law] = None,
         wall: Optional[Wall] = None,
+        noise: Optional[Noise] = None,
         stepping: SteppingChoice = "auto",
         drawing: Optional[Literal["eager", "lazy"]] = None,
     ) -> None: ...
@@ -242,6 +289,13 @@ class Process:
     def law(self) -> Law: ...
     @property
     def wall(self) -> Wall: ...
+    @property
+    def noise(self) -> Noise: ...
+    @property
+    def redraw_share(self) -> Estimate:
+        """The mean share of the N numbers a stick redraws (sum_x p_x / N over the sticks
+        since the process was built or restored), with its regenerative error: exact
+        (error 0) for the uniform rule and for a rule whose share never changes."""
     def __getstate__(self) -> bytes: ...
     def __setstate__(self, state: bytes) -> None: ...
 
@@ -295,6 +349,7 @@ def alpha_c(
     target_error: float = 0.001,
     law: Optional[Law] = None,
     wall: Optional[Wall] = None,
+    noise: Optional[Noise] = None,
     time_budget: Optional[float] = None,
     seed: int = 0,
     stepping: SteppingChoice = "auto",
@@ -306,7 +361,8 @@ def alpha_c(
     search (``analysis::alpha_c_with``): a bracket stage, then refine rounds until the
     standard error is reliable and at most ``target_error``, ``max_rounds`` refine
     rounds have run, or ``time_budget`` seconds would be exceeded. ``seed``: an
-    integer, 0 <= seed < 2**64 (``ValueError`` otherwise).
+    integer, 0 <= seed < 2**64 (``ValueError`` otherwise). A ``noise`` rule other than
+    the uniform one steps every chain densely, whatever ``stepping`` says.
 
     The former knobs ``steps``, ``lower``, ``upper``, ``rounds``, ``tolerance`` and
     ``min_half_width`` are gone: chain lengths follow the target, ``bracket`` is
@@ -322,9 +378,11 @@ def stick_fraction(
     batch: Optional[int] = None,
     law: Optional[Law] = None,
     wall: Optional[Wall] = None,
+    noise: Optional[Noise] = None,
     stepping: SteppingChoice = "auto",
 ) -> Estimate:
-    """The stationary stick fraction pi_J with its batch-means error."""
+    """The stationary stick fraction pi_J with its batch-means error (a ``noise`` rule
+    other than the uniform one steps densely, whatever ``stepping`` says)."""
 
 def p_s(params: Params, *, seed: int, samples: int = 100_000) -> Estimate:
     """The fraction of fresh configurations that slip."""
@@ -343,6 +401,7 @@ def stick_fraction_sweep(
     batch: Optional[int] = None,
     law: Optional[Law] = None,
     wall: Optional[Wall] = None,
+    noise: Optional[Noise] = None,
     threads: Optional[int] = None,
     stepping: SteppingChoice = "auto",
 ) -> Tuple[F64, F64]:
@@ -364,6 +423,7 @@ def alpha_c_sweep(
     target_error: float = 0.001,
     law: Optional[Law] = None,
     wall: Optional[Wall] = None,
+    noise: Optional[Noise] = None,
     time_budget: Optional[float] = None,
     seed: int = 0,
     stepping: SteppingChoice = "auto",
