@@ -15,7 +15,8 @@
 //! - the ROC area of each signal for "the next test slips", and its correlation with
 //!   the size of the slip event that follows;
 //! - the cost to the critical laws: alpha_c, the tail exponent of P(tau >= x)
-//!   (1/2 for a random walk), and the two-state prediction h(0) + q_s = 1 at alpha_c.
+//!   (1/2 for a random walk; from replicas started at F = 0), and the two-state
+//!   prediction h(0) + q_s = 1 at alpha_c.
 //!
 //! Writes `precursors_summary.csv`, `precursors_hazard.csv`/`.svg` and
 //! `precursors_epochs.csv`/`.svg` (the load front) into the output folder, and prints
@@ -48,9 +49,11 @@ const MAX_LAG: usize = 10;
 struct Run {
     alpha: f64,
     hazard: Hazard,
-    flat: Option<Flatness>,
+    /// The flatness test of the hazard, or why it could not be made.
+    flat: Result<Flatness, String>,
     epochs: Epochs,
-    tail: Option<Estimate>,
+    /// The return-time tail exponent at alpha_c, or why it was not measured.
+    tail: Result<Estimate, String>,
     share: Estimate,
     steps: u64,
 }
@@ -66,6 +69,9 @@ struct RuleStudy {
 fn fmt(e: &Estimate) -> String {
     if e.value.is_nan() {
         return "n/a".to_string();
+    }
+    if e.std_error == 0.0 {
+        return format!("{:.6} (exact)", e.value);
     }
     let digits = if e.std_error > 0.0 && e.std_error.is_finite() {
         (-(e.std_error.log10().floor()) as i32 + 1).clamp(1, 6) as usize
@@ -87,41 +93,67 @@ fn measure<N: NoiseRule + Clone>(
     let mut process = StickSlipProcess::new(p, seed)?.with_noise(rule.clone())?;
     let mut hazard = Hazard::new(MAX_AGE)?;
     let mut epochs = Epochs::new(&p, &Signal::ALL, MAX_LAG)?;
-    let mut returns = ReturnTimes::new();
-    precursors::run(
-        &mut process,
+    precursors::run(&mut process, steps, &mut epochs, &mut hazard)?;
+    Ok(Run {
+        alpha,
+        flat: hazard.flatness().map_err(|e| e.to_string()),
+        hazard,
+        epochs,
+        tail: Err("not measured at this alpha".to_string()),
+        share: process.redraw_share(),
         steps,
-        &mut epochs,
-        &mut (&mut hazard, &mut returns),
-    )?;
+    })
+}
+
+/// The exponent of `P(tau >= x) ~ x^-gamma` at `alpha` (1/2 for a random walk at its
+/// critical point), or why it was not measured.
+///
+/// Below a few stick runs, `P(tau >= x)` is the survival of one run of sticks, which
+/// falls like `(1 - q_s)^x`: the random-walk law holds only for `x` well beyond
+/// `1 / q_s`. The fit range is `5 / q_s ..= 50 / q_s` (cut lower where fewer than 30
+/// return times reach `x`), on `replicas` processes started at `F = 0` and run for
+/// `500 / q_s` time units each, so that a small error in alpha_c (a drift `d`) bends
+/// the tail only beyond `x ~ 1 / d^2`.
+fn tail_exponent<N: NoiseRule + Clone>(
+    params: &Params,
+    rule: &N,
+    alpha: f64,
+    q_s: f64,
+    replicas: u64,
+    seed: u64,
+) -> BoxResult<Result<Estimate, String>> {
+    if !(q_s > 0.0 && q_s < 1.0) {
+        return Ok(Err(format!("no q_s to set the range (q_s = {q_s})")));
+    }
+    let x_min = (5.0 / q_s).ceil() as u64;
+    let length = 100 * x_min;
+    let p = params.to_builder().with_alpha(alpha).build()?;
+    let mut returns = ReturnTimes::new();
+    for r in 0..replicas {
+        let mut process = StickSlipProcess::new(p, seed + r)?.with_noise(rule.clone())?;
+        process.run_until_time(length, &mut returns)?;
+    }
     let h = returns.histogram();
     let xmax = h
         .bins()
         .map(|b| b.lower)
         .filter(|&x| h.count_at_least(x) >= 30)
         .max()
-        .unwrap_or(0);
-    let tail = (xmax >= 30)
-        .then(|| {
-            power_law_tail(
-                h,
-                TailRange {
-                    min: 3,
-                    max: Some(xmax),
-                },
-            )
-            .ok()
-        })
-        .flatten();
-    Ok(Run {
-        alpha,
-        flat: hazard.flatness().ok(),
-        hazard,
-        epochs,
-        tail,
-        share: process.redraw_share(),
-        steps,
-    })
+        .unwrap_or(0)
+        .min(10 * x_min);
+    if xmax < 4 * x_min {
+        return Ok(Err(format!(
+            "too few long returns: 30 reach only x = {xmax}, the range starts at {x_min}"
+        )));
+    }
+    Ok(power_law_tail(
+        h,
+        TailRange {
+            min: x_min,
+            max: Some(xmax),
+        },
+    )
+    .map_err(|e| e.to_string()))
 }
 
 fn study<N: NoiseRule + Clone + 'static>(
@@ -134,7 +166,7 @@ fn study<N: NoiseRule + Clone + 'static>(
 ) -> BoxResult<RuleStudy> {
     let start = Instant::now();
     let target = ctx.mode.pick(0.004, 0.0015, 0.0005);
-    let steps = ctx.mode.pick(60_000, 600_000, 6_000_000);
+    let steps = ctx.mode.pick(40_000, 600_000, 6_000_000);
     let found = alpha_c(params)
         .with_noise(rule.clone())
         .with_target_error(target)
@@ -144,7 +176,19 @@ fn study<N: NoiseRule + Clone + 'static>(
     if !ac.value.is_finite() || !(0.0..=1.0).contains(&ac.value) {
         return Err(format!("{name}: alpha_c = {} outside [0, 1]", ac.value).into());
     }
-    let at_critical = measure(params, &rule, ac.value, steps, ctx.seed + 100 * index + 1)?;
+    let mut at_critical = measure(params, &rule, ac.value, steps, ctx.seed + 100 * index + 1)?;
+    let q_s = at_critical
+        .flat
+        .as_ref()
+        .map_or(f64::NAN, |f| f.pooled.value);
+    at_critical.tail = tail_exponent(
+        params,
+        &rule,
+        ac.value,
+        q_s,
+        ctx.mode.pick(10, 60, 300),
+        ctx.seed + 100 * index + 50_000,
+    )?;
     let common = common_alpha.unwrap_or(ac.value);
     let at_common = measure(params, &rule, common, steps, ctx.seed + 100 * index + 2)?;
     eprintln!(
@@ -222,7 +266,7 @@ fn report(ctx: &Ctx, rules: &[RuleStudy], common_alpha: f64) -> BoxResult<()> {
         let run = &r.at_critical;
         let h0 = run.hazard.hazard(0);
         let (pooled, sum, slope, chi) = match &run.flat {
-            Some(f) => {
+            Ok(f) => {
                 let sum = Estimate::new(
                     h0.value + f.pooled.value,
                     (h0.std_error.powi(2) + f.pooled.std_error.powi(2)).sqrt(),
@@ -234,9 +278,15 @@ fn report(ctx: &Ctx, rules: &[RuleStudy], common_alpha: f64) -> BoxResult<()> {
                     format!("{:.1} / {} (j = 1..={})", f.chi2, f.dof, f.last),
                 )
             }
-            None => ("n/a".into(), "n/a".into(), "n/a".into(), "n/a".into()),
+            Err(why) => {
+                let none = format!("not measured: {why}");
+                (none.clone(), none.clone(), none.clone(), none)
+            }
         };
-        let tail = run.tail.as_ref().map_or("n/a".to_string(), fmt);
+        let tail = match &run.tail {
+            Ok(t) => fmt(t),
+            Err(why) => format!("not measured: {why}"),
+        };
         println!(
             "| {} | {} | {} | {} | {pooled} | {sum} | {slope} | {chi} | {tail} |",
             r.name,
@@ -251,12 +301,12 @@ fn report(ctx: &Ctx, rules: &[RuleStudy], common_alpha: f64) -> BoxResult<()> {
             run.share.value,
             h0.value,
             h0.std_error,
-            run.flat.map_or(f64::NAN, |f| f.pooled.value),
-            run.flat.map_or(f64::NAN, |f| f.pooled.std_error),
-            run.flat.map_or(f64::NAN, |f| f.slope.value),
-            run.flat.map_or(f64::NAN, |f| f.slope.std_error),
-            run.tail.map_or(f64::NAN, |t| t.value),
-            run.tail.map_or(f64::NAN, |t| t.std_error),
+            run.flat.as_ref().map_or(f64::NAN, |f| f.pooled.value),
+            run.flat.as_ref().map_or(f64::NAN, |f| f.pooled.std_error),
+            run.flat.as_ref().map_or(f64::NAN, |f| f.slope.value),
+            run.flat.as_ref().map_or(f64::NAN, |f| f.slope.std_error),
+            run.tail.as_ref().map_or(f64::NAN, |t| t.value),
+            run.tail.as_ref().map_or(f64::NAN, |t| t.std_error),
         ]);
     }
     write_csv(

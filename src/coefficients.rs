@@ -12,7 +12,7 @@ use rand::Rng;
 use rand_distr::{Beta, Distribution, Exp1, Pert, Triangular, Uniform};
 
 use crate::error::{Error, Result};
-use crate::lattice::{Batch, Skip};
+use crate::rng::buffer::{Batch, Skip};
 
 mod laws;
 pub use laws::{BetaQ, PertQ, TriangularQ};

@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use thiserror::Error;
 
-use crate::lattice::Side;
+use crate::geometry::Side;
 
 /// Everything that can go wrong in `arching`.
 ///
@@ -85,7 +85,7 @@ pub enum Error {
     )]
     NoiseProbability {
         /// The number.
-        number: crate::noise::Number,
+        number: crate::geometry::Number,
         /// The probability the rule gave.
         value: f64,
     },
@@ -317,9 +317,9 @@ pub enum Error {
     )]
     Kernel {
         /// The kernel asked for.
-        kernel: crate::simd::Kernel,
+        kernel: crate::simd::path::Kernel,
         /// The fastest kernel this CPU has.
-        detected: crate::simd::Kernel,
+        detected: crate::simd::path::Kernel,
     },
     /// An estimator was given too little usable data (too few points, or degenerate ones).
     #[error("{estimator}: {got} usable {what}, at least {needed} needed")]

@@ -89,6 +89,7 @@ pub mod model {
 pub mod coefficients;
 pub mod error;
 pub mod events;
+mod geometry;
 pub mod lattice;
 pub mod noise;
 pub mod observables;

@@ -59,54 +59,11 @@ use rand::Rng;
 
 use crate::coefficients::{QLaw, open01};
 use crate::error::{Error, Result};
-use crate::lattice::{Lattice, Side};
+pub use crate::geometry::Number;
+use crate::geometry::Side;
+use crate::lattice::Lattice;
 use crate::params::Params;
 use crate::propagator::LoadField;
-
-/// One random number of the configuration.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub enum Number {
-    /// The coefficient `q(i, n)` of grain `(i, n)` (wall grains `i = +-L` included).
-    Grain {
-        /// The column, `-L ..= L`.
-        i: isize,
-        /// The row, `0 ..= H`.
-        n: usize,
-    },
-    /// The wall number `a(side, n)` of the wall grain of row `n`.
-    Wall {
-        /// Which wall.
-        side: Side,
-        /// The row, `0 ..= H`.
-        n: usize,
-    },
-}
-
-impl Number {
-    /// The row `n` of the number.
-    #[must_use]
-    pub fn row(self) -> usize {
-        match self {
-            Number::Grain { n, .. } | Number::Wall { n, .. } => n,
-        }
-    }
-
-    /// Whether this is a wall number `a(side, n)`.
-    #[must_use]
-    pub fn is_wall_number(self) -> bool {
-        matches!(self, Number::Wall { .. })
-    }
-}
-
-impl fmt::Display for Number {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Number::Grain { i, n } => write!(f, "q(i = {i}, n = {n})"),
-            Number::Wall { side, n } => write!(f, "a({side:?}, n = {n})"),
-        }
-    }
-}
 
 /// What a noise rule may read after a stick: the parameters and, for a rule that
 /// [reads loads](NoiseRule::READS_LOADS), the load field of the configuration that
@@ -220,6 +177,13 @@ pub trait NoiseRule: Send + Sync + fmt::Debug {
         None
     }
 
+    /// Whether this value of the rule reads the load field: [`READS_LOADS`](Self::READS_LOADS)
+    /// unless overridden (a type that wraps several rules answers for the one it holds,
+    /// so that the chain propagates only for a rule that reads loads).
+    fn reads_loads(&self) -> bool {
+        Self::READS_LOADS
+    }
+
     /// The probability `p_x` in `[0, 1]` that a stick redraws `number`.
     fn probability(&self, number: Number, stuck: &Stuck<'_>) -> f64;
 
@@ -243,6 +207,9 @@ impl<T: NoiseRule + ?Sized> NoiseRule for &T {
     const READS_LOADS: bool = T::READS_LOADS;
     fn uniform(&self, params: &Params) -> Option<f64> {
         (**self).uniform(params)
+    }
+    fn reads_loads(&self) -> bool {
+        (**self).reads_loads()
     }
     fn probability(&self, number: Number, stuck: &Stuck<'_>) -> f64 {
         (**self).probability(number, stuck)

@@ -7,9 +7,6 @@ use crate::error::{Error, Result};
 /// ([`Error::LatticeTooLarge`]); [`memory_bytes`] says what a geometry needs.
 pub const MAX_BYTES: usize = 1 << 30;
 
-/// Rows of the lattice's `q` and of the propagator's buffers are padded to a multiple of
-/// this many `f64` (the propagator's vector width).
-const ROW_ALIGN: usize = 8;
 /// Bytes per row of a lattice besides its `q`: the two wall numbers.
 const WALL_BYTES_PER_ROW: usize = 2 * 8;
 /// Row buffers of the propagator's scratch, `padded(W)` `f64` each: the four load
@@ -17,10 +14,7 @@ const WALL_BYTES_PER_ROW: usize = 2 * 8;
 /// `side`, `keep`).
 const SCRATCH_ROWS: usize = 7;
 
-/// `W` rounded up to a multiple of [`ROW_ALIGN`].
-const fn padded_width(width: usize) -> usize {
-    width.div_ceil(ROW_ALIGN) * ROW_ALIGN
-}
+use crate::geometry::{LANES as ROW_ALIGN, padded as padded_width};
 
 /// The bytes that a lattice of half-width `half_width` and height `height` and a
 /// propagator working on it take: the lattice's padded `q` rows and wall numbers,
@@ -630,9 +624,11 @@ mod tests {
 
     #[test]
     fn memory_bound_matches_the_lattice_layout() {
-        for w in 1..40 {
-            assert_eq!(padded_width(w), crate::lattice::padded(w), "W = {w}");
-        }
+        // One padding for the bound and the lattice (`geometry::padded`): 1..=8 -> 8.
+        assert_eq!(
+            (padded_width(1), padded_width(8), padded_width(9)),
+            (8, 8, 16)
+        );
         // The numbers of the issue: L = 1, H = 3e6 takes 240 MB, not the 72 MB of its q.
         assert_eq!(memory_bytes(1, 3_000_000), 3_000_001 * 80 + 448);
         assert_eq!(memory_bytes(usize::MAX, 1), usize::MAX);

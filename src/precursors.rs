@@ -37,7 +37,7 @@ use rand::Rng;
 use crate::coefficients::QLaw;
 use crate::error::{Error, Result};
 use crate::events::{Observer, Phase, SlipEvent, Step};
-use crate::lattice::Side;
+use crate::geometry::Side;
 use crate::noise::NoiseRule;
 use crate::params::Params;
 use crate::process::StickSlipProcess;
@@ -72,8 +72,11 @@ fn proportion(k: u64, n: u64) -> Estimate {
 ///
 /// # Model
 ///
-/// `j` counts every stick since the last slip, the untested one at `k = 0` included
-/// (it redraws like any stick); only tested steps are at risk. Each cycle "sticks,
+/// `j` counts the tested sticks since the last slip. An untested stick (at `k = 0`,
+/// after a return to zero) redraws numbers of a configuration that is fresh (the slip
+/// before it redrew everything) without testing it, which leaves it fresh: it stays at
+/// `j = 0`, so that `h(j)` of the process is the hazard of the configuration chain.
+/// Only tested steps are at risk. Each cycle "sticks,
 /// then a slip" is at risk once at each `j` up to its length, and cycles are
 /// independent, so `h(j) = d_j / n_j` (`d_j` slips among `n_j` configurations at risk)
 /// has the binomial error `sqrt(h (1 - h) / n_j)`, and the estimates at different `j`
@@ -140,7 +143,8 @@ impl Hazard {
             self.slips[bin] += u64::from(phase == Phase::Slip);
         }
         match phase {
-            Phase::Stick => self.age += 1,
+            Phase::Stick if tested => self.age += 1,
+            Phase::Stick => {}
             Phase::Slip => self.age = 0,
         }
     }

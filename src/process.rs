@@ -1119,7 +1119,7 @@ impl<R: Rng, D: QLaw, W: WallRule, N: NoiseRule> ConfigurationChain<D, W, R, N> 
             return lattice.redraw_all_with(self.drawing, &mut self.rng);
         }
         lattice.draw_rows(lattice.rows(), &mut self.rng)?;
-        let field = if N::READS_LOADS {
+        let field = if self.noise.reads_loads() {
             Some(self.propagator.field(lattice, 1.0)?)
         } else {
             None

@@ -4,7 +4,8 @@ use rand::Rng;
 
 use crate::coefficients::QLaw;
 use crate::error::{Error, Result};
-use crate::lattice::{Drawing, LANES, Lattice, Side, SparseLattice, padded};
+use crate::geometry::{LANES, Side, padded};
+use crate::lattice::{Drawing, Lattice, SparseLattice};
 use crate::params::Params;
 use crate::simd::aligned::AlignedF64;
 use crate::simd::{Kernel, Simd};

@@ -47,7 +47,7 @@
 use core::fmt::Debug;
 
 use crate::error::{Error, Result};
-use crate::lattice::Side;
+use crate::geometry::Side;
 
 /// What a wall rule sees of one wall grain.
 ///

@@ -485,9 +485,10 @@ impl WallSpec {
 /// The noise rule chosen at run time: ONE Rust type for all of them, so that the law x
 /// wall pairs are not multiplied by the rules. It delegates to the wrapped rule; its
 /// [`uniform`](NoiseRule::uniform) is the paper's `Some(p)` for [`NoiseSpec::Uniform`], so
-/// the uniform rule keeps the paper's random stream and sparse stepping. It reads loads
-/// as a type (`READS_LOADS`), for the load rule: the others then get the field they do
-/// not read computed at each stick (dense stepping only, never the uniform rule).
+/// the uniform rule keeps the paper's random stream and sparse stepping. It may read
+/// loads as a type (`READS_LOADS`), and answers [`reads_loads`](NoiseRule::reads_loads)
+/// for the rule it holds, so that only the load rule has the field computed at each
+/// stick.
 ///
 /// Saved in checkpoints as the Rust process's `noise` field: the uniform rule as `null`
 /// (what the crate's `UniformNoise` writes), and read back from `null` or from a missing
@@ -550,6 +551,14 @@ impl NoiseRule for NoiseSpec {
             Self::Load(r) => r.uniform(params),
             Self::Walls => WallNoise.uniform(params),
             Self::Depth(r) => r.uniform(params),
+        }
+    }
+    fn reads_loads(&self) -> bool {
+        match self {
+            Self::Uniform => UniformNoise.reads_loads(),
+            Self::Load(r) => r.reads_loads(),
+            Self::Walls => WallNoise.reads_loads(),
+            Self::Depth(r) => r.reads_loads(),
         }
     }
     fn probability(&self, number: Number, stuck: &Stuck<'_>) -> f64 {

@@ -36,7 +36,7 @@ use rand_distr::{Distribution, Exp1, StandardNormal};
 
 use super::{QLaw, open01};
 use crate::error::{Error, Result};
-use crate::lattice::Batch;
+use crate::rng::buffer::Batch;
 
 /// The most uniform variates of an order statistic (`a + b - 1` for Beta(a, b)).
 const ORDER_MAX: usize = 8;

@@ -6,9 +6,10 @@ use core::convert::Infallible;
 use rand::{Rng, TryRng};
 use rand_distr::{Distribution, Exp1};
 
-use super::{Batch, Lattice, Side};
+use super::{Lattice, Side};
 use crate::coefficients::{QLaw, draw, open01};
 use crate::error::{Error, Result};
+use crate::rng::buffer::Batch;
 
 /// A lattice configuration in which every number is either **known** (read since it was
 /// last redrawn, with its value stored) or **unknown** (a fresh value of its law that

@@ -6,7 +6,7 @@
 //! rescaling, see [`Propagator`](super::Propagator)), so that a load below the smallest
 //! double is still told apart from zero; the accessors scale them back.
 
-use crate::lattice::Side;
+use crate::geometry::Side;
 
 /// `x * 2^e`, without intermediate overflow or premature underflow.
 pub(super) fn scale_by_pow2(mut x: f64, mut e: i64) -> f64 {

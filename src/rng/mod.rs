@@ -327,6 +327,7 @@ fn fill_baseline<O: simd::Block>(s: &mut State, out: &mut [O]) {
     *s = [s0, s1, s2, s3];
 }
 
+pub(crate) mod buffer;
 pub(crate) mod simd;
 
 #[cfg(feature = "serde")]

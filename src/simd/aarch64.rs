@@ -9,7 +9,7 @@ use core::arch::aarch64::{
     vreinterpretq_u32_u8, vst1q_f64, vst1q_u8, vst1q_u64,
 };
 
-use crate::lattice::LANES;
+use crate::geometry::LANES;
 use crate::propagator::kernel::{self, RowIn};
 use crate::rng::simd::Block;
 

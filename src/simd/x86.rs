@@ -12,7 +12,7 @@ use core::arch::x86_64::{
     _mm512_loadu_si512, _mm512_mask_storeu_pd, _mm512_storeu_pd, _mm512_storeu_si512,
 };
 
-use crate::lattice::LANES;
+use crate::geometry::LANES;
 use crate::propagator::kernel::{self, RowFeed, RowIn, RowsIn, RowsOut};
 use crate::rng::simd::Block;
 

@@ -388,3 +388,39 @@ fn the_uniform_rule_drawn_number_by_number_has_the_papers_law() {
     );
     assert!((b.redraw_share().value - 0.1).abs() < 1e-12);
 }
+
+#[cfg(feature = "serde")]
+#[test]
+fn a_process_with_a_noise_rule_resumes_bit_for_bit_and_old_checkpoints_read_as_the_papers_rule() {
+    use arching::{AnchoringWall, StickSlipProcess, UniformQ, checkpoint};
+    type LoadProcess = StickSlipProcess<UniformQ, AnchoringWall, DefaultRng, LoadNoise>;
+
+    let p = params(5, 0.05, 0.8);
+    let rule = LoadNoise::new(1.0, 0.02).unwrap();
+    let mut a = StickSlipProcess::new(p, 3)
+        .unwrap()
+        .with_noise(rule)
+        .unwrap();
+    a.run_steps(300, &mut ()).unwrap();
+    let saved = a.to_checkpoint().unwrap();
+    let mut b: LoadProcess = checkpoint::from_json(&saved).unwrap();
+    assert_eq!(b.noise(), &rule);
+    a.run_steps(300, &mut ()).unwrap();
+    b.run_steps(300, &mut ()).unwrap();
+    assert_eq!((a.k(), a.t()), (b.k(), b.t()));
+    assert_eq!(a.lattice(), b.lattice());
+
+    // A checkpoint from before noise rules (no `noise` field): the paper's rule reads
+    // it, a process with another rule refuses it.
+    let fresh = StickSlipProcess::new(p, 4)
+        .unwrap()
+        .to_checkpoint()
+        .unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&fresh).unwrap();
+    assert!(v["noise"].is_null());
+    v.as_object_mut().unwrap().remove("noise");
+    let old = v.to_string();
+    assert!(StickSlipProcess::from_checkpoint(&old).is_ok());
+    let err = checkpoint::from_json::<LoadProcess>(&old).unwrap_err();
+    assert!(err.to_string().contains("no noise rule saved"), "{err}");
+}

@@ -41,18 +41,19 @@ fn the_hazard_counts_configurations_at_risk_by_sticks_since_the_last_slip() {
             Phase::Slip => h.on_slip(&step(phase, true)),
         }
     }
-    // Age 0: the untested stick is not at risk; after each slip one test at age 0.
-    assert_eq!((h.at_risk(0), h.hazard(0).value), (2, 0.5));
-    // Age 1: the first test (one untested stick before it) and one after a slip.
-    // Age 1: the first test (one untested stick before it) and one after a slip;
-    // both stuck.
-    assert_eq!((h.at_risk(1), h.hazard(1).value), (2, 0.0));
-    assert_eq!((h.at_risk(2), h.hazard(2).value), (2, 0.5));
+    // The untested stick is not at risk and leaves the age at 0 (its configuration is
+    // still fresh). Age 0: the first test (stick) and the test after each slip (slip,
+    // stick): 3 at risk, 1 slip.
+    assert_eq!(h.at_risk(0), 3);
+    assert!((h.hazard(0).value - 1.0 / 3.0).abs() < 1e-15);
+    // Age 1: a slip and a stick; age 2: a stick.
+    assert_eq!((h.at_risk(1), h.hazard(1).value), (2, 0.5));
+    assert_eq!((h.at_risk(2), h.hazard(2).value), (1, 0.0));
     // Ages 3 and 4 share the last bin.
     assert_eq!((h.at_risk(3), h.at_risk(7)), (2, 2));
     assert_eq!(h.hazard(3).value, 0.5);
     // The binomial error, flagged: far too few events.
-    let e = h.hazard(0);
+    let e = h.hazard(1);
     assert!((e.std_error - (0.25f64 / 2.0).sqrt()).abs() < 1e-15);
     assert!(!e.is_reliable());
     assert!(h.flatness().is_err());

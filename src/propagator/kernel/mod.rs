@@ -26,7 +26,7 @@
 //! A change to the wall rules is made in `crate::wall` only: the kernels take the wall
 //! rule's fraction as data (`wall_q`).
 
-use crate::lattice::LANES;
+use crate::geometry::LANES;
 use crate::simd::Simd;
 
 #[cfg(target_arch = "x86_64")]
