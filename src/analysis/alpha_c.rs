@@ -316,6 +316,16 @@ where
     /// # Ok::<(), arching::Error>(())
     /// ```
     pub fn with_noise<M: NoiseRule + Clone>(self, rule: M) -> AlphaCSearch<'a, D, W, M> {
+        self.with_parts(|progress| progress, |_| rule)
+    }
+
+    /// The same settings with the progress callback and the noise rule mapped (their
+    /// types may change, so that `..self` cannot say it).
+    fn with_parts<'b, M>(
+        self,
+        progress: impl FnOnce(Option<ProgressCallback<'a>>) -> Option<ProgressCallback<'b>>,
+        noise: impl FnOnce(N) -> M,
+    ) -> AlphaCSearch<'b, D, W, M> {
         AlphaCSearch {
             params: self.params,
             law: self.law,
@@ -327,8 +337,8 @@ where
             max_rounds: self.max_rounds,
             seed: self.seed,
             stepping: self.stepping,
-            progress: self.progress,
-            noise: rule,
+            progress: progress(self.progress),
+            noise: noise(self.noise),
         }
     }
 
@@ -416,20 +426,7 @@ where
         self,
         callback: F,
     ) -> AlphaCSearch<'b, D, W, N> {
-        AlphaCSearch {
-            params: self.params,
-            law: self.law,
-            wall: self.wall,
-            target: self.target,
-            budget: self.budget,
-            bracket: self.bracket,
-            points: self.points,
-            max_rounds: self.max_rounds,
-            seed: self.seed,
-            stepping: self.stepping,
-            progress: Some(Box::new(callback)),
-            noise: self.noise,
-        }
+        self.with_parts(|_| Some(Box::new(callback)), |noise| noise)
     }
 
     fn validate(&self) -> Result<()> {
