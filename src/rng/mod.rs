@@ -40,11 +40,7 @@ use rand_xoshiro::SplitMix64;
 #[cfg(feature = "serde")]
 use crate::error::Error;
 
-/// The number of lanes: Xoshiro256++ generators run in lock step.
-const LANES: usize = 8;
-
-/// The lanes' states, structure of arrays: word `k` of lane `l` at `[k][l]`.
-pub(crate) type State = [[u64; LANES]; 4];
+pub(crate) use lanes::{LANES, State};
 
 /// Xoshiro256++'s `jump` polynomial: `2^128` steps.
 const JUMP: [u64; 4] = [
@@ -303,31 +299,8 @@ impl TryRng for Xoshiro256PlusPlusX8 {
     }
 }
 
-/// `out.len()` steps of all lanes, step `t`'s outputs in `out[t]`: plain Rust over arrays
-/// of 8 lanes (which the compiler may vectorise for the baseline CPU).
-fn fill_baseline<O: simd::Block>(s: &mut State, out: &mut [O]) {
-    let [mut s0, mut s1, mut s2, mut s3] = *s;
-    for chunk in out {
-        let mut r = [0u64; LANES];
-        for l in 0..LANES {
-            r[l] = s0[l]
-                .wrapping_add(s3[l])
-                .rotate_left(23)
-                .wrapping_add(s0[l]);
-            let t = s1[l] << 17;
-            s2[l] ^= s0[l];
-            s3[l] ^= s1[l];
-            s1[l] ^= s2[l];
-            s0[l] ^= s3[l];
-            s2[l] ^= t;
-            s3[l] = s3[l].rotate_left(45);
-        }
-        chunk.set(&r);
-    }
-    *s = [s0, s1, s2, s3];
-}
-
 pub(crate) mod buffer;
+pub(crate) mod lanes;
 pub(crate) mod simd;
 
 #[cfg(feature = "serde")]
@@ -466,7 +439,7 @@ mod tests {
                 let mut a = Xoshiro256PlusPlusX8::seed_from_u64(seed).s;
                 let mut b = a;
                 let (mut x, mut y) = (vec![0; 8 * steps], vec![0; 8 * steps]);
-                fill_baseline(&mut a, simd::steps(&mut x));
+                simd::fill_baseline(&mut a, simd::steps(&mut x));
                 fill.run(&mut b, simd::steps(&mut y));
                 assert_eq!((a, &x), (b, &y), "{name}, {steps} steps");
             }

@@ -1,45 +1,12 @@
 //! The copies of the generator's step loop, one per instruction set.
 //!
-//! Each copy does [`fill_baseline`](super::fill_baseline)'s 64-bit additions, xors,
+//! Each copy does [`fill_baseline`]'s 64-bit additions, xors,
 //! shifts and rotations, one lane per vector element, so every copy gives the same
 //! outputs (tested). The copies are safe Rust compiled with `#[target_feature]`, called
 //! through the tokens of [`crate::simd`].
 
-use super::{LANES, State};
+use super::lanes::{Block, LANES, State};
 use crate::simd::Simd;
-
-/// 64 bytes that receive one step's eight outputs: eight `u64`, or their little-endian
-/// bytes.
-pub(crate) trait Block {
-    /// Stores the eight outputs.
-    fn set(&mut self, lanes: &[u64; LANES]);
-    /// The block's bytes, for the vector copies: the outputs go in little-endian.
-    fn bytes(&mut self) -> &mut [u8; 64];
-}
-
-impl Block for [u64; LANES] {
-    #[inline]
-    fn set(&mut self, lanes: &[u64; LANES]) {
-        *self = *lanes;
-    }
-    #[inline]
-    fn bytes(&mut self) -> &mut [u8; 64] {
-        crate::simd::u64s_as_bytes_mut(self)
-    }
-}
-
-impl Block for [u8; 64] {
-    #[inline]
-    fn set(&mut self, lanes: &[u64; LANES]) {
-        for (b, x) in self.as_chunks_mut::<8>().0.iter_mut().zip(lanes) {
-            *b = x.to_le_bytes();
-        }
-    }
-    #[inline]
-    fn bytes(&mut self) -> &mut [u8; 64] {
-        self
-    }
-}
 
 /// `out` as whole steps.
 pub(super) fn steps(out: &mut [u64]) -> &mut [[u64; LANES]] {
@@ -64,7 +31,7 @@ impl Fill {
     #[inline]
     pub(super) fn run<O: Block>(self, s: &mut State, out: &mut [O]) {
         match self.0 {
-            Simd::Scalar => super::fill_baseline(s, out),
+            Simd::Scalar => fill_baseline(s, out),
             #[cfg(target_arch = "x86_64")]
             Simd::Avx2(t) => t.fill(s, out),
             #[cfg(target_arch = "x86_64")]
@@ -75,115 +42,28 @@ impl Fill {
     }
 }
 
-/// AVX-512: one 512-bit register per state word (all eight lanes).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-pub(crate) fn fill_avx512<O: Block>(s: &mut State, out: &mut [O]) {
-    use crate::simd::x86::{load_u64x8, store_bytes64, store_u64x8};
-    use core::arch::x86_64::{
-        _mm512_add_epi64, _mm512_rol_epi64, _mm512_slli_epi64, _mm512_xor_si512,
-    };
-    let (mut s0, mut s1, mut s2, mut s3) = (
-        load_u64x8(&s[0]),
-        load_u64x8(&s[1]),
-        load_u64x8(&s[2]),
-        load_u64x8(&s[3]),
-    );
+/// `out.len()` steps of all lanes, step `t`'s outputs in `out[t]`: plain Rust over arrays
+/// of 8 lanes (which the compiler may vectorise for the baseline CPU).
+pub(super) fn fill_baseline<O: Block>(s: &mut State, out: &mut [O]) {
+    let [mut s0, mut s1, mut s2, mut s3] = *s;
     for chunk in out {
-        let r = _mm512_add_epi64(_mm512_rol_epi64::<23>(_mm512_add_epi64(s0, s3)), s0);
-        // x86 stores the lanes little-endian, as `Block` asks.
-        store_bytes64(chunk.bytes(), r);
-        let t = _mm512_slli_epi64::<17>(s1);
-        s2 = _mm512_xor_si512(s2, s0);
-        s3 = _mm512_xor_si512(s3, s1);
-        s1 = _mm512_xor_si512(s1, s2);
-        s0 = _mm512_xor_si512(s0, s3);
-        s2 = _mm512_xor_si512(s2, t);
-        s3 = _mm512_rol_epi64::<45>(s3);
+        let mut r = [0u64; LANES];
+        for l in 0..LANES {
+            r[l] = s0[l]
+                .wrapping_add(s3[l])
+                .rotate_left(23)
+                .wrapping_add(s0[l]);
+            let t = s1[l] << 17;
+            s2[l] ^= s0[l];
+            s3[l] ^= s1[l];
+            s1[l] ^= s2[l];
+            s0[l] ^= s3[l];
+            s2[l] ^= t;
+            s3[l] = s3[l].rotate_left(45);
+        }
+        chunk.set(&r);
     }
-    for (word, v) in s.iter_mut().zip([s0, s1, s2, s3]) {
-        store_u64x8(word, v);
-    }
+    *s = [s0, s1, s2, s3];
 }
 
-/// AVX2: two 256-bit registers per state word (lanes 0-3 and 4-7), rotations by two
-/// shifts and an or.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-pub(crate) fn fill_avx2<O: Block>(s: &mut State, out: &mut [O]) {
-    use crate::simd::x86::{load_u64x4, store_bytes32, store_u64x4};
-    use core::arch::x86_64::{
-        _mm256_add_epi64, _mm256_or_si256, _mm256_slli_epi64, _mm256_srli_epi64, _mm256_xor_si256,
-    };
-    // Lanes 0-3 and 4-7 of a state word.
-    let load2 = |w: &[u64; LANES]| {
-        let (lo, hi) = w.as_chunks::<4>().0.split_at(1);
-        [load_u64x4(&lo[0]), load_u64x4(&hi[0])]
-    };
-    let [mut s0, mut s1, mut s2, mut s3] = [load2(&s[0]), load2(&s[1]), load2(&s[2]), load2(&s[3])];
-    for chunk in out {
-        let halves = chunk.bytes().as_chunks_mut::<32>().0;
-        for (h, half) in halves.iter_mut().enumerate() {
-            let x = _mm256_add_epi64(s0[h], s3[h]);
-            let x = _mm256_or_si256(_mm256_slli_epi64::<23>(x), _mm256_srli_epi64::<41>(x));
-            // x86 stores the lanes little-endian, as `Block` asks.
-            store_bytes32(half, _mm256_add_epi64(x, s0[h]));
-            let t = _mm256_slli_epi64::<17>(s1[h]);
-            s2[h] = _mm256_xor_si256(s2[h], s0[h]);
-            s3[h] = _mm256_xor_si256(s3[h], s1[h]);
-            s1[h] = _mm256_xor_si256(s1[h], s2[h]);
-            s0[h] = _mm256_xor_si256(s0[h], s3[h]);
-            s2[h] = _mm256_xor_si256(s2[h], t);
-            s3[h] = _mm256_or_si256(
-                _mm256_slli_epi64::<45>(s3[h]),
-                _mm256_srli_epi64::<19>(s3[h]),
-            );
-        }
-    }
-    for (word, v) in s.iter_mut().zip([s0, s1, s2, s3]) {
-        for (half, x) in word.as_chunks_mut::<4>().0.iter_mut().zip(v) {
-            store_u64x4(half, x);
-        }
-    }
-}
-
-/// NEON: four 128-bit registers per state word (two lanes each), rotations by a shift
-/// and a shift-insert.
-#[cfg(target_arch = "aarch64")]
-#[target_feature(enable = "neon")]
-pub(crate) fn fill_neon<O: Block>(s: &mut State, out: &mut [O]) {
-    use crate::simd::aarch64::{load_u64x2, store_bytes16, store_u64x2};
-    use core::arch::aarch64::{uint64x2_t, vaddq_u64, veorq_u64, vshlq_n_u64, vsriq_n_u64};
-    const Q: usize = 4;
-    let load4 = |w: &[u64; LANES]| -> [uint64x2_t; Q] {
-        let c = w.as_chunks::<2>().0;
-        [
-            load_u64x2(&c[0]),
-            load_u64x2(&c[1]),
-            load_u64x2(&c[2]),
-            load_u64x2(&c[3]),
-        ]
-    };
-    let [mut s0, mut s1, mut s2, mut s3] = [load4(&s[0]), load4(&s[1]), load4(&s[2]), load4(&s[3])];
-    for chunk in out {
-        let quarters = chunk.bytes().as_chunks_mut::<16>().0;
-        for (h, quarter) in quarters.iter_mut().enumerate() {
-            let x = vaddq_u64(s0[h], s3[h]);
-            let x = vsriq_n_u64::<41>(vshlq_n_u64::<23>(x), x);
-            // aarch64 Linux is little-endian, as `Block` asks.
-            store_bytes16(quarter, vaddq_u64(x, s0[h]));
-            let t = vshlq_n_u64::<17>(s1[h]);
-            s2[h] = veorq_u64(s2[h], s0[h]);
-            s3[h] = veorq_u64(s3[h], s1[h]);
-            s1[h] = veorq_u64(s1[h], s2[h]);
-            s0[h] = veorq_u64(s0[h], s3[h]);
-            s2[h] = veorq_u64(s2[h], t);
-            s3[h] = vsriq_n_u64::<19>(vshlq_n_u64::<45>(s3[h]), s3[h]);
-        }
-    }
-    for (word, v) in s.iter_mut().zip([s0, s1, s2, s3]) {
-        for (pair, x) in word.as_chunks_mut::<2>().0.iter_mut().zip(v) {
-            store_u64x2(pair, x);
-        }
-    }
-}
+pub(crate) mod copies;

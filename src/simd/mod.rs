@@ -186,16 +186,6 @@ impl Default for Simd {
     }
 }
 
-/// The 64 bytes of eight `u64`, in memory order (the vector copies of the generator
-/// store their outputs through it).
-#[inline]
-pub(crate) fn u64s_as_bytes_mut(a: &mut [u64; 8]) -> &mut [u8; 64] {
-    // SAFETY: `[u64; 8]` and `[u8; 64]` have the same size, every bit pattern is a
-    // valid `u8`, and `u8`'s alignment (1) divides `u64`'s; the borrow of `a` is moved
-    // into the result, so the bytes are not aliased.
-    unsafe { &mut *a.as_mut_ptr().cast::<[u8; 64]>() }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -6,15 +6,11 @@
 //! `avx2`. A copy's body is safe Rust: inside a function compiled with a feature, the
 //! arithmetic intrinsics of that feature are safe calls.
 
-use core::arch::x86_64::{
-    __m256d, __m256i, __m512d, __m512i, _mm256_loadu_pd, _mm256_loadu_si256,
-    _mm256_maskz_loadu_epi32, _mm256_storeu_pd, _mm256_storeu_si256, _mm512_loadu_pd,
-    _mm512_loadu_si512, _mm512_mask_storeu_pd, _mm512_storeu_pd, _mm512_storeu_si512,
-};
-
 use crate::geometry::LANES;
-use crate::propagator::kernel::{self, RowFeed, RowIn, RowsIn, RowsOut};
-use crate::rng::simd::Block;
+use crate::propagator::kernel::avx2;
+use crate::propagator::kernel::avx512;
+use crate::propagator::kernel::rows::{RowFeed, RowIn, RowsIn, RowsOut};
+use crate::rng::lanes::Block;
 
 /// Proof that this CPU has AVX2: made only by [`Avx2::new`], after the check, and from
 /// the cache of that check (`Simd::detected`).
@@ -32,7 +28,7 @@ impl Avx2 {
         std::arch::is_x86_feature_detected!("avx2").then_some(Avx2(()))
     }
 
-    /// [`kernel::avx2::row`].
+    /// [`avx2::row`].
     #[inline]
     pub(crate) fn propagate_row(
         self,
@@ -43,10 +39,10 @@ impl Avx2 {
     ) -> (f64, f64) {
         // SAFETY: the token exists, so this CPU has AVX2 (`Avx2::new`), the only
         // precondition of calling a function compiled with it enabled.
-        unsafe { kernel::avx2::row(row, next_plus, next_minus, lanes) }
+        unsafe { avx2::row(row, next_plus, next_minus, lanes) }
     }
 
-    /// [`kernel::avx2::rows`]: the threshold's sign `POSITIVE_RC`, buffers of `BUF`.
+    /// [`avx2::rows`]: the threshold's sign `POSITIVE_RC`, buffers of `BUF`.
     #[inline]
     pub(crate) fn propagate_rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
         self,
@@ -54,17 +50,17 @@ impl Avx2 {
         feed: &mut F,
     ) -> RowsOut {
         // SAFETY: as in `propagate_row`.
-        unsafe { kernel::avx2::rows::<POSITIVE_RC, BUF, F>(start, feed) }
+        unsafe { avx2::rows::<POSITIVE_RC, BUF, F>(start, feed) }
     }
 
-    /// [`crate::rng::simd::fill_avx2`].
+    /// [`crate::rng::simd::copies::fill_avx2`].
     #[inline]
-    pub(crate) fn fill<O: Block>(self, s: &mut crate::rng::State, out: &mut [O]) {
+    pub(crate) fn fill<O: Block>(self, s: &mut crate::rng::lanes::State, out: &mut [O]) {
         // SAFETY: as in `propagate_row`.
-        unsafe { crate::rng::simd::fill_avx2(s, out) }
+        unsafe { crate::rng::simd::copies::fill_avx2(s, out) }
     }
 
-    /// [`crate::coefficients::simd::avx2_rows`].
+    /// [`crate::coefficients::simd::copies::avx2_rows`].
     #[inline]
     pub(crate) fn open01_rows(
         self,
@@ -75,14 +71,14 @@ impl Avx2 {
         walls: &mut [[f64; 2]],
     ) {
         // SAFETY: as in `propagate_row`.
-        unsafe { crate::coefficients::simd::avx2_rows(bytes, q, stride, width, walls) }
+        unsafe { crate::coefficients::simd::copies::avx2_rows(bytes, q, stride, width, walls) }
     }
 
-    /// [`crate::coefficients::simd::avx2_words`].
+    /// [`crate::coefficients::simd::copies::avx2_words`].
     #[inline]
     pub(crate) fn open01_words(self, words: &[[u8; 4]], out: &mut [f64]) {
         // SAFETY: as in `propagate_row`.
-        unsafe { crate::coefficients::simd::avx2_words(words, out) }
+        unsafe { crate::coefficients::simd::copies::avx2_words(words, out) }
     }
 }
 
@@ -95,7 +91,7 @@ impl Avx512 {
         .then_some(Avx512(()))
     }
 
-    /// [`kernel::avx512::row`].
+    /// [`avx512::row`].
     #[inline]
     pub(crate) fn propagate_row(
         self,
@@ -107,10 +103,10 @@ impl Avx512 {
         // SAFETY: the token exists, so this CPU has AVX-512 F, DQ and VL
         // (`Avx512::new`), the only precondition of calling a function compiled with
         // them enabled.
-        unsafe { kernel::avx512::row(row, next_plus, next_minus, lanes) }
+        unsafe { avx512::row(row, next_plus, next_minus, lanes) }
     }
 
-    /// [`kernel::avx512::rows`]: `C` chunks a row, the threshold's sign `POSITIVE_RC`.
+    /// [`avx512::rows`]: `C` chunks a row, the threshold's sign `POSITIVE_RC`.
     #[inline]
     pub(crate) fn propagate_rows<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
         self,
@@ -118,17 +114,17 @@ impl Avx512 {
         feed: &mut F,
     ) -> RowsOut {
         // SAFETY: as in `propagate_row`.
-        unsafe { kernel::avx512::rows::<C, POSITIVE_RC, F>(start, feed) }
+        unsafe { avx512::rows::<C, POSITIVE_RC, F>(start, feed) }
     }
 
-    /// [`crate::rng::simd::fill_avx512`].
+    /// [`crate::rng::simd::copies::fill_avx512`].
     #[inline]
-    pub(crate) fn fill<O: Block>(self, s: &mut crate::rng::State, out: &mut [O]) {
+    pub(crate) fn fill<O: Block>(self, s: &mut crate::rng::lanes::State, out: &mut [O]) {
         // SAFETY: as in `propagate_row`.
-        unsafe { crate::rng::simd::fill_avx512(s, out) }
+        unsafe { crate::rng::simd::copies::fill_avx512(s, out) }
     }
 
-    /// [`crate::coefficients::simd::avx512_rows`].
+    /// [`crate::coefficients::simd::copies::avx512_rows`].
     #[inline]
     pub(crate) fn open01_rows(
         self,
@@ -139,128 +135,15 @@ impl Avx512 {
         walls: &mut [[f64; 2]],
     ) {
         // SAFETY: as in `propagate_row`.
-        unsafe { crate::coefficients::simd::avx512_rows(bytes, q, stride, width, walls) }
+        unsafe { crate::coefficients::simd::copies::avx512_rows(bytes, q, stride, width, walls) }
     }
 
-    /// [`crate::coefficients::simd::avx512_words`].
+    /// [`crate::coefficients::simd::copies::avx512_words`].
     #[inline]
     pub(crate) fn open01_words(self, words: &[[u8; 4]], out: &mut [f64]) {
         // SAFETY: as in `propagate_row`.
-        unsafe { crate::coefficients::simd::avx512_words(words, out) }
+        unsafe { crate::coefficients::simd::copies::avx512_words(words, out) }
     }
 }
 
-// The loads and stores. Each reads or writes exactly the bytes of the array it is
-// given (the unaligned forms need no alignment), and is compiled with the feature of
-// its instruction, so it is only callable, without `unsafe`, from copies compiled
-// with that feature.
-
-/// Four f64.
-#[target_feature(enable = "avx")]
-#[inline]
-pub(crate) fn load_pd4(a: &[f64; 4]) -> __m256d {
-    // SAFETY: `a` is 32 readable bytes.
-    unsafe { _mm256_loadu_pd(a.as_ptr()) }
-}
-
-/// Four f64.
-#[target_feature(enable = "avx")]
-#[inline]
-pub(crate) fn store_pd4(a: &mut [f64; 4], v: __m256d) {
-    // SAFETY: `a` is 32 writable bytes.
-    unsafe { _mm256_storeu_pd(a.as_mut_ptr(), v) }
-}
-
-/// Four u64.
-#[target_feature(enable = "avx")]
-#[inline]
-pub(crate) fn load_u64x4(a: &[u64; 4]) -> __m256i {
-    // SAFETY: `a` is 32 readable bytes.
-    unsafe { _mm256_loadu_si256(a.as_ptr().cast()) }
-}
-
-/// Four u64.
-#[target_feature(enable = "avx")]
-#[inline]
-pub(crate) fn store_u64x4(a: &mut [u64; 4], v: __m256i) {
-    // SAFETY: `a` is 32 writable bytes.
-    unsafe { _mm256_storeu_si256(a.as_mut_ptr().cast(), v) }
-}
-
-/// 32 bytes, little-endian lanes (x86's order).
-#[target_feature(enable = "avx")]
-#[inline]
-pub(crate) fn store_bytes32(a: &mut [u8; 32], v: __m256i) {
-    // SAFETY: `a` is 32 writable bytes.
-    unsafe { _mm256_storeu_si256(a.as_mut_ptr().cast(), v) }
-}
-
-/// Eight 32-bit words given as little-endian bytes.
-#[target_feature(enable = "avx")]
-#[inline]
-pub(crate) fn load_words8(a: &[[u8; 4]; 8]) -> __m256i {
-    // SAFETY: `a` is 32 readable bytes.
-    unsafe { _mm256_loadu_si256(a.as_ptr().cast()) }
-}
-
-/// Up to seven 32-bit words (little-endian bytes), the other lanes zero.
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-#[inline]
-pub(crate) fn load_words_tail(a: &[[u8; 4]]) -> __m256i {
-    assert!(a.len() < 8, "a tail of up to seven words");
-    let lanes = (1u8 << a.len()) - 1;
-    // SAFETY: the mask selects the `a.len()` words of `a`, 4 bytes each; masked-off
-    // lanes are neither read nor fault.
-    unsafe { _mm256_maskz_loadu_epi32(lanes, a.as_ptr().cast()) }
-}
-
-/// Eight f64.
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-#[inline]
-pub(crate) fn load_pd8(a: &[f64; 8]) -> __m512d {
-    // SAFETY: `a` is 64 readable bytes.
-    unsafe { _mm512_loadu_pd(a.as_ptr()) }
-}
-
-/// Eight f64.
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-#[inline]
-pub(crate) fn store_pd8(a: &mut [f64; 8], v: __m512d) {
-    // SAFETY: `a` is 64 writable bytes.
-    unsafe { _mm512_storeu_pd(a.as_mut_ptr(), v) }
-}
-
-/// The first `a.len()` (up to seven) lanes of `v`.
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-#[inline]
-pub(crate) fn store_pd_tail(a: &mut [f64], v: __m512d) {
-    assert!(a.len() < 8, "a tail of up to seven f64");
-    let lanes = (1u8 << a.len()) - 1;
-    // SAFETY: the mask selects the `a.len()` f64 of `a`; masked-off lanes are neither
-    // written nor fault.
-    unsafe { _mm512_mask_storeu_pd(a.as_mut_ptr(), lanes, v) }
-}
-
-/// Eight u64.
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-#[inline]
-pub(crate) fn load_u64x8(a: &[u64; 8]) -> __m512i {
-    // SAFETY: `a` is 64 readable bytes.
-    unsafe { _mm512_loadu_si512(a.as_ptr().cast()) }
-}
-
-/// Eight u64.
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-#[inline]
-pub(crate) fn store_u64x8(a: &mut [u64; 8], v: __m512i) {
-    // SAFETY: `a` is 64 writable bytes.
-    unsafe { _mm512_storeu_si512(a.as_mut_ptr().cast(), v) }
-}
-
-/// 64 bytes, little-endian lanes (x86's order).
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-#[inline]
-pub(crate) fn store_bytes64(a: &mut [u8; 64], v: __m512i) {
-    // SAFETY: `a` is 64 writable bytes.
-    unsafe { _mm512_storeu_si512(a.as_mut_ptr().cast(), v) }
-}
+pub(crate) mod mem;

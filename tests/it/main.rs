@@ -5,12 +5,11 @@
 #[path = "../common/mod.rs"]
 mod common;
 
-mod adversarial;
 mod analysis;
 mod analysis_stepping;
+mod bad_input;
 mod checkpoint;
 mod coverage;
-mod errors;
 mod kernels;
 mod laws;
 mod lazy_drawing;
@@ -20,7 +19,6 @@ mod phases;
 mod precursors;
 mod properties;
 mod resolution;
-mod robustness;
 mod saved_state;
 mod shards;
 mod sparse;

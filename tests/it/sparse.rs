@@ -19,6 +19,8 @@ use arching::{
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+use crate::common::inputs::lattice_params as params;
+
 /// Every bit of a balance and a field.
 fn field_bits(field: &arching::LoadField, rows: usize) -> Vec<u64> {
     let b = field.balance();
@@ -35,16 +37,6 @@ fn field_bits(field: &arching::LoadField, rows: usize) -> Vec<u64> {
         }
     }
     bits
-}
-
-fn params(l: usize, h: usize, rc: f64, alpha: f64) -> Params {
-    Params::builder()
-        .with_half_width(l)
-        .with_height(h)
-        .with_threshold(rc)
-        .with_alpha(alpha)
-        .build()
-        .expect("valid parameters")
 }
 
 /// Thresholds and coefficients from the rule's edge cases: `R_c = 0` (ties), tiny

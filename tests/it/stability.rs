@@ -12,15 +12,7 @@ use common::extended;
 use common::reference::{self, RefWall};
 use rand::SeedableRng;
 
-fn params(l: usize, h: usize, rc: f64, alpha: f64) -> Params {
-    Params::builder()
-        .with_half_width(l)
-        .with_height(h)
-        .with_threshold(rc)
-        .with_alpha(alpha)
-        .build()
-        .unwrap()
-}
+use crate::common::inputs::lattice_params as params;
 
 /// Conservation and finiteness of a balance.
 fn check_balance<W: WallRule>(params: &Params, wall: W, seeds: std::ops::Range<u64>) -> usize {

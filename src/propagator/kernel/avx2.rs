@@ -1,8 +1,9 @@
 //! The row kernel for AVX2: [`scalar::row`](super::scalar::row)'s operations, four
 //! grains per instruction, the rule written once (`decide`).
 
-use super::{LANES, RowFeed, RowIn, RowsIn, RowsOut, check_lengths, rule_constant};
-use crate::simd::x86::{load_pd4, store_pd4};
+use super::rows::{RowFeed, RowIn, RowsIn, RowsOut, check_lengths, rule_constant};
+use crate::geometry::LANES;
+use crate::simd::x86::mem::{load_pd4, store_pd4};
 
 /// The row kernel (see [`RowKernel`](super::RowKernel) for the layout). Vector `v` holds
 /// grains `4v..4v + 4`; its outputs go out by stores offset by one grain (grain `j`'s
@@ -121,7 +122,7 @@ pub(crate) fn row(
         store_pd4(half, v);
     }
     *lanes = a;
-    (crate::propagator::lane_sum(a), left0)
+    (super::rows::lane_sum(a), left0)
 }
 
 /// The most padded grains a row the AVX2 register kernel ([`rows`]) takes.
@@ -256,8 +257,8 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
     } else {
         start.rc
     });
-    let by = _mm256_set1_pd(crate::propagator::RESCALE_BY);
-    let below = _mm256_set1_pd(crate::propagator::RESCALE_BELOW);
+    let by = _mm256_set1_pd(super::rows::RESCALE_BY);
+    let below = _mm256_set1_pd(super::rows::RESCALE_BELOW);
     let select = |mask: __m256d, a: __m256d, b: __m256d| {
         _mm256_or_pd(_mm256_and_pd(mask, a), _mm256_andnot_pd(mask, b))
     };

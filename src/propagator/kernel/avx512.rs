@@ -3,8 +3,9 @@
 //! ([`rule`]), used by the row kernel ([`row`]) and by the register kernel ([`rows`]),
 //! which keeps a whole row of up to 64 grains in registers from row to row.
 
-use super::{LANES, RowFeed, RowIn, RowsIn, RowsOut, check_lengths, rule_constant};
-use crate::simd::x86::{load_pd8, store_pd8};
+use super::rows::{RowFeed, RowIn, RowsIn, RowsOut, check_lengths, rule_constant};
+use crate::geometry::LANES;
+use crate::simd::x86::mem::{load_pd8, store_pd8};
 
 /// The register kernel for AVX-512 (F and DQ), `C` chunks of eight grains a row:
 /// the operations of [`row`] on the same values, but the row's inputs stay in
@@ -62,8 +63,8 @@ pub(crate) fn rows<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
     } else {
         start.rc
     });
-    let by = _mm512_set1_pd(crate::propagator::RESCALE_BY);
-    let below = _mm512_set1_pd(crate::propagator::RESCALE_BELOW);
+    let by = _mm512_set1_pd(super::rows::RESCALE_BY);
+    let below = _mm512_set1_pd(super::rows::RESCALE_BELOW);
     assert_eq!(
         POSITIVE_RC,
         start.rc > 0.0,
@@ -381,5 +382,5 @@ fn row_copy<const POSITIVE_RC: bool>(
     let mut a = [0.0f64; LANES];
     store(&mut a, acc);
     *lanes = a;
-    (crate::propagator::lane_sum(a), left0)
+    (super::rows::lane_sum(a), left0)
 }

@@ -7,8 +7,9 @@ use core::arch::aarch64::{
     vnegq_f64, vorrq_u64, vreinterpretq_f64_u64, vreinterpretq_u64_f64, vsubq_f64,
 };
 
-use super::{LANES, RowIn, check_lengths, rule_constant};
-use crate::simd::aarch64::{load_pd2, store_pd2};
+use super::rows::{RowIn, check_lengths, rule_constant};
+use crate::geometry::LANES;
+use crate::simd::aarch64::mem::{load_pd2, store_pd2};
 
 /// The rule's constants for one row.
 #[derive(Clone, Copy)]
@@ -120,5 +121,5 @@ pub(crate) fn row(
         store_pd2(pair, v);
     }
     *lanes = a;
-    (crate::propagator::lane_sum(a), left0)
+    (super::rows::lane_sum(a), left0)
 }

@@ -4,7 +4,8 @@
 
 use core::hint::select_unpredictable;
 
-use super::{LANES, RowIn, check_lengths, rule_constant};
+use super::rows::{RowIn, check_lengths, rule_constant};
+use crate::geometry::LANES;
 
 /// The row kernel in plain Rust, for any target: the reference every other copy
 /// matches bit for bit (see [`RowKernel`](super::RowKernel) for the layout).

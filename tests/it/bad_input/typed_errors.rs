@@ -10,9 +10,11 @@ use arching::params::{
 };
 use arching::{
     ConstantQ, DefaultRng, Error, ForceTrace, FrictionWall, Lattice, Observables, Params,
-    ParamsBuilder, Propagator, StickFraction, StickSlipProcess, UniformQ, WallGrain, WallRule,
+    ParamsBuilder, Propagator, StickFraction, StickSlipProcess, UniformQ,
 };
 use proptest::prelude::*;
+
+use crate::common::inputs::{FixedWall, raw_f64};
 use proptest::test_runner::RngSeed;
 use rand::SeedableRng;
 use rand_distr::Distribution;
@@ -295,38 +297,33 @@ fn friction() {
 }
 
 /// A user rule returning a fixed fraction, valid or not.
-#[derive(Debug)]
-struct Fixed(f64);
-
-impl WallRule for Fixed {
-    fn wall_fraction(&self, _grain: &WallGrain) -> f64 {
-        self.0
-    }
-}
-
 #[test]
 fn wall_fraction() {
     let params = builder().with_half_width(4).with_height(6).build().unwrap();
     let mut rng = DefaultRng::seed_from_u64(4);
     let lattice = Lattice::uniform(&params, &mut rng).unwrap();
     for f in [1.5, -0.5, f64::NAN, f64::INFINITY] {
-        let mut p = Propagator::with_wall(&params, Fixed(f));
+        let mut p = Propagator::with_wall(&params, FixedWall(f));
         let word = format!("fraction {f}");
         let is_it = |e: &Error| matches!(e, Error::WallFraction { value, .. } if value.to_bits() == f.to_bits());
         assert_error(p.propagate(&lattice, 1.0), is_it, &["wall rule", &word]);
         assert_error(p.field(&lattice, 1.0), is_it, &[&word]);
         assert_error(p.transmits(&lattice), is_it, &[&word]);
         // In a process, the first tested step fails.
-        let mut process =
-            StickSlipProcess::with_rules(params, UniformQ, Fixed(f), DefaultRng::seed_from_u64(5))
-                .unwrap();
+        let mut process = StickSlipProcess::with_rules(
+            params,
+            UniformQ,
+            FixedWall(f),
+            DefaultRng::seed_from_u64(5),
+        )
+        .unwrap();
         assert!(process.step().is_ok(), "the step at k = 0 does not look");
         assert!(matches!(process.step(), Err(Error::WallFraction { .. })));
     }
     // The ends of the range are fine.
     for f in [0.0, 1.0] {
         assert!(
-            Propagator::with_wall(&params, Fixed(f))
+            Propagator::with_wall(&params, FixedWall(f))
                 .propagate(&lattice, 1.0)
                 .is_ok()
         );
@@ -435,25 +432,6 @@ fn other_checked_setters() {
 
 // ---------------------------------------------------------------------------------------
 // Arbitrary inputs never make the builder panic, and it accepts exactly the valid ones.
-
-fn raw_f64() -> impl Strategy<Value = f64> {
-    prop_oneof![
-        4 => any::<f64>(),
-        4 => -2.0..3.0f64,
-        1 => Just(f64::NAN),
-        1 => Just(-f64::NAN),
-        1 => Just(f64::INFINITY),
-        1 => Just(f64::NEG_INFINITY),
-        1 => Just(0.0),
-        1 => Just(-0.0),
-        1 => Just(1.0),
-        1 => Just(f64::MAX),
-        1 => Just(f64::MIN_POSITIVE),
-        1 => Just(5e-324),
-        1 => Just(1.0 + f64::EPSILON),
-        1 => Just(1e300),
-    ]
-}
 
 fn raw_usize() -> impl Strategy<Value = usize> {
     prop_oneof![

@@ -16,9 +16,10 @@ use arching::params::{MAX_BYTES, MAX_STEP, MIN_STEP, memory_bytes};
 use arching::propagator::{MAX_FORCE, MIN_FORCE};
 use arching::{
     DefaultRng, Error, Histogram, Lattice, Observables, Params, Propagator, Side, StickSlipProcess,
-    WallGrain, WallRule,
 };
 use rand::SeedableRng;
+
+use crate::common::inputs::FixedWall;
 
 fn small() -> Params {
     Params::builder()
@@ -545,15 +546,6 @@ fn tail_settings() {
 
 // -------------------------------------------- item 12: errors that name the right thing
 
-#[derive(Debug)]
-struct Fixed(f64);
-
-impl WallRule for Fixed {
-    fn wall_fraction(&self, _: &WallGrain) -> f64 {
-        self.0
-    }
-}
-
 #[test]
 fn errors_name_what_was_wrong() {
     let params = small();
@@ -589,7 +581,7 @@ fn errors_name_what_was_wrong() {
     ));
     // A misbehaving wall rule: which side and row (on main: neither).
     let lattice = Lattice::uniform(&params, &mut rng).unwrap();
-    let e = Propagator::with_wall(&params, Fixed(2.0))
+    let e = Propagator::with_wall(&params, FixedWall(2.0))
         .propagate(&lattice, 1.0)
         .unwrap_err();
     assert!(

@@ -14,24 +14,10 @@ use arching::{
     Params, Propagator, Side, StickFraction, StickSlipProcess, WallGrain, WallRule,
 };
 use proptest::prelude::*;
+
+use crate::common::inputs::raw_f64;
 use rand::{Rng, SeedableRng};
 use rand_distr::Distribution;
-
-/// Any f64 at all, with the awkward values over-represented.
-fn raw_f64() -> impl Strategy<Value = f64> {
-    prop_oneof![
-        3 => any::<f64>(),
-        2 => -2.0f64..3.0,
-        1 => Just(f64::NAN),
-        1 => Just(f64::INFINITY),
-        1 => Just(f64::NEG_INFINITY),
-        1 => Just(0.0),
-        1 => Just(-0.0),
-        1 => Just(1.0),
-        1 => Just(f64::MIN_POSITIVE / 4.0),
-        1 => Just(f64::MAX),
-    ]
-}
 
 fn raw_size() -> impl Strategy<Value = usize> {
     prop_oneof![
