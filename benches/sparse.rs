@@ -117,7 +117,7 @@ fn describe(l: usize, chain: &ConfigurationChain) {
     let (mut loaded, samples) = (0usize, 4);
     for _ in 0..samples {
         let mut s = SparseLattice::unknown(&p, UniformQ).expect("geometry");
-        let field = prop.field_sparse(&mut s, 1.0, &mut rng).expect("field");
+        let field = prop.field((&mut s, &mut rng), 1.0).expect("field");
         loaded += (0..=p.height())
             .map(|n| field.row(n).filter(|&w| w > 0.0).count())
             .sum::<usize>();

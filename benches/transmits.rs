@@ -1,7 +1,7 @@
 //! The early-exit path `Propagator::transmits` on jammed (alpha = 0.95, most load goes
 //! into the walls low down) and sliding (alpha = 0.5) fresh configurations at L = 30,
 //! b = 1, R_c = 0.5, against the reference propagator (which has no early exit), and
-//! the lazy path `transmits_drawing` on a freshly (lazily) redrawn lattice, which pays
+//! the lazy path `transmits((&mut lattice, &mut rng))` on a freshly (lazily) redrawn lattice, which pays
 //! for drawing exactly the rows the load reaches.
 //!
 //! Run with `cargo bench --bench transmits`.
@@ -54,7 +54,7 @@ fn transmits(c: &mut Criterion) {
             b.iter(|| {
                 lattice.redraw_all_lazy();
                 propagator
-                    .transmits_drawing(black_box(&mut lattice), &mut rng)
+                    .transmits((black_box(&mut lattice), &mut rng))
                     .expect("valid rule")
             });
         });

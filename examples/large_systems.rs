@@ -190,7 +190,7 @@ fn measure(size: Size, target: f64, diag: u64, seed: u64) -> Result<Measured, ar
     let samples = 8;
     for _ in 0..samples {
         let mut lattice = SparseLattice::unknown(&at, UniformQ)?;
-        let field = propagator.field_sparse(&mut lattice, 1.0, &mut rng)?;
+        let field = propagator.field((&mut lattice, &mut rng), 1.0)?;
         for n in 0..=at.height() {
             let count = field.row(n).filter(|&w| w > 0.0).count();
             loaded += count;

@@ -79,7 +79,7 @@ impl Drawing {
 /// drawn (its `W + 2` numbers, in the order above) only when propagation reaches it (the
 /// propagator draws it with the rows above it up to a block of eight)
 /// ([`draw_rows`](Self::draw_rows), called by
-/// [`Propagator::transmits_drawing`](crate::Propagator::transmits_drawing)). Rows not
+/// [`Propagator::transmits`](crate::Propagator::transmits) of `(&mut lattice, &mut rng)`). Rows not
 /// drawn yet always form a top block `n >= drawn_rows()`, since propagation reaches rows
 /// in order.
 ///

@@ -123,7 +123,7 @@ pub use params::{Params, ParamsBuilder};
 pub use process::{
     ConfigurationChain, DefaultRng, Phase, Return, SlipEvent, Step, Stepping, StickSlipProcess,
 };
-pub use propagator::{ForceBalance, LoadField, Propagator};
+pub use propagator::{Configuration, ForceBalance, LoadField, Propagator};
 pub use rng::Xoshiro256PlusPlusX8;
 pub use simd::Kernel;
 pub use stats::Reliability;

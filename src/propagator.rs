@@ -5,7 +5,9 @@ use rand::Rng;
 use crate::coefficients::QLaw;
 use crate::error::{Error, Result};
 use crate::geometry::{LANES, Side, padded};
-use crate::lattice::{Drawing, Lattice, SparseLattice};
+#[cfg(doc)]
+use crate::lattice::SparseLattice;
+use crate::lattice::{Drawing, Lattice};
 use crate::params::Params;
 use crate::simd::aligned::AlignedF64;
 use crate::simd::{Kernel, Simd};
@@ -22,6 +24,34 @@ use source::*;
 
 use balance::scale_by_pow2;
 pub use balance::{ForceBalance, LoadField};
+
+/// What a [`Propagator`] runs on: a drawn [`Lattice`] (`&lattice`), a lattice drawn as
+/// the load reaches its rows (`(&mut lattice, &mut rng)`: lazy drawing, eight rows at
+/// a time; see [`Lattice`]'s `# Lazy drawing`), or a [`SparseLattice`] with the
+/// generator its unknown numbers are drawn from (`(&mut sparse, &mut rng)`: the rows
+/// at the bottom, where most grains carry load, run on the dense kernel with all their
+/// numbers drawn, and from the first row where fewer than one grain in sixteen carries
+/// load the pass visits the loaded grains only, reading and drawing only their
+/// numbers). On the same numbers all three give the same bits. Sealed: the crate's
+/// three are the ones there are.
+///
+/// ```
+/// use arching::rand::SeedableRng;
+/// use arching::{DefaultRng, Lattice, Params, Propagator, SparseLattice};
+///
+/// let params = Params::builder().with_half_width(6).build()?;
+/// let mut rng = DefaultRng::seed_from_u64(1);
+/// let lattice = Lattice::uniform(&params, &mut rng)?;
+/// let mut sparse = SparseLattice::from_lattice(lattice.clone());
+/// let mut propagator = Propagator::new(&params);
+/// let dense = propagator.propagate(&lattice, 1.0)?;
+/// let known = propagator.propagate((&mut sparse, &mut rng), 1.0)?;
+/// assert_eq!(dense, known);
+/// # Ok::<(), arching::Error>(())
+/// ```
+pub trait Configuration: source::Sealed {}
+
+impl<T: source::Sealed> Configuration for T {}
 
 /// Pushes the applied force up a [`Lattice`] and reports where it goes.
 ///
@@ -69,13 +99,12 @@ pub use balance::{ForceBalance, LoadField};
 /// below `2^-256` is rescaled by `2^256` (exact) and its exponent kept, so deep lattices
 /// neither underflow nor lose the support of the load. Propagation stops at the first
 /// row that carries no load, and that row's numbers are not read, which is what makes
-/// lazy drawing ([`transmits_drawing`](Self::transmits_drawing)) possible. Scratch
+/// lazy drawing (`transmits((&mut lattice, &mut rng))`, a [`Configuration`]) possible. Scratch
 /// buffers live in the propagator and are reused: no allocation per call once the
 /// lattice shape is known.
 ///
-/// The `_sparse` methods ([`transmits_sparse`](Self::transmits_sparse),
-/// [`propagate_sparse`](Self::propagate_sparse), [`field_sparse`](Self::field_sparse))
-/// run the same pass on a [`SparseLattice`], whose numbers are drawn when first read:
+/// Given a [`SparseLattice`] and a generator, the same methods run the same pass on
+/// numbers drawn when first read:
 /// dense rows at the bottom, then, from the first row where fewer than one grain in
 /// sixteen carries load, a loop over the loaded grains only, with the same arithmetic
 /// and sums in the same order (the module `propagator::sparse` says why the bits are
@@ -98,7 +127,7 @@ pub use balance::{ForceBalance, LoadField};
 /// // Lazy drawing: redraw everything in distribution, draw rows only as reached.
 /// let mut lattice = lattice;
 /// lattice.redraw_all_lazy();
-/// let slips = propagator.transmits_drawing(&mut lattice, &mut rng)?;
+/// let slips = propagator.transmits((&mut lattice, &mut rng))?;
 /// assert!(slips || lattice.drawn_rows() <= lattice.rows());
 /// # Ok::<(), arching::Error>(())
 /// ```
@@ -258,89 +287,44 @@ impl<W: WallRule> Propagator<W> {
         Ok(())
     }
 
-    /// The balance of `lattice` under the applied force `force`.
+    /// The balance of `config` under the applied force `force`. `config` is a drawn
+    /// lattice (`&lattice`), a lattice drawn as the load reaches its rows
+    /// (`(&mut lattice, &mut rng)`), or a sparse configuration with the generator its
+    /// unknown numbers come from (`(&mut sparse, &mut rng)`; see [`Configuration`]).
     ///
     /// # Errors
     ///
     /// [`Error::Force`] if `force` is not 0 or in `[1e-300, 1e300]`; [`Error::WallFraction`]
-    /// for a misbehaving wall rule; [`Error::RowNotDrawn`] if the load reaches a row not
-    /// drawn yet.
-    pub fn propagate<D>(&mut self, lattice: &Lattice<D>, force: f64) -> Result<ForceBalance> {
+    /// for a misbehaving wall rule; [`Error::RowNotDrawn`] if the load reaches a row of a
+    /// drawn lattice that is not drawn yet; [`Error::Coefficient`] if the q law of a
+    /// configuration drawn as it goes produces a value outside `[0, 1]`.
+    pub fn propagate<C: Configuration>(&mut self, config: C, force: f64) -> Result<ForceBalance> {
         check_force(force)?;
-        let width = lattice.width();
-        let pass = self.pass(width, lattice.rows(), AsDrawn(lattice), None)?;
+        let (l, h, rows) = config.into_source();
+        let width = 2 * l + 1;
+        let pass = self.pass(width, h + 1, rows, None)?;
         Ok(balance(width, force, &pass))
     }
 
-    /// As [`propagate`](Self::propagate), drawing from `rng` each row not drawn yet
-    /// that the load reaches (lazy drawing; see [`Lattice`]'s `# Lazy drawing`).
+    /// Whether `config` (see [`propagate`](Self::propagate)) transmits any load to the
+    /// free surface under a positive force (by linearity this does not depend on the
+    /// force). Stops at the first row that carries no load.
     ///
     /// # Errors
     ///
-    /// As [`propagate`](Self::propagate), and [`Error::Coefficient`] if the q law
-    /// produces a value outside `[0, 1]`.
-    pub fn propagate_drawing<D, R>(
-        &mut self,
-        lattice: &mut Lattice<D>,
-        force: f64,
-        rng: &mut R,
-    ) -> Result<ForceBalance>
-    where
-        D: QLaw,
-        R: Rng + ?Sized,
-    {
-        check_force(force)?;
-        let width = lattice.width();
-        let n_rows = lattice.rows();
-        let pass = self.pass(width, n_rows, DrawingRows { lattice, rng }, None)?;
-        Ok(balance(width, force, &pass))
-    }
-
-    /// Whether `lattice` transmits any load to the free surface under a positive force
-    /// (by linearity this does not depend on the force). Stops at the first row that
-    /// carries no load.
-    ///
-    /// # Errors
-    ///
-    /// [`Error::WallFraction`] for a misbehaving wall rule; [`Error::RowNotDrawn`] if
-    /// the load reaches a row not drawn yet.
-    pub fn transmits<D>(&mut self, lattice: &Lattice<D>) -> Result<bool> {
-        let width = lattice.width();
-        Ok(self
-            .pass(width, lattice.rows(), AsDrawn(lattice), None)?
-            .free_mantissa
-            > 0.0)
-    }
-
-    /// As [`transmits`](Self::transmits), drawing from `rng` each row not drawn yet
-    /// that the load reaches, eight rows at a time: the rows more than seven above the
-    /// first row without load stay not drawn (lazy drawing; see [`Lattice`]'s
-    /// `# Lazy drawing`).
-    ///
-    /// # Errors
-    ///
-    /// As [`transmits`](Self::transmits), and [`Error::Coefficient`] if the q law
-    /// produces a value outside `[0, 1]`.
-    pub fn transmits_drawing<D, R>(&mut self, lattice: &mut Lattice<D>, rng: &mut R) -> Result<bool>
-    where
-        D: QLaw,
-        R: Rng + ?Sized,
-    {
-        let width = lattice.width();
-        let n_rows = lattice.rows();
-        Ok(self
-            .pass(width, n_rows, DrawingRows { lattice, rng }, None)?
-            .free_mantissa
-            > 0.0)
+    /// As [`propagate`](Self::propagate), [`Error::Force`] aside.
+    pub fn transmits<C: Configuration>(&mut self, config: C) -> Result<bool> {
+        let (l, h, rows) = config.into_source();
+        Ok(self.pass(2 * l + 1, h + 1, rows, None)?.free_mantissa > 0.0)
     }
 
     /// Whether `lattice` transmits, drawing as `drawing` says: with [`Drawing::Lazy`]
-    /// as [`transmits_drawing`](Self::transmits_drawing); with [`Drawing::Eager`] every
-    /// row not drawn yet is drawn first, then as [`transmits`](Self::transmits).
+    /// the rows the load reaches, eight at a time, as it reaches them (`(&mut lattice,
+    /// &mut rng)`); with [`Drawing::Eager`] every row not drawn yet first.
     ///
     /// # Errors
     ///
-    /// As [`transmits_drawing`](Self::transmits_drawing).
+    /// As [`transmits`](Self::transmits).
     pub fn transmits_with<D, R>(
         &mut self,
         lattice: &mut Lattice<D>,
@@ -352,95 +336,24 @@ impl<W: WallRule> Propagator<W> {
         R: Rng + ?Sized,
     {
         match drawing {
-            Drawing::Lazy => self.transmits_drawing(lattice, rng),
+            Drawing::Lazy => self.transmits((lattice, rng)),
             Drawing::Eager => {
                 lattice.draw_rows(lattice.rows(), rng)?;
-                self.transmits(lattice)
+                self.transmits(&*lattice)
             }
         }
     }
 
-    /// The full load field of `lattice` under `force`: every `w(i, n)` and the wall load
-    /// per row. Allocates the field; use [`propagate`](Self::propagate) in hot loops.
+    /// The full load field of `config` (see [`propagate`](Self::propagate)) under
+    /// `force`: every `w(i, n)` and the wall load per row. Allocates the field; use
+    /// [`propagate`](Self::propagate) in hot loops.
     ///
     /// # Errors
     ///
     /// As [`propagate`](Self::propagate).
-    pub fn field<D>(&mut self, lattice: &Lattice<D>, force: f64) -> Result<LoadField> {
-        let (l, h) = (lattice.half_width(), lattice.height());
-        self.field_from(l, h, AsDrawn(lattice), force)
-    }
-
-    /// Whether `lattice` transmits, reading (and drawing when unknown) only the numbers
-    /// of the grains that carry load, once few do: sparse stepping's test
-    /// ([`SparseLattice`]; [`Stepping::Sparse`](crate::Stepping::Sparse)). The rows at
-    /// the bottom, where most grains carry load, run on the dense kernel with all their
-    /// numbers drawn; from the first row where fewer than one grain in sixteen carries
-    /// load, the pass visits the loaded grains only. On a lattice whose numbers are all known
-    /// the result, and every sum of the pass, has the bits of
-    /// [`transmits`](Self::transmits) on the same numbers.
-    ///
-    /// # Errors
-    ///
-    /// [`Error::Coefficient`] if the q law produces a value outside `[0, 1]`;
-    /// [`Error::WallFraction`] for a misbehaving wall rule.
-    pub fn transmits_sparse<D, R>(
-        &mut self,
-        lattice: &mut SparseLattice<D>,
-        rng: &mut R,
-    ) -> Result<bool>
-    where
-        D: QLaw,
-        R: Rng + ?Sized,
-    {
-        let width = lattice.lattice().width();
-        let n_rows = lattice.lattice().rows();
-        let rows = sparse::SparseRows { lattice, rng };
-        Ok(self.pass(width, n_rows, rows, None)?.free_mantissa > 0.0)
-    }
-
-    /// The balance of `lattice` under `force`, reading numbers as
-    /// [`transmits_sparse`](Self::transmits_sparse) does.
-    ///
-    /// # Errors
-    ///
-    /// As [`transmits_sparse`](Self::transmits_sparse), and [`Error::Force`] as
-    /// [`propagate`](Self::propagate).
-    pub fn propagate_sparse<D, R>(
-        &mut self,
-        lattice: &mut SparseLattice<D>,
-        force: f64,
-        rng: &mut R,
-    ) -> Result<ForceBalance>
-    where
-        D: QLaw,
-        R: Rng + ?Sized,
-    {
-        check_force(force)?;
-        let width = lattice.lattice().width();
-        let n_rows = lattice.lattice().rows();
-        let pass = self.pass(width, n_rows, sparse::SparseRows { lattice, rng }, None)?;
-        Ok(balance(width, force, &pass))
-    }
-
-    /// The full load field of `lattice` under `force`, reading numbers as
-    /// [`transmits_sparse`](Self::transmits_sparse) does.
-    ///
-    /// # Errors
-    ///
-    /// As [`propagate_sparse`](Self::propagate_sparse).
-    pub fn field_sparse<D, R>(
-        &mut self,
-        lattice: &mut SparseLattice<D>,
-        force: f64,
-        rng: &mut R,
-    ) -> Result<LoadField>
-    where
-        D: QLaw,
-        R: Rng + ?Sized,
-    {
-        let (l, h) = (lattice.lattice().half_width(), lattice.lattice().height());
-        self.field_from(l, h, sparse::SparseRows { lattice, rng }, force)
+    pub fn field<C: Configuration>(&mut self, config: C, force: f64) -> Result<LoadField> {
+        let (l, h, rows) = config.into_source();
+        self.field_from(l, h, rows, force)
     }
 
     /// The load field of the lattice of half-width `l` and height `h` whose numbers

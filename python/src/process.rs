@@ -303,7 +303,7 @@ impl<D: Law, W: Wall> ProcessOps for StickSlipProcess<D, W, DefaultRng, NoiseSpe
         if let Some(sparse) = self.sparse_lattice() {
             let mut sparse = sparse.clone();
             let field =
-                Propagator::with_wall(params, wall).field_sparse(&mut sparse, force, &mut rng)?;
+                Propagator::with_wall(params, wall).field((&mut sparse, &mut rng), force)?;
             return Ok(field_arrays(
                 params,
                 &field,

@@ -19,7 +19,7 @@ use crate::rng::buffer::Batch;
 /// ([`Stepping::Sparse`](crate::Stepping::Sparse)): a slip forgets every number in
 /// `O(1)`, a stick forgets each known number with probability `p` in `O(p K + 1)` for
 /// `K` known numbers, and propagation
-/// ([`Propagator::transmits_sparse`](crate::Propagator::transmits_sparse)) reads only
+/// ([`Propagator::transmits`](crate::Propagator::transmits) of `(&mut sparse, &mut rng)`) reads only
 /// the numbers of the grains that carry load.
 ///
 /// # Exactness
@@ -99,7 +99,7 @@ use crate::rng::buffer::Batch;
 /// let mut lattice = SparseLattice::unknown(&params, arching::UniformQ)?;
 /// assert_eq!(lattice.known_numbers(), 0);
 /// let mut propagator = Propagator::new(&params);
-/// let slips = propagator.transmits_sparse(&mut lattice, &mut rng)?;
+/// let slips = propagator.transmits((&mut lattice, &mut rng))?;
 /// // Only the numbers of loaded grains (and of the rows run densely) were drawn.
 /// assert!(lattice.known_numbers() <= lattice.lattice().random_numbers());
 /// lattice.forget_fraction(0.01, &mut rng)?; // what a stick does
@@ -203,6 +203,7 @@ impl Draws {
 }
 
 /// [`Draws`] as a generator: every call takes whole outputs, in order.
+#[derive(Debug)]
 struct Buffered<'a, R: ?Sized> {
     draws: &'a mut Draws,
     rng: &'a mut R,
@@ -726,7 +727,8 @@ impl<D> SparseLattice<D> {
 /// One row of a [`SparseLattice`], read grain by grain by sparse propagation, one
 /// parity of columns at a time in increasing column order: each `q` drawn when first
 /// read (the type's `# Stream`), the row's list walked from start to end.
-pub(crate) struct SparseGrains<'a, D, R: ?Sized> {
+#[derive(Debug)]
+pub struct SparseGrains<'a, D, R: ?Sized> {
     /// The row, if it is in the dense block.
     block_row: &'a [f64],
     block: bool,

@@ -221,7 +221,7 @@ impl<R: Rng, D: QLaw, W: WallRule, N: NoiseRule> ConfigurationChain<D, W, R, N> 
                 self.propagator
                     .transmits_with(lattice, self.drawing, &mut self.rng)
             }
-            Config::Sparse(sparse) => self.propagator.transmits_sparse(sparse, &mut self.rng),
+            Config::Sparse(sparse) => self.propagator.transmits((&mut **sparse, &mut self.rng)),
         }
     }
 
@@ -261,7 +261,7 @@ impl<R: Rng, D: QLaw, W: WallRule, N: NoiseRule> ConfigurationChain<D, W, R, N> 
         }
         lattice.draw_rows(lattice.rows(), &mut self.rng)?;
         let field = if self.noise.reads_loads() {
-            Some(self.propagator.field(lattice, 1.0)?)
+            Some(self.propagator.field(&*lattice, 1.0)?)
         } else {
             None
         };

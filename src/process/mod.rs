@@ -54,7 +54,7 @@ pub use chain::ConfigurationChain;
 /// - **Sparse** ([`SparseLattice`]): a slip forgets every number in `O(1)`, a stick
 ///   forgets each known number with probability `p`, and propagation runs the dense
 ///   kernel only on the bottom rows, where most grains carry load, then visits the
-///   loaded grains only ([`Propagator::transmits_sparse`]): the cost follows the loaded
+///   loaded grains only ([`Propagator::transmits`] of a [`Configuration`](crate::propagator::Configuration)): the cost follows the loaded
 ///   grains, which are a shrinking share of the lattice as `L` grows (BENCHMARKS.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -461,7 +461,7 @@ impl<R, D, W, N> StickSlipProcess<D, W, R, N> {
             }
             Config::Sparse(sparse) => {
                 let mut sparse = sparse.clone();
-                chain.propagator.field_sparse(&mut sparse, force, &mut rng)
+                chain.propagator.field((&mut *sparse, &mut rng), force)
             }
         }
     }

@@ -6,11 +6,11 @@ use rand::Rng;
 use super::sparse;
 use crate::coefficients::QLaw;
 use crate::error::{Error, Result};
-use crate::lattice::Lattice;
+use crate::lattice::{Lattice, SparseLattice};
 
 /// Where a pass gets each row's numbers: a drawn lattice, or a lattice whose rows are
 /// drawn as the pass reaches them.
-pub(super) trait RowSource {
+pub trait RowSource {
     /// Whether the pass finishes grain by grain once few grains carry load
     /// ([`sparse::finish`]): a source whose numbers are drawn when read.
     const SPARSE: bool = false;
@@ -42,7 +42,8 @@ pub(super) fn drawn_wall((q, a): (&[f64], [f64; 2]), width: usize, side: usize) 
 }
 
 /// A drawn row's coefficients, one grain at a time.
-pub(super) struct DrawnGrains<'a>(pub(super) &'a [f64]);
+#[derive(Debug)]
+pub struct DrawnGrains<'a>(pub(super) &'a [f64]);
 
 impl sparse::Grains for DrawnGrains<'_> {
     #[inline]
@@ -52,7 +53,8 @@ impl sparse::Grains for DrawnGrains<'_> {
 }
 
 /// Rows of a lattice as they are; a row not drawn yet is an error.
-pub(super) struct AsDrawn<'a, D>(pub(super) &'a Lattice<D>);
+#[derive(Debug)]
+pub struct AsDrawn<'a, D>(pub(super) &'a Lattice<D>);
 
 impl<D> RowSource for AsDrawn<'_, D> {
     #[inline]
@@ -87,7 +89,8 @@ pub(super) const LAZY_ROWS: usize = 8;
 
 /// Rows of a lattice, drawn from `rng` when first reached (lazy drawing), in blocks of
 /// [`LAZY_ROWS`].
-pub(super) struct DrawingRows<'a, D, R: ?Sized> {
+#[derive(Debug)]
+pub struct DrawingRows<'a, D, R: ?Sized> {
     pub(super) lattice: &'a mut Lattice<D>,
     pub(super) rng: &'a mut R,
 }
@@ -130,5 +133,49 @@ impl<D: QLaw, R: Rng + ?Sized> RowSource for DrawingRows<'_, D, R> {
     fn wall(&mut self, n: usize, side: usize) -> Result<(f64, f64)> {
         let width = self.lattice.width();
         Ok(drawn_wall(self.row(n)?, width, side))
+    }
+}
+
+/// The configurations a propagator runs on, and the row source of each (the sealed side
+/// of [`Configuration`](super::Configuration)).
+pub trait Sealed {
+    /// Where the pass gets the rows.
+    type Source: RowSource;
+    /// The half-width `L`, the height `H`, and the source.
+    fn into_source(self) -> (usize, usize, Self::Source);
+}
+
+impl<'a, D> Sealed for &'a Lattice<D> {
+    type Source = AsDrawn<'a, D>;
+    fn into_source(self) -> (usize, usize, Self::Source) {
+        (self.half_width(), self.height(), AsDrawn(self))
+    }
+}
+
+impl<'a, D> Sealed for &'a mut Lattice<D> {
+    type Source = AsDrawn<'a, D>;
+    fn into_source(self) -> (usize, usize, Self::Source) {
+        (&*self).into_source()
+    }
+}
+
+impl<'a, D: QLaw, R: Rng + ?Sized> Sealed for (&'a mut Lattice<D>, &'a mut R) {
+    type Source = DrawingRows<'a, D, R>;
+    fn into_source(self) -> (usize, usize, Self::Source) {
+        let (lattice, rng) = self;
+        (
+            lattice.half_width(),
+            lattice.height(),
+            DrawingRows { lattice, rng },
+        )
+    }
+}
+
+impl<'a, D: QLaw, R: Rng + ?Sized> Sealed for (&'a mut SparseLattice<D>, &'a mut R) {
+    type Source = sparse::SparseRows<'a, D, R>;
+    fn into_source(self) -> (usize, usize, Self::Source) {
+        let (lattice, rng) = self;
+        let (l, h) = (lattice.lattice().half_width(), lattice.lattice().height());
+        (l, h, sparse::SparseRows { lattice, rng })
     }
 }

@@ -351,7 +351,8 @@ fn interior<G: Grains>(
 
 /// The rows of a [`SparseLattice`], each number drawn when first read; a row the pass
 /// runs densely has all its numbers drawn.
-pub(super) struct SparseRows<'a, D, R: ?Sized> {
+#[derive(Debug)]
+pub struct SparseRows<'a, D, R: ?Sized> {
     pub(super) lattice: &'a mut SparseLattice<D>,
     pub(super) rng: &'a mut R,
 }
@@ -388,7 +389,7 @@ impl<D: QLaw, R: Rng + ?Sized> RowSource for SparseRows<'_, D, R> {
 }
 
 /// A row's coefficients, one grain at a time.
-pub(crate) trait Grains {
+pub trait Grains {
     /// Begins a walk over the grains of one parity of columns, in increasing order.
     #[inline]
     fn start(&mut self, parity: usize) {

@@ -75,7 +75,7 @@ fn check_known_lattice<W: WallRule + Clone>(p: &Params, wall: &W, lattice: &Latt
             let mut sparse = SparseLattice::from_lattice(lattice.clone());
             let mut rng = DefaultRng::seed_from_u64(0);
             let got = prop
-                .field_sparse(&mut sparse, force, &mut rng)
+                .field((&mut sparse, &mut rng), force)
                 .expect("valid force");
             assert_eq!(
                 field_bits(&got, rows),
@@ -83,11 +83,11 @@ fn check_known_lattice<W: WallRule + Clone>(p: &Params, wall: &W, lattice: &Latt
                 "{kernel}, F = {force}: {what}"
             );
             let b = prop
-                .propagate_sparse(&mut sparse, force, &mut rng)
+                .propagate((&mut sparse, &mut rng), force)
                 .expect("valid force");
             assert_eq!(b, dense.balance(), "{kernel}: {what}");
             assert_eq!(
-                prop.transmits_sparse(&mut sparse, &mut rng).unwrap(),
+                prop.transmits((&mut sparse, &mut rng)).unwrap(),
                 prop.transmits(lattice).unwrap(),
                 "{kernel}: {what}"
             );
@@ -166,7 +166,7 @@ fn the_numbers_never_read_do_not_matter() {
         let mut prop = Propagator::new(&p);
         for _ in 0..6 {
             let mut sparse = SparseLattice::unknown(&p, UniformQ).unwrap();
-            let field = prop.field_sparse(&mut sparse, 1.0, &mut rng).unwrap();
+            let field = prop.field((&mut sparse, &mut rng), 1.0).unwrap();
             for _ in 0..2 {
                 let dense = prop.field(&completed(&p, &sparse, &mut fill), 1.0).unwrap();
                 assert_eq!(
@@ -216,7 +216,7 @@ fn forgetting_has_the_law_of_the_redraw() {
         let lattice = Lattice::uniform(&p, &mut rng).unwrap();
         let mut sparse = SparseLattice::unknown(&p, UniformQ).unwrap();
         let mut prop = Propagator::new(&params(3, 4, 1.5, 0.0));
-        prop.transmits_sparse(&mut sparse, &mut rng).unwrap();
+        prop.transmits((&mut sparse, &mut rng)).unwrap();
         let before: Vec<Option<f64>> = (0..=4)
             .flat_map(|n| (-3..=3).map(move |i| (i, n)))
             .map(|(i, n)| sparse.q(i, n))
@@ -242,7 +242,7 @@ fn forgetting_has_the_law_of_the_redraw() {
     let dense_rows = {
         let mut s = SparseLattice::unknown(&p, UniformQ).unwrap();
         Propagator::new(&params(3, 4, 1.5, 0.0))
-            .transmits_sparse(&mut s, &mut rng)
+            .transmits((&mut s, &mut rng))
             .unwrap();
         s.dense_rows()
     };
@@ -267,9 +267,7 @@ fn forgetting_edge_values() {
     let p = params(20, 40, 0.5, 0.9);
     let mut rng = DefaultRng::seed_from_u64(3);
     let mut s = SparseLattice::unknown(&p, UniformQ).unwrap();
-    Propagator::new(&p)
-        .transmits_sparse(&mut s, &mut rng)
-        .unwrap();
+    Propagator::new(&p).transmits((&mut s, &mut rng)).unwrap();
     let known = s.known_numbers();
     assert!(known > 0);
     s.forget_fraction(0.0, &mut rng).unwrap();
@@ -283,9 +281,7 @@ fn forgetting_edge_values() {
     assert_eq!(s.known_numbers(), known);
     s.forget_fraction(1.0, &mut rng).unwrap();
     assert_eq!((s.known_numbers(), s.dense_rows()), (0, 0));
-    Propagator::new(&p)
-        .transmits_sparse(&mut s, &mut rng)
-        .unwrap();
+    Propagator::new(&p).transmits((&mut s, &mut rng)).unwrap();
     assert!(s.known_numbers() > 0);
     s.forget_all();
     assert_eq!(s.known_numbers(), 0);
@@ -615,7 +611,7 @@ fn single_known_numbers_are_forgotten_with_probability_p() {
     let (mut seen, mut forgotten) = (0u64, 0u64);
     for _ in 0..300 {
         let mut s = SparseLattice::unknown(&p, UniformQ).unwrap();
-        prop.transmits_sparse(&mut s, &mut rng).unwrap();
+        prop.transmits((&mut s, &mut rng)).unwrap();
         let singles: Vec<(isize, usize)> = (s.dense_rows()..=p.height())
             .flat_map(|n| (-40..=40).map(move |i| (i, n)))
             .filter(|&(i, n)| s.is_known(i, n) == Some(true))

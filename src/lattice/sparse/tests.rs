@@ -11,7 +11,7 @@ fn field_bits(
     rng: &mut DefaultRng,
     rows: usize,
 ) -> Vec<u64> {
-    let field = prop.field_sparse(lattice, 1.0, rng).expect("field");
+    let field = prop.field((lattice, rng), 1.0).expect("field");
     (0..rows)
         .flat_map(|n| field.row(n).map(f64::to_bits).collect::<Vec<_>>())
         .collect()
@@ -33,7 +33,7 @@ fn epoch_wrap_forgets_every_row() {
     let mut prop = Propagator::new(&params);
     let mut rng = DefaultRng::seed_from_u64(7);
     let mut wrapped = SparseLattice::unknown(&params, UniformQ).expect("geometry");
-    prop.transmits_sparse(&mut wrapped, &mut rng).expect("pass");
+    prop.transmits((&mut wrapped, &mut rng)).expect("pass");
     let read_at_epoch_1 = wrapped.row_epoch.iter().filter(|&&e| e == 1).count();
     assert!(
         read_at_epoch_1 > 20,
@@ -58,10 +58,8 @@ fn epoch_wrap_forgets_every_row() {
     // The same future: sticks and slips, known numbers and every load's bits.
     let (mut rng_w, mut rng_p) = (rng.clone(), rng);
     for step in 0..40 {
-        let slip_w = prop
-            .transmits_sparse(&mut wrapped, &mut rng_w)
-            .expect("pass");
-        let slip_p = prop.transmits_sparse(&mut plain, &mut rng_p).expect("pass");
+        let slip_w = prop.transmits((&mut wrapped, &mut rng_w)).expect("pass");
+        let slip_p = prop.transmits((&mut plain, &mut rng_p)).expect("pass");
         assert_eq!(slip_w, slip_p, "step {step}");
         assert_eq!(
             wrapped.known_numbers(),
