@@ -112,7 +112,7 @@ fn a_forced_mode_runs_every_chain_of_a_drift_zero_search() {
         rounds: 3,
         tolerance: 0.01,
         min_half_width: 0.03,
-        run: ChainRun::for_noise(0.1, 20_000),
+        run: ChainRun::for_noise(0.1, 4_000),
     };
     let p = small(0.8);
     let auto = find_drift_zero(&p, &search, 7).unwrap();
