@@ -10,7 +10,7 @@ use crate::simd::aligned::AlignedF64;
 mod sparse;
 
 pub use crate::geometry::Side;
-use crate::geometry::padded;
+use crate::geometry::{Geometry, padded};
 
 pub(crate) use sparse::SparseGrains;
 pub use sparse::SparseLattice;
@@ -161,7 +161,7 @@ fn check_numbers(half_width: usize, stride: usize, q: &[f64], walls: &[[f64; 2]]
         for (j, &v) in row[..w.min(row.len())].iter().enumerate() {
             if !(0.0..=1.0).contains(&v) {
                 return Err(Error::GrainCoefficient {
-                    i: column_i(j, half_width),
+                    i: Geometry::new(half_width, 0).column_i(j),
                     n,
                     value: v,
                 });
@@ -176,12 +176,6 @@ fn check_numbers(half_width: usize, stride: usize, q: &[f64], walls: &[[f64; 2]]
         }
     }
     Ok(())
-}
-
-/// The column `i = j - L` of index `j` (saturating: `j <= 2L` in every call).
-fn column_i(j: usize, half_width: usize) -> isize {
-    let j = isize::try_from(j).unwrap_or(isize::MAX);
-    j.saturating_sub_unsigned(half_width)
 }
 
 /// Copies rows of width `w` into rows of stride `stride`, padding with 0.5.
@@ -413,28 +407,34 @@ impl<D> Lattice<D> {
         self.height
     }
 
+    /// The lattice's geometry: grains, neighbours, walls, parity.
+    #[must_use]
+    pub fn geometry(&self) -> Geometry {
+        Geometry::new(self.half_width, self.height)
+    }
+
     /// The width `W = 2L + 1`.
     #[must_use]
     pub fn width(&self) -> usize {
-        2 * self.half_width + 1
+        self.geometry().width()
     }
 
     /// The number of rows `H + 1`.
     #[must_use]
     pub fn rows(&self) -> usize {
-        self.height + 1
+        self.geometry().rows()
     }
 
     /// The number of grains `(2L + 1)(H + 1)`.
     #[must_use]
     pub fn grains(&self) -> usize {
-        self.width() * self.rows()
+        self.geometry().grains()
     }
 
     /// The number of random numbers `N = (2L + 1)(H + 1) + 2(H + 1)`.
     #[must_use]
     pub fn random_numbers(&self) -> usize {
-        (self.width() + 2) * self.rows()
+        self.geometry().random_numbers()
     }
 
     /// The number of rows drawn: rows `0..drawn_rows()` hold drawn numbers, the rows
@@ -609,8 +609,7 @@ impl<D> Lattice<D> {
 
     /// The column index `j = i + L` of column `i`, if inside.
     fn column(&self, i: isize) -> Option<usize> {
-        let j = i.checked_add_unsigned(self.half_width)?;
-        usize::try_from(j).ok().filter(|&j| j < self.width())
+        self.geometry().column(i)
     }
 
     /// Row `n` of `q` with its padding (`stride` values), and the row's wall numbers,

@@ -113,6 +113,7 @@ pub use rand_distr;
 
 pub use coefficients::{AnyLaw, BetaQ, ConstantQ, PertQ, QLaw, TriangularQ, UniformQ};
 pub use error::{Error, Result};
+pub use geometry::Geometry;
 pub use lattice::{Drawing, Lattice, Side, SparseLattice};
 pub use noise::{DepthNoise, LoadNoise, NoiseRule, UniformNoise, WallNoise};
 pub use observables::{

@@ -156,9 +156,7 @@ impl<'a> Stuck<'a> {
     }
 
     fn index(&self, i: isize, n: usize) -> Option<usize> {
-        let l = self.params.half_width();
-        let j = usize::try_from(i.checked_add_unsigned(l)?).ok()?;
-        (j <= 2 * l && n <= self.params.height()).then(|| n * (2 * l + 1) + j)
+        self.params.geometry().grain_index(i, n)
     }
 }
 
@@ -552,8 +550,8 @@ where
     N: NoiseRule,
     R: Rng + ?Sized,
 {
-    let (l, h) = (lattice.half_width(), lattice.height());
-    let width = 2 * l + 1;
+    let geometry = lattice.geometry();
+    let (width, h) = (geometry.width(), geometry.height());
     scratch.grains.clear();
     scratch.walls.clear();
     let mut sum = 0.0;
@@ -568,7 +566,7 @@ where
     };
     for n in 0..=h {
         for j in 0..width {
-            let i = j as isize - l as isize;
+            let i = geometry.column_i(j);
             if decide(Number::Grain { i, n }, rng)? {
                 scratch
                     .grains
@@ -587,8 +585,8 @@ where
     scratch.values.resize(scratch.grains.len(), 0.0);
     lattice.law().fill(&mut scratch.values, rng)?;
     for (&k, &v) in scratch.grains.iter().zip(&scratch.values) {
-        let k = k as usize;
-        lattice.set_q((k % width) as isize - l as isize, k / width, v)?;
+        let (i, n) = geometry.grain_at(k as usize).unwrap_or((0, usize::MAX));
+        lattice.set_q(i, n, v)?;
     }
     for &k in &scratch.walls {
         let side = if k % 2 == 0 { Side::Left } else { Side::Right };

@@ -274,22 +274,28 @@ impl Params {
         self.height
     }
 
+    /// The lattice's geometry: grains, neighbours, walls, parity.
+    #[must_use]
+    pub fn geometry(&self) -> crate::geometry::Geometry {
+        crate::geometry::Geometry::new(self.half_width, self.height)
+    }
+
     /// The width `W = 2L + 1` (grains per row).
     #[must_use]
     pub fn width(&self) -> usize {
-        2 * self.half_width + 1
+        self.geometry().width()
     }
 
     /// The number of rows, `H + 1`.
     #[must_use]
     pub fn rows(&self) -> usize {
-        self.height + 1
+        self.geometry().rows()
     }
 
     /// The number of grains, `(2L + 1)(H + 1)`.
     #[must_use]
     pub fn grains(&self) -> usize {
-        self.width() * self.rows()
+        self.geometry().grains()
     }
 
     /// The number of random numbers in a configuration,
@@ -297,7 +303,7 @@ impl Params {
     /// grain.
     #[must_use]
     pub fn random_numbers(&self) -> usize {
-        self.grains() + 2 * self.rows()
+        self.geometry().random_numbers()
     }
 
     /// The aspect ratio `H / (2L)`.

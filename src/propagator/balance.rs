@@ -197,11 +197,14 @@ impl LoadField {
         self.balance
     }
 
+    /// The lattice's geometry: grains, neighbours, walls, parity.
+    #[must_use]
+    pub fn geometry(&self) -> crate::geometry::Geometry {
+        crate::geometry::Geometry::new(self.half_width, self.height)
+    }
+
     fn index(&self, i: isize, n: usize) -> Option<usize> {
-        let j = usize::try_from(i.checked_add_unsigned(self.half_width)?).ok()?;
-        let w = 2 * self.half_width + 1;
-        // Lazily: `n * w` may overflow for an `n` far outside.
-        (j < w && n <= self.height).then(|| n * w + j)
+        self.geometry().grain_index(i, n)
     }
 
     /// The load `w(i, n)` carried by grain `(i, n)`, or `None` outside the lattice.
