@@ -42,30 +42,8 @@ use crate::noise::NoiseRule;
 use crate::params::Params;
 use crate::process::StickSlipProcess;
 use crate::propagator::LoadField;
-use crate::stats::{Estimate, Moments, Regenerative, Reliability};
+use crate::stats::{Estimate, MIN_EVENTS, Moments, Regenerative, Reliability, binomial};
 use crate::wall::WallRule;
-
-/// Fewer events than this on either side of a binomial count leave its error bar
-/// unreliable (the normal approximation of a proportion).
-const MIN_EVENTS: u64 = 10;
-
-/// A binomial proportion `k / n` with its standard error `sqrt(h (1 - h) / n)`.
-fn proportion(k: u64, n: u64) -> Estimate {
-    if n == 0 {
-        return Estimate::new(f64::NAN, f64::NAN).with_reliability(Reliability::Undefined);
-    }
-    let h = k as f64 / n as f64;
-    let mut e = Estimate::new(h, (h * (1.0 - h) / n as f64).sqrt());
-    e.effective_samples = n as f64;
-    let fewer = k.min(n - k);
-    if fewer < MIN_EVENTS {
-        e = e.with_reliability(Reliability::TooFewEvents {
-            events: fewer,
-            needed: MIN_EVENTS,
-        });
-    }
-    e
-}
 
 /// The hazard `h(j)`: among the tested configurations that followed `j` sticks since
 /// the last slip, the share that slipped.
@@ -166,7 +144,7 @@ impl Hazard {
     #[must_use]
     pub fn hazard(&self, j: usize) -> Estimate {
         let j = j.min(self.max_age());
-        proportion(self.slips[j], self.at_risk[j])
+        binomial(self.slips[j], self.at_risk[j])
     }
 
     /// The test of a flat hazard over `j >= 1` (see [`Flatness`]), on the bins from
@@ -194,7 +172,7 @@ impl Hazard {
         }
         let (n, d): (u64, u64) =
             (1..=last).fold((0, 0), |(n, d), j| (n + self.at_risk[j], d + self.slips[j]));
-        let pooled = proportion(d, n);
+        let pooled = binomial(d, n);
         let h = pooled.value;
         let chi2 = (1..=last)
             .map(|j| {
