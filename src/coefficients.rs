@@ -100,36 +100,26 @@ pub trait QLaw: Distribution<f64> {
         Ok(())
     }
 
-    /// Draws the coefficients and wall numbers of a run of rows: row `r` is
-    /// `q[r * stride..r * stride + width]` and `walls[r]`, for `r < walls.len()`
-    /// (`q.len() == walls.len() * stride`). Rows are drawn one after another, in the
-    /// stream order of the trait's `# Model`.
+    /// Draws the coefficients and wall numbers of a run of [`Rows`], one row after
+    /// another, in the stream order of the trait's `# Model`.
     ///
     /// Returns the number of rows drawn completely, and the first error: on an error
     /// ([`Error::Coefficient`] for a value outside `[0, 1]`) the rows before the failing
     /// one are drawn and the others are not.
-    fn draw_rows<R: Rng + ?Sized>(
-        &self,
-        q: &mut [f64],
-        stride: usize,
-        width: usize,
-        walls: &mut [[f64; 2]],
-        rng: &mut R,
-    ) -> (usize, Result<()>) {
-        let rows = walls.len();
-        for (done, (row, wall)) in q.chunks_exact_mut(stride).zip(walls).enumerate() {
-            if let Err(e) = self.fill(&mut row[..width], rng) {
+    fn draw_rows<R: Rng + ?Sized>(&self, mut rows: Rows<'_>, rng: &mut R) -> (usize, Result<()>) {
+        let count = rows.len();
+        for (done, (row, wall)) in rows.iter_mut().enumerate() {
+            if let Err(e) = self.fill(row, rng) {
                 return (done, Err(e));
             }
             let left = open01(rng.next_u64());
             let right = open01(rng.next_u64());
             *wall = [left, right];
         }
-        (rows, Ok(()))
+        (count, Ok(()))
     }
 
-    /// Redraws each number of the rows given (laid out as in
-    /// [`draw_rows`](Self::draw_rows)) independently with probability `p`, `0 < p < 1`,
+    /// Redraws each number of the [`Rows`] given independently with probability `p`, `0 < p < 1`,
     /// by the geometric skipping [`Lattice::redraw_fraction`](crate::Lattice::redraw_fraction)
     /// documents: for each redrawn index, in index order, one exponential variate for
     /// the gap, then one new value (a `q` by one [`sample`](Distribution::sample) call,
@@ -139,15 +129,8 @@ pub trait QLaw: Distribution<f64> {
     ///
     /// [`Error::Coefficient`] if the law produces a value outside `[0, 1]`; the numbers
     /// redrawn before it stay redrawn.
-    fn redraw_fraction<R: Rng + ?Sized>(
-        &self,
-        p: f64,
-        q: &mut [f64],
-        stride: usize,
-        width: usize,
-        walls: &mut [[f64; 2]],
-        rng: &mut R,
-    ) -> Result<()> {
+    fn redraw_fraction<R: Rng + ?Sized>(&self, p: f64, rows: Rows<'_>, rng: &mut R) -> Result<()> {
+        let (q, stride, width, walls) = rows.into_parts();
         let mut skip = Skip::new(p, width + 2, walls.len());
         while let Some((n, k)) = skip.next(Exp1.sample(rng)) {
             if k < width {
@@ -157,6 +140,104 @@ pub trait QLaw: Distribution<f64> {
             }
         }
         Ok(())
+    }
+}
+
+/// A run of rows of a configuration, as a q law fills them ([`QLaw::draw_rows`],
+/// [`QLaw::redraw_fraction`]): for each row its `W = 2L + 1` coefficients, from
+/// `i = -L` to `+L`, and its two wall numbers (left, right).
+///
+/// ```
+/// use arching::{Lattice, Params, QLaw, coefficients::Rows};
+/// use rand::SeedableRng;
+///
+/// // A law that fills its rows with one constant, and its wall numbers with 1/2.
+/// #[derive(Debug)]
+/// struct Flat;
+/// impl rand_distr::Distribution<f64> for Flat {
+///     fn sample<R: rand::Rng + ?Sized>(&self, _: &mut R) -> f64 {
+///         0.25
+///     }
+/// }
+/// impl QLaw for Flat {
+///     fn draw_rows<R: rand::Rng + ?Sized>(
+///         &self,
+///         mut rows: Rows<'_>,
+///         _: &mut R,
+///     ) -> (usize, arching::Result<()>) {
+///         for (q, walls) in rows.iter_mut() {
+///             q.fill(0.25);
+///             *walls = [0.5, 0.5];
+///         }
+///         (rows.len(), Ok(()))
+///     }
+/// }
+///
+/// let params = Params::builder().with_half_width(2).with_height(3).build()?;
+/// let lattice = Lattice::new(&params, Flat, &mut rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1))?;
+/// assert_eq!(lattice.q(1, 2), Some(0.25));
+/// # Ok::<(), arching::Error>(())
+/// ```
+#[derive(Debug)]
+pub struct Rows<'a> {
+    /// Row `r`'s coefficients are `q[r * stride..r * stride + width]` (the rest of the
+    /// stride is padding).
+    q: &'a mut [f64],
+    stride: usize,
+    width: usize,
+    walls: &'a mut [[f64; 2]],
+}
+
+impl<'a> Rows<'a> {
+    /// Rows laid out with a stride: row `r` is `q[r * stride..r * stride + width]` and
+    /// `walls[r]` (`q.len() == walls.len() * stride`).
+    pub(crate) fn new(
+        q: &'a mut [f64],
+        stride: usize,
+        width: usize,
+        walls: &'a mut [[f64; 2]],
+    ) -> Self {
+        debug_assert_eq!(q.len(), walls.len() * stride);
+        debug_assert!(width <= stride);
+        Self {
+            q,
+            stride,
+            width,
+            walls,
+        }
+    }
+
+    /// The number of rows.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.walls.len()
+    }
+
+    /// Whether there is no row.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.walls.is_empty()
+    }
+
+    /// The number of coefficients per row, `W = 2L + 1`.
+    #[must_use]
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Each row's coefficients and wall numbers, in row order.
+    pub fn iter_mut(&mut self) -> impl Iterator<Item = (&mut [f64], &mut [f64; 2])> {
+        let width = self.width;
+        self.q
+            .chunks_exact_mut(self.stride)
+            .map(move |row| &mut row[..width])
+            .zip(self.walls.iter_mut())
+    }
+
+    /// The raw layout: the coefficients with their padding, the stride, the width and
+    /// the wall numbers.
+    pub(crate) fn into_parts(self) -> (&'a mut [f64], usize, usize, &'a mut [[f64; 2]]) {
+        (self.q, self.stride, self.width, self.walls)
     }
 }
 
@@ -212,27 +293,12 @@ impl<L: QLaw + ?Sized> QLaw for &L {
         (**self).fill(out, rng)
     }
 
-    fn draw_rows<R: Rng + ?Sized>(
-        &self,
-        q: &mut [f64],
-        stride: usize,
-        width: usize,
-        walls: &mut [[f64; 2]],
-        rng: &mut R,
-    ) -> (usize, Result<()>) {
-        (**self).draw_rows(q, stride, width, walls, rng)
+    fn draw_rows<R: Rng + ?Sized>(&self, rows: Rows<'_>, rng: &mut R) -> (usize, Result<()>) {
+        (**self).draw_rows(rows, rng)
     }
 
-    fn redraw_fraction<R: Rng + ?Sized>(
-        &self,
-        p: f64,
-        q: &mut [f64],
-        stride: usize,
-        width: usize,
-        walls: &mut [[f64; 2]],
-        rng: &mut R,
-    ) -> Result<()> {
-        (**self).redraw_fraction(p, q, stride, width, walls, rng)
+    fn redraw_fraction<R: Rng + ?Sized>(&self, p: f64, rows: Rows<'_>, rng: &mut R) -> Result<()> {
+        (**self).redraw_fraction(p, rows, rng)
     }
 }
 
@@ -290,27 +356,15 @@ impl Distribution<f64> for UniformQ {
 impl QLaw for UniformQ {
     const CHEAP: bool = true;
 
-    fn draw_rows<R: Rng + ?Sized>(
-        &self,
-        q: &mut [f64],
-        stride: usize,
-        width: usize,
-        walls: &mut [[f64; 2]],
-        rng: &mut R,
-    ) -> (usize, Result<()>) {
+    fn draw_rows<R: Rng + ?Sized>(&self, rows: Rows<'_>, rng: &mut R) -> (usize, Result<()>) {
+        let count = rows.len();
+        let (q, stride, width, walls) = rows.into_parts();
         Self::fill_rows(q, stride, width, walls, rng);
-        (walls.len(), Ok(()))
+        (count, Ok(()))
     }
 
-    fn redraw_fraction<R: Rng + ?Sized>(
-        &self,
-        p: f64,
-        q: &mut [f64],
-        stride: usize,
-        width: usize,
-        walls: &mut [[f64; 2]],
-        rng: &mut R,
-    ) -> Result<()> {
+    fn redraw_fraction<R: Rng + ?Sized>(&self, p: f64, rows: Rows<'_>, rng: &mut R) -> Result<()> {
+        let (q, stride, width, walls) = rows.into_parts();
         let mut skip = Skip::new(p, width + 2, walls.len());
         let mut batch = Batch::new(rng);
         while let Some((n, k)) = skip.next(Exp1.sample(&mut batch)) {

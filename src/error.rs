@@ -481,6 +481,19 @@ impl Error {
     }
 }
 
+/// `Ok` for a count of at least one; [`Error::Setting`] naming the count (of value 0)
+/// otherwise.
+pub(crate) fn at_least_one<T: PartialEq + Default>(name: &'static str, value: T) -> Result<()> {
+    if value == T::default() {
+        return Err(Error::Setting {
+            name,
+            value: 0,
+            allowed: ">= 1",
+        });
+    }
+    Ok(())
+}
+
 /// `Result` with the crate's [`Error`](enum@Error) by default; a second parameter
 /// names another error type, so that `Result<T, E>` still works after
 /// `use arching::*`.

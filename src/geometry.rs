@@ -4,6 +4,58 @@
 
 use core::fmt;
 
+/// The geometry's accessors on a type that holds `half_width` and `height` (the
+/// parameters, a lattice, a load field): [`Geometry`] itself and its sizes, each asked of
+/// it.
+macro_rules! geometry_accessors {
+    () => {
+        /// The lattice's geometry: grains, neighbours, walls, parity.
+        #[must_use]
+        pub fn geometry(&self) -> $crate::Geometry {
+            $crate::Geometry::new(self.half_width, self.height)
+        }
+
+        /// The half-width `L`: columns run over `i = -L ..= L`.
+        #[must_use]
+        pub fn half_width(&self) -> usize {
+            self.geometry().half_width()
+        }
+
+        /// The height `H`: rows run over `n = 0 ..= H`.
+        #[must_use]
+        pub fn height(&self) -> usize {
+            self.geometry().height()
+        }
+
+        /// The width `W = 2L + 1` (grains per row).
+        #[must_use]
+        pub fn width(&self) -> usize {
+            self.geometry().width()
+        }
+
+        /// The number of rows, `H + 1`.
+        #[must_use]
+        pub fn rows(&self) -> usize {
+            self.geometry().rows()
+        }
+
+        /// The number of grains, `(2L + 1)(H + 1)`.
+        #[must_use]
+        pub fn grains(&self) -> usize {
+            self.geometry().grains()
+        }
+
+        /// The number of random numbers in a configuration,
+        /// `N = (2L + 1)(H + 1) + 2(H + 1)`: one `q` per grain and one wall number per
+        /// wall grain.
+        #[must_use]
+        pub fn random_numbers(&self) -> usize {
+            self.geometry().random_numbers()
+        }
+    };
+}
+pub(crate) use geometry_accessors;
+
 /// The model's 2D lattice ([docs/MODEL.md section 1](crate::model)): columns
 /// `i = -L ..= L`, rows `n = 0 ..= H`, every `(i, n)` a grain, the wall grains at
 /// `i = -L` and `i = +L`. A grain passes load to its upper neighbours `(i - 1, n + 1)`

@@ -2,7 +2,7 @@
 
 use rand::Rng;
 
-use crate::coefficients::{QLaw, UniformQ};
+use crate::coefficients::{QLaw, Rows, UniformQ};
 use crate::error::{Error, Result};
 use crate::params::Params;
 use crate::simd::aligned::AlignedF64;
@@ -14,6 +14,8 @@ use crate::geometry::{Geometry, padded};
 
 pub(crate) use sparse::SparseGrains;
 pub use sparse::SparseLattice;
+#[cfg(feature = "serde")]
+pub(crate) use sparse::{Known, KnownRef};
 
 /// How a full redraw (a slip) is carried out.
 ///
@@ -310,10 +312,12 @@ impl<D: QLaw> Lattice<D> {
         }
         let (from, stride) = (self.drawn, self.stride);
         let (done, result) = self.law.draw_rows(
-            &mut self.q[from * stride..rows * stride],
-            stride,
-            w,
-            &mut self.walls[from..rows],
+            Rows::new(
+                &mut self.q[from * stride..rows * stride],
+                stride,
+                w,
+                &mut self.walls[from..rows],
+            ),
             rng,
         );
         self.drawn = from + done;
@@ -355,14 +359,13 @@ impl<D: QLaw> Lattice<D> {
             return self.redraw_all(rng);
         }
         let (w, stride, drawn) = (self.width(), self.stride, self.drawn);
-        self.law.redraw_fraction(
-            p,
+        let rows = Rows::new(
             &mut self.q[..drawn * stride],
             stride,
             w,
             &mut self.walls[..drawn],
-            rng,
-        )
+        );
+        self.law.redraw_fraction(p, rows, rng)
     }
 
     /// The mirror image: `i -> -i`, `q -> 1 - q`, the two walls swapped ([docs/MODEL.md section 7](crate::model)).
@@ -395,47 +398,7 @@ impl<D: QLaw> Lattice<D> {
 }
 
 impl<D> Lattice<D> {
-    /// The half-width `L`.
-    #[must_use]
-    pub fn half_width(&self) -> usize {
-        self.half_width
-    }
-
-    /// The height `H`.
-    #[must_use]
-    pub fn height(&self) -> usize {
-        self.height
-    }
-
-    /// The lattice's geometry: grains, neighbours, walls, parity.
-    #[must_use]
-    pub fn geometry(&self) -> Geometry {
-        Geometry::new(self.half_width, self.height)
-    }
-
-    /// The width `W = 2L + 1`.
-    #[must_use]
-    pub fn width(&self) -> usize {
-        self.geometry().width()
-    }
-
-    /// The number of rows `H + 1`.
-    #[must_use]
-    pub fn rows(&self) -> usize {
-        self.geometry().rows()
-    }
-
-    /// The number of grains `(2L + 1)(H + 1)`.
-    #[must_use]
-    pub fn grains(&self) -> usize {
-        self.geometry().grains()
-    }
-
-    /// The number of random numbers `N = (2L + 1)(H + 1) + 2(H + 1)`.
-    #[must_use]
-    pub fn random_numbers(&self) -> usize {
-        self.geometry().random_numbers()
-    }
+    crate::geometry::geometry_accessors!();
 
     /// The number of rows drawn: rows `0..drawn_rows()` hold drawn numbers, the rows
     /// above are drawn when propagation reaches them (see the type's `# Lazy drawing`).

@@ -79,6 +79,9 @@
 #[doc = include_str!("../README.md")]
 pub struct ReadmeDoctests;
 
+#[macro_use]
+mod macros;
+
 pub mod analysis;
 #[cfg(feature = "serde")]
 pub mod checkpoint;

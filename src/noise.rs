@@ -257,18 +257,13 @@ pub struct LoadNoise {
     wall: Option<f64>,
 }
 
-#[cfg(feature = "serde")]
-#[derive(serde::Deserialize)]
-struct LoadNoiseRepr {
-    gamma: f64,
-    floor: f64,
-    wall: Option<f64>,
-}
-
-#[cfg(feature = "serde")]
-impl TryFrom<LoadNoiseRepr> for LoadNoise {
-    type Error = Error;
-    fn try_from(r: LoadNoiseRepr) -> Result<Self> {
+saved_form! {
+    struct LoadNoiseRepr {
+        gamma: f64,
+        floor: f64,
+        wall: Option<f64>,
+    }
+    => LoadNoise, |r| {
         let rule = Self::new(r.gamma, r.floor)?;
         match r.wall {
             Some(w) => rule.with_wall_probability(w),
@@ -394,16 +389,11 @@ pub struct DepthNoise {
     profile: Vec<f64>,
 }
 
-#[cfg(feature = "serde")]
-#[derive(serde::Deserialize)]
-struct DepthNoiseRepr {
-    profile: Vec<f64>,
-}
-
-#[cfg(feature = "serde")]
-impl TryFrom<DepthNoiseRepr> for DepthNoise {
-    type Error = Error;
-    fn try_from(r: DepthNoiseRepr) -> Result<Self> {
+saved_form! {
+    struct DepthNoiseRepr {
+        profile: Vec<f64>,
+    }
+    => DepthNoise, |r| {
         Self::new(r.profile)
     }
 }
@@ -526,7 +516,7 @@ where
     R: Rng + ?Sized,
 {
     lattice.draw_rows(lattice.rows(), rng)?;
-    redraw_by_rule(lattice, rule, stuck, &mut Scratch::default(), rng)
+    Scratch::default().redraw(lattice, rule, stuck, rng)
 }
 
 /// Buffers of the number-by-number redraw, kept by the chain between sticks.
@@ -537,60 +527,55 @@ pub(crate) struct Scratch {
     values: Vec<f64>,
 }
 
-/// [`redraw`] on a lattice drawn whole, with the chain's buffers.
-pub(crate) fn redraw_by_rule<D, N, R>(
-    lattice: &mut Lattice<D>,
-    rule: &N,
-    stuck: &Stuck<'_>,
-    scratch: &mut Scratch,
-    rng: &mut R,
-) -> Result<f64>
-where
-    D: QLaw,
-    N: NoiseRule,
-    R: Rng + ?Sized,
-{
-    let geometry = lattice.geometry();
-    let (width, h) = (geometry.width(), geometry.height());
-    scratch.grains.clear();
-    scratch.walls.clear();
-    let mut sum = 0.0;
-    let mut decide = |number: Number, rng: &mut R| -> Result<bool> {
-        let p = rule.probability(number, stuck);
-        if !(0.0..=1.0).contains(&p) {
-            return Err(Error::NoiseProbability { number, value: p });
-        }
-        sum += p;
-        let u = (rng.next_u64() >> 11) as f64 * f64::powi(2.0, -53);
-        Ok(u < p)
-    };
-    for n in 0..=h {
-        for j in 0..width {
-            let i = geometry.column_i(j);
-            if decide(Number::Grain { i, n }, rng)? {
-                scratch
-                    .grains
-                    .push(u32::try_from(n * width + j).unwrap_or(u32::MAX));
+impl Scratch {
+    /// [`redraw`] on a lattice drawn whole, with these buffers (kept by the chain).
+    pub(crate) fn redraw<D: QLaw, N: NoiseRule, R: Rng + ?Sized>(
+        &mut self,
+        lattice: &mut Lattice<D>,
+        rule: &N,
+        stuck: &Stuck<'_>,
+        rng: &mut R,
+    ) -> Result<f64> {
+        let geometry = lattice.geometry();
+        let (width, h) = (geometry.width(), geometry.height());
+        self.grains.clear();
+        self.walls.clear();
+        let mut sum = 0.0;
+        let mut decide = |number: Number, rng: &mut R| -> Result<bool> {
+            let p = rule.probability(number, stuck);
+            if !(0.0..=1.0).contains(&p) {
+                return Err(Error::NoiseProbability { number, value: p });
+            }
+            sum += p;
+            let u = (rng.next_u64() >> 11) as f64 * f64::powi(2.0, -53);
+            Ok(u < p)
+        };
+        for n in 0..=h {
+            for j in 0..width {
+                let i = geometry.column_i(j);
+                if decide(Number::Grain { i, n }, rng)? {
+                    self.grains
+                        .push(u32::try_from(n * width + j).unwrap_or(u32::MAX));
+                }
+            }
+            for (s, side) in [Side::Left, Side::Right].into_iter().enumerate() {
+                if decide(Number::Wall { side, n }, rng)? {
+                    self.walls
+                        .push(u32::try_from(2 * n + s).unwrap_or(u32::MAX));
+                }
             }
         }
-        for (s, side) in [Side::Left, Side::Right].into_iter().enumerate() {
-            if decide(Number::Wall { side, n }, rng)? {
-                scratch
-                    .walls
-                    .push(u32::try_from(2 * n + s).unwrap_or(u32::MAX));
-            }
+        self.values.clear();
+        self.values.resize(self.grains.len(), 0.0);
+        lattice.law().fill(&mut self.values, rng)?;
+        for (&k, &v) in self.grains.iter().zip(&self.values) {
+            let (i, n) = geometry.grain_at(k as usize).unwrap_or((0, usize::MAX));
+            lattice.set_q(i, n, v)?;
         }
+        for &k in &self.walls {
+            let side = if k % 2 == 0 { Side::Left } else { Side::Right };
+            lattice.set_wall_number(side, k as usize / 2, open01(rng.next_u64()))?;
+        }
+        Ok(sum)
     }
-    scratch.values.clear();
-    scratch.values.resize(scratch.grains.len(), 0.0);
-    lattice.law().fill(&mut scratch.values, rng)?;
-    for (&k, &v) in scratch.grains.iter().zip(&scratch.values) {
-        let (i, n) = geometry.grain_at(k as usize).unwrap_or((0, usize::MAX));
-        lattice.set_q(i, n, v)?;
-    }
-    for &k in &scratch.walls {
-        let side = if k % 2 == 0 { Side::Left } else { Side::Right };
-        lattice.set_wall_number(side, k as usize / 2, open01(rng.next_u64()))?;
-    }
-    Ok(sum)
 }

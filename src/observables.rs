@@ -7,7 +7,9 @@
 //! bounded number of bins), except for [`ForceTrace`], the one that is asked to keep a
 //! trace.
 
-use crate::error::{Error, Result};
+#[cfg(feature = "serde")]
+use crate::error::Error;
+use crate::error::Result;
 use crate::stats::BatchMeans;
 
 pub use crate::events::Observer;
@@ -32,20 +34,15 @@ pub struct ForceTrace {
     truncated: bool,
 }
 
-/// The serialized form of a [`ForceTrace`], checked on the way in.
-#[cfg(feature = "serde")]
-#[derive(serde::Deserialize)]
-struct ForceTraceRepr {
-    every: u64,
-    limit: usize,
-    samples: Vec<(u64, u64)>,
-    truncated: bool,
-}
-
-#[cfg(feature = "serde")]
-impl TryFrom<ForceTraceRepr> for ForceTrace {
-    type Error = Error;
-    fn try_from(r: ForceTraceRepr) -> Result<Self> {
+saved_form! {
+    /// The serialized form of a [`ForceTrace`], checked on the way in.
+    struct ForceTraceRepr {
+        every: u64,
+        limit: usize,
+        samples: Vec<(u64, u64)>,
+        truncated: bool,
+    }
+    => ForceTrace, |r| {
         let corrupt = |m: String| Error::corrupt("force trace", m);
         let mut trace = ForceTrace::new(r.every)?.with_limit(r.limit);
         if r.samples.len() > r.limit {
@@ -94,13 +91,7 @@ impl ForceTrace {
     ///
     /// [`Error::Setting`] if `every` is 0.
     pub fn new(every: u64) -> Result<Self> {
-        if every == 0 {
-            return Err(Error::Setting {
-                name: "trace decimation",
-                value: 0,
-                allowed: ">= 1",
-            });
-        }
+        crate::error::at_least_one("trace decimation", every)?;
         Ok(Self {
             every,
             limit: Self::DEFAULT_LIMIT,
@@ -182,18 +173,13 @@ fn check_paired(hist: &Histogram, moments: &Moments, what: &'static str) -> Resu
     Ok(())
 }
 
-/// The serialized form of [`ReturnTimes`], checked on the way in.
-#[cfg(feature = "serde")]
-#[derive(serde::Deserialize)]
-struct ReturnTimesRepr {
-    histogram: Histogram,
-    moments: Moments,
-}
-
-#[cfg(feature = "serde")]
-impl TryFrom<ReturnTimesRepr> for ReturnTimes {
-    type Error = Error;
-    fn try_from(r: ReturnTimesRepr) -> Result<Self> {
+saved_form! {
+    /// The serialized form of [`ReturnTimes`], checked on the way in.
+    struct ReturnTimesRepr {
+        histogram: Histogram,
+        moments: Moments,
+    }
+    => ReturnTimes, |r| {
         check_paired(&r.histogram, &r.moments, "return times")?;
         if r.histogram.count_at_least(1) != r.histogram.total() {
             return Err(Error::corrupt(
@@ -259,20 +245,15 @@ pub struct Slope {
     time: f64,
 }
 
-/// The serialized form of [`Slope`], checked on the way in.
-#[cfg(feature = "serde")]
-#[derive(serde::Deserialize)]
-struct SlopeRepr {
-    #[serde(with = "crate::serde_f64")]
-    force: f64,
-    #[serde(with = "crate::serde_f64")]
-    time: f64,
-}
-
-#[cfg(feature = "serde")]
-impl TryFrom<SlopeRepr> for Slope {
-    type Error = Error;
-    fn try_from(r: SlopeRepr) -> Result<Self> {
+saved_form! {
+    /// The serialized form of [`Slope`], checked on the way in.
+    struct SlopeRepr {
+        #[serde(with = "crate::serde_f64")]
+        force: f64,
+        #[serde(with = "crate::serde_f64")]
+        time: f64,
+    }
+    => Slope, |r| {
         let ok = |x: f64| x.is_finite() && x >= 0.0;
         if !(ok(r.force) && ok(r.time)) || (r.time == 0.0 && r.force != 0.0) {
             return Err(Error::corrupt(
@@ -349,21 +330,16 @@ pub struct SlipStats {
     last: Option<u64>,
 }
 
-/// The serialized form of [`SlipStats`], checked on the way in.
-#[cfg(feature = "serde")]
-#[derive(serde::Deserialize)]
-struct SlipStatsRepr {
-    heights: Histogram,
-    height_series: BatchMeans,
-    intervals: Histogram,
-    interval_series: BatchMeans,
-    last: Option<u64>,
-}
-
-#[cfg(feature = "serde")]
-impl TryFrom<SlipStatsRepr> for SlipStats {
-    type Error = Error;
-    fn try_from(r: SlipStatsRepr) -> Result<Self> {
+saved_form! {
+    /// The serialized form of [`SlipStats`], checked on the way in.
+    struct SlipStatsRepr {
+        heights: Histogram,
+        height_series: BatchMeans,
+        intervals: Histogram,
+        interval_series: BatchMeans,
+        last: Option<u64>,
+    }
+    => SlipStats, |r| {
         let corrupt = |m: String| Error::corrupt("slip statistics", m);
         for (hist, series, what) in [
             (&r.heights, &r.height_series, "heights"),
@@ -498,17 +474,12 @@ fn phase_index(p: Phase) -> usize {
     }
 }
 
-/// The serialized form of [`Transitions`], checked on the way in.
-#[cfg(feature = "serde")]
-#[derive(serde::Deserialize)]
-struct TransitionsRepr {
-    counts: [[u64; 2]; 2],
-}
-
-#[cfg(feature = "serde")]
-impl TryFrom<TransitionsRepr> for Transitions {
-    type Error = Error;
-    fn try_from(r: TransitionsRepr) -> Result<Self> {
+saved_form! {
+    /// The serialized form of [`Transitions`], checked on the way in.
+    struct TransitionsRepr {
+        counts: [[u64; 2]; 2],
+    }
+    => Transitions, |r| {
         // One transition per step: they add up to at most the time index, a u64.
         if r.counts
             .iter()

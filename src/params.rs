@@ -262,49 +262,7 @@ impl Params {
         ParamsBuilder::default()
     }
 
-    /// The half-width `L`: columns run over `i = -L ..= L`.
-    #[must_use]
-    pub fn half_width(&self) -> usize {
-        self.half_width
-    }
-
-    /// The height `H`: rows run over `n = 0 ..= H`.
-    #[must_use]
-    pub fn height(&self) -> usize {
-        self.height
-    }
-
-    /// The lattice's geometry: grains, neighbours, walls, parity.
-    #[must_use]
-    pub fn geometry(&self) -> crate::geometry::Geometry {
-        crate::geometry::Geometry::new(self.half_width, self.height)
-    }
-
-    /// The width `W = 2L + 1` (grains per row).
-    #[must_use]
-    pub fn width(&self) -> usize {
-        self.geometry().width()
-    }
-
-    /// The number of rows, `H + 1`.
-    #[must_use]
-    pub fn rows(&self) -> usize {
-        self.geometry().rows()
-    }
-
-    /// The number of grains, `(2L + 1)(H + 1)`.
-    #[must_use]
-    pub fn grains(&self) -> usize {
-        self.geometry().grains()
-    }
-
-    /// The number of random numbers in a configuration,
-    /// `N = (2L + 1)(H + 1) + 2(H + 1)`: one `q` per grain and one wall number per wall
-    /// grain.
-    #[must_use]
-    pub fn random_numbers(&self) -> usize {
-        self.geometry().random_numbers()
-    }
+    crate::geometry::geometry_accessors!();
 
     /// The aspect ratio `H / (2L)`.
     #[must_use]

@@ -212,17 +212,12 @@ pub struct FrictionWall {
     mu: f64,
 }
 
-/// The serialized form of a [`FrictionWall`], checked on the way in.
-#[cfg(feature = "serde")]
-#[derive(serde::Deserialize)]
-struct FrictionWallRepr {
-    mu: f64,
-}
-
-#[cfg(feature = "serde")]
-impl TryFrom<FrictionWallRepr> for FrictionWall {
-    type Error = Error;
-    fn try_from(r: FrictionWallRepr) -> Result<Self> {
+saved_form! {
+    /// The serialized form of a [`FrictionWall`], checked on the way in.
+    struct FrictionWallRepr {
+        mu: f64,
+    }
+    => FrictionWall, |r| {
         Self::new(r.mu)
     }
 }

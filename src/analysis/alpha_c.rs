@@ -459,13 +459,7 @@ where
                 allowed: ">= 2",
             });
         }
-        if self.max_rounds == 0 {
-            return Err(Error::Setting {
-                name: "alpha_c refine rounds",
-                value: 0,
-                allowed: ">= 1",
-            });
-        }
+        crate::error::at_least_one("alpha_c refine rounds", self.max_rounds)?;
         if let Some(b) = self.budget
             && b < Duration::from_millis(1)
         {

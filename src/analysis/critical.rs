@@ -114,13 +114,7 @@ impl ChainRun {
     }
 
     fn validate(&self) -> Result<()> {
-        if self.batch == 0 {
-            return Err(Error::Setting {
-                name: "chain batch",
-                value: 0,
-                allowed: ">= 1",
-            });
-        }
+        crate::error::at_least_one("chain batch", self.batch)?;
         // steps >= 2 batch, without overflow.
         if self.steps / 2 < self.batch {
             return Err(Error::Setting {
@@ -293,6 +287,21 @@ enum Support {
     TwoSpans,
 }
 
+/// [`critical_from_fit`] of points `(alpha, estimate)`, reliable as their estimates are.
+fn line_root<'a>(
+    estimates: impl Iterator<Item = (f64, &'a Estimate)> + Clone,
+    level: f64,
+    estimator: &'static str,
+    support: Support,
+) -> Result<CriticalEstimate> {
+    let points = estimates
+        .clone()
+        .map(|(x, e)| Point::from_estimate(x, *e))
+        .collect();
+    let reliability = Reliability::of_inputs(estimates.map(|(_, e)| e));
+    critical_from_fit(points, level, estimator, reliability, support)
+}
+
 fn critical_from_fit(
     points: Vec<Point>,
     level: f64,
@@ -384,12 +393,8 @@ fn chi2_95(dof: usize) -> f64 {
 /// [`Error::InsufficientData`] with fewer than two points with finite errors, or a flat
 /// line.
 pub fn drift_zero_fit(points: &[DriftPoint]) -> Result<CriticalEstimate> {
-    let pts = points
-        .iter()
-        .map(|d| Point::from_estimate(d.alpha, d.stick_fraction))
-        .collect();
-    let reliability = Reliability::of_inputs(points.iter().map(|d| &d.stick_fraction));
-    critical_from_fit(pts, 0.5, "drift-zero fit", reliability, Support::Within)
+    let estimates = points.iter().map(|d| (d.alpha, &d.stick_fraction));
+    line_root(estimates, 0.5, "drift-zero fit", Support::Within)
 }
 
 /// Settings of the drift-zero root search.
@@ -453,13 +458,7 @@ impl DriftZeroSearch {
                 allowed: "2 ..= 4096",
             });
         }
-        if self.rounds == 0 {
-            return Err(Error::Setting {
-                name: "rounds",
-                value: 0,
-                allowed: ">= 1",
-            });
-        }
+        crate::error::at_least_one("rounds", self.rounds)?;
         if self
             .rounds
             .checked_mul(self.points_per_round)
@@ -725,20 +724,8 @@ impl ProcessPoint {
 /// [`Error::Setting`] if `t_end` or `replicas` is 0, or `replicas * t_end` is above
 /// [`MAX_STEPS`](super::MAX_STEPS); the process's own errors.
 pub fn measure_process(params: &Params, run: &ProcessRun, seed: u64) -> Result<ProcessPoint> {
-    if run.t_end == 0 {
-        return Err(Error::Setting {
-            name: "t_end",
-            value: 0,
-            allowed: ">= 1",
-        });
-    }
-    if run.replicas == 0 {
-        return Err(Error::Setting {
-            name: "replicas",
-            value: 0,
-            allowed: ">= 1",
-        });
-    }
+    crate::error::at_least_one("t_end", run.t_end)?;
+    crate::error::at_least_one("replicas", run.replicas)?;
     super::check_steps(
         "replicas * t_end",
         (run.replicas as u64).checked_mul(run.t_end),
@@ -872,12 +859,8 @@ pub fn tau_fit(points: &[ProcessPoint]) -> Result<CriticalEstimate> {
 /// two replicas each); [`Error::Unsupported`] when the line's root lies more than twice
 /// the points' span beyond them.
 pub fn slope_fit(points: &[ProcessPoint]) -> Result<CriticalEstimate> {
-    let pts = points
-        .iter()
-        .map(|p| Point::from_estimate(p.alpha, p.slope))
-        .collect();
-    let reliability = Reliability::of_inputs(points.iter().map(|p| &p.slope));
-    critical_from_fit(pts, 0.0, "<s> fit", reliability, Support::TwoSpans)
+    let estimates = points.iter().map(|p| (p.alpha, &p.slope));
+    line_root(estimates, 0.0, "<s> fit", Support::TwoSpans)
 }
 
 #[cfg(test)]

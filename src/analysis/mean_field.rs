@@ -33,13 +33,7 @@ use rand::SeedableRng;
 use crate::stats::{Reliability, binomial};
 
 fn check_samples(samples: u64) -> Result<()> {
-    if samples == 0 {
-        return Err(Error::Setting {
-            name: "samples",
-            value: 0,
-            allowed: ">= 1",
-        });
-    }
+    crate::error::at_least_one("samples", samples)?;
     super::check_steps("samples", Some(samples)).map(|_| ())
 }
 

@@ -105,18 +105,13 @@ pub struct Shard {
     count: u64,
 }
 
-/// The serialized form of a [`Shard`], checked by [`Shard::new`] on the way in.
-#[cfg(feature = "serde")]
-#[derive(serde::Deserialize)]
-struct ShardRepr {
-    index: u64,
-    count: u64,
-}
-
-#[cfg(feature = "serde")]
-impl TryFrom<ShardRepr> for Shard {
-    type Error = Error;
-    fn try_from(r: ShardRepr) -> Result<Self> {
+saved_form! {
+    /// The serialized form of a [`Shard`], checked by [`Shard::new`] on the way in.
+    struct ShardRepr {
+        index: u64,
+        count: u64,
+    }
+    => Shard, |r| {
         Shard::new(r.index, r.count)
     }
 }

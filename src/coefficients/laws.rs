@@ -194,18 +194,13 @@ pub struct BetaQ {
     y: Gamma,
 }
 
-/// The saved form of [`BetaQ`]: its two shapes, checked on the way in.
-#[cfg(feature = "serde")]
-#[derive(serde::Deserialize)]
-struct BetaRepr {
-    a: f64,
-    b: f64,
-}
-
-#[cfg(feature = "serde")]
-impl TryFrom<BetaRepr> for BetaQ {
-    type Error = Error;
-    fn try_from(r: BetaRepr) -> Result<Self> {
+saved_form! {
+    /// The saved form of [`BetaQ`]: its two shapes, checked on the way in.
+    struct BetaRepr {
+        a: f64,
+        b: f64,
+    }
+    => BetaQ, |r| {
         BetaQ::new(r.a, r.b)
     }
 }
@@ -348,17 +343,12 @@ pub struct TriangularQ {
     mode: f64,
 }
 
-/// The saved form of [`TriangularQ`], checked on the way in.
-#[cfg(feature = "serde")]
-#[derive(serde::Deserialize)]
-struct TriangularRepr {
-    mode: f64,
-}
-
-#[cfg(feature = "serde")]
-impl TryFrom<TriangularRepr> for TriangularQ {
-    type Error = Error;
-    fn try_from(r: TriangularRepr) -> Result<Self> {
+saved_form! {
+    /// The saved form of [`TriangularQ`], checked on the way in.
+    struct TriangularRepr {
+        mode: f64,
+    }
+    => TriangularQ, |r| {
         TriangularQ::new(r.mode)
     }
 }
@@ -434,18 +424,13 @@ pub struct PertQ {
     beta: BetaQ,
 }
 
-/// The saved form of [`PertQ`], checked on the way in.
-#[cfg(feature = "serde")]
-#[derive(serde::Deserialize)]
-struct PertRepr {
-    mode: f64,
-    shape: f64,
-}
-
-#[cfg(feature = "serde")]
-impl TryFrom<PertRepr> for PertQ {
-    type Error = Error;
-    fn try_from(r: PertRepr) -> Result<Self> {
+saved_form! {
+    /// The saved form of [`PertQ`], checked on the way in.
+    struct PertRepr {
+        mode: f64,
+        shape: f64,
+    }
+    => PertQ, |r| {
         PertQ::new(r.mode, r.shape)
     }
 }

@@ -7,7 +7,7 @@ use rand::{Rng, TryRng};
 use rand_distr::{Distribution, Exp1};
 
 use super::{Lattice, Side};
-use crate::coefficients::{QLaw, draw, open01};
+use crate::coefficients::{QLaw, Rows, draw, open01};
 use crate::error::{Error, Result};
 use crate::rng::buffer::Batch;
 
@@ -423,14 +423,8 @@ impl<D: QLaw> SparseLattice<D> {
         if self.block > 0 {
             let (w, stride, block) = (self.lattice.width(), self.lattice.stride, self.block);
             let l = &mut self.lattice;
-            l.law.redraw_fraction(
-                p,
-                &mut l.q[..block * stride],
-                stride,
-                w,
-                &mut l.walls[..block],
-                rng,
-            )?;
+            let rows = Rows::new(&mut l.q[..block * stride], stride, w, &mut l.walls[..block]);
+            l.law.redraw_fraction(p, rows, rng)?;
         }
         if self.known.is_empty() {
             return Ok(());
@@ -578,13 +572,13 @@ impl<D: QLaw> SparseLattice<D> {
         let known = self.single_known_in_row(n);
         if known == 0 {
             let l = &mut self.lattice;
-            let (_, result) = l.law.draw_rows(
+            let rows = Rows::new(
                 &mut l.q[n * stride..(n + 1) * stride],
                 stride,
                 w,
                 &mut l.walls[n..=n],
-                rng,
             );
+            let (_, result) = l.law.draw_rows(rows, rng);
             result?;
         } else {
             for &(j, q) in self.rows_q[2 * n].iter().chain(&self.rows_q[2 * n + 1]) {
@@ -618,109 +612,6 @@ impl<D: QLaw> SparseLattice<D> {
             self.join_block(rng)?;
         }
         Ok(self.lattice)
-    }
-}
-
-#[cfg(feature = "serde")]
-impl<D> SparseLattice<D> {
-    /// The checkpoint state: the dense block's rows, the list of single known numbers
-    /// in its order with their values, and the buffered generator outputs not served
-    /// yet.
-    pub(crate) fn known_state(&self) -> (usize, &[u32], Vec<f64>, &[u64]) {
-        let (per_row, w) = (self.lattice.width() + 2, self.lattice.width());
-        let values = self
-            .known
-            .iter()
-            .map(|&e| {
-                let (n, b) = (e as usize / per_row, e as usize % per_row);
-                if b >= w {
-                    self.lattice.walls[n][b - w]
-                } else if n < self.block {
-                    // A stale entry: the value is the block's.
-                    self.lattice.q[n * self.lattice.stride + b]
-                } else {
-                    let list = &self.rows_q[2 * n + b % 2];
-                    find(list, b).map_or(0.5, |k| list[k].1)
-                }
-            })
-            .collect();
-        (self.block, &self.known, values, self.draws.pending())
-    }
-
-    /// `lattice`'s storage with rows `0..block` known whole, the list `known` with its
-    /// `values` (listed numbers below `block` are the list's stale entries) and the
-    /// buffered outputs `pending`: a checkpoint's state.
-    ///
-    /// # Errors
-    ///
-    /// [`Error::Corrupt`] if `block` is beyond the lattice, an index is outside the
-    /// lattice's numbers or repeated, a value is outside `[0, 1]`, or more outputs are
-    /// pending than the buffer holds.
-    pub(crate) fn from_known(
-        lattice: Lattice<D>,
-        block: usize,
-        known: Vec<u32>,
-        values: &[f64],
-        pending: &[u64],
-    ) -> Result<Self> {
-        let corrupt = |m: String| Error::corrupt("sparse configuration", m);
-        let mut s = Self::with_storage(lattice);
-        s.draws = Draws::with_pending(pending)?;
-        let (rows, per_row, w) = (s.lattice.rows(), s.lattice.width() + 2, s.lattice.width());
-        if block > rows {
-            return Err(corrupt(format!(
-                "dense block of {block} rows in a lattice of {rows} rows"
-            )));
-        }
-        s.block = block;
-        if values.len() != known.len() {
-            return Err(corrupt(format!(
-                "{} known numbers but {} values",
-                known.len(),
-                values.len()
-            )));
-        }
-        let mut below = Vec::new();
-        for (&e, &value) in known.iter().zip(values) {
-            let e = e as usize;
-            let (n, b) = (e / per_row, e % per_row);
-            if n >= rows {
-                return Err(corrupt(format!(
-                    "number index {e} is beyond the lattice's {} numbers",
-                    rows * per_row
-                )));
-            }
-            if n < block {
-                s.stale += 1;
-                below.push(e);
-                continue;
-            }
-            if s.single_known(n, b) {
-                return Err(corrupt(format!("number index {e} is listed twice")));
-            }
-            if !(0.0..=1.0).contains(&value) {
-                return Err(corrupt(format!(
-                    "known number {e} has the value {value}, outside [0, 1]"
-                )));
-            }
-            s.touch(n);
-            s.bits[n * s.words + b / 64] |= 1 << (b % 64);
-            if b >= w {
-                s.lattice.walls[n][b - w] = value;
-            } else {
-                s.rows_q[2 * n + b % 2].push((b as u32, value));
-            }
-        }
-        for list in &mut s.rows_q {
-            list.sort_unstable_by_key(|&(j, _)| j);
-        }
-        // Stale entries (below the block) must not repeat either.
-        below.sort_unstable();
-        if let Some(pair) = below.windows(2).find(|pair| pair[0] == pair[1]) {
-            return Err(corrupt(format!("number index {} is listed twice", pair[0])));
-        }
-        s.known = known;
-        Ok(s)
     }
 }
 
@@ -824,5 +715,9 @@ impl<D: QLaw, R: Rng + ?Sized> SparseGrains<'_, D, R> {
     }
 }
 
+#[cfg(feature = "serde")]
+mod saved;
+#[cfg(feature = "serde")]
+pub(crate) use saved::{Known, KnownRef};
 #[cfg(test)]
 mod tests;

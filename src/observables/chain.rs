@@ -2,7 +2,9 @@
 //! the tested steps ([`StickFraction`]) and the regenerative ratio over the cycles
 //! between slips ([`StickCycles`]).
 
-use crate::error::{Error, Result};
+#[cfg(feature = "serde")]
+use crate::error::Error;
+use crate::error::Result;
 use crate::events::{Observer, Phase, Step};
 use crate::stats::{BatchMeans, Estimate};
 
@@ -27,18 +29,13 @@ pub struct StickFraction {
     series: BatchMeans,
 }
 
-/// The serialized form of [`StickFraction`], checked on the way in.
-#[cfg(feature = "serde")]
-#[derive(serde::Deserialize)]
-struct StickFractionRepr {
-    batch: u64,
-    series: BatchMeans,
-}
-
-#[cfg(feature = "serde")]
-impl TryFrom<StickFractionRepr> for StickFraction {
-    type Error = Error;
-    fn try_from(r: StickFractionRepr) -> Result<Self> {
+saved_form! {
+    /// The serialized form of [`StickFraction`], checked on the way in.
+    struct StickFractionRepr {
+        batch: u64,
+        series: BatchMeans,
+    }
+    => StickFraction, |r| {
         let corrupt = |m: String| Error::corrupt("stick fraction", m);
         if r.batch != r.series.base() {
             return Err(corrupt(format!(
@@ -67,13 +64,7 @@ impl StickFraction {
     ///
     /// [`Error::Setting`] if `batch` is 0.
     pub fn new(batch: u64) -> Result<Self> {
-        if batch == 0 {
-            return Err(Error::Setting {
-                name: "batch size",
-                value: 0,
-                allowed: ">= 1",
-            });
-        }
+        crate::error::at_least_one("batch size", batch)?;
         Ok(Self {
             batch,
             series: BatchMeans::with_base(batch),

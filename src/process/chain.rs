@@ -3,6 +3,7 @@
 
 use rand::{Rng, SeedableRng};
 
+use super::config::{Config, Store, each_store};
 use super::{DefaultRng, Phase, Stepping};
 use crate::coefficients::{QLaw, UniformQ};
 use crate::error::{Error, Result};
@@ -11,22 +12,6 @@ use crate::noise::{self, NoiseRule, Stuck, UniformNoise};
 use crate::params::Params;
 use crate::propagator::Propagator;
 use crate::wall::{AnchoringWall, WallRule};
-
-/// The configuration as the chain keeps it.
-#[derive(Debug, Clone)]
-pub(super) enum Config<D> {
-    Dense(Lattice<D>),
-    Sparse(Box<SparseLattice<D>>),
-}
-
-impl<D> Config<D> {
-    pub(super) fn lattice(&self) -> &Lattice<D> {
-        match self {
-            Config::Dense(l) => l,
-            Config::Sparse(s) => s.lattice(),
-        }
-    }
-}
 
 /// The configuration chain: steps 1-3 of the dynamics without the floor at `k = 0`.
 ///
@@ -100,10 +85,7 @@ impl<R: Rng, D: QLaw, W: WallRule> ConfigurationChain<D, W, R> {
     ///
     /// [`Error::Coefficient`] if `law` produces a value outside `[0, 1]`.
     pub fn with_rules(params: Params, law: D, wall: W, mut rng: R) -> Result<Self> {
-        let config = match Stepping::for_params(&params) {
-            Stepping::Dense => Config::Dense(Lattice::new(&params, law, &mut rng)?),
-            Stepping::Sparse => Config::Sparse(Box::new(SparseLattice::unknown(&params, law)?)),
-        };
+        let config = Config::new(&params, law, Stepping::for_params(&params), &mut rng)?;
         let propagator = Propagator::with_wall(&params, wall);
         Ok(Self {
             params,
@@ -150,10 +132,7 @@ impl<R: Rng, D: QLaw, W: WallRule, N: NoiseRule> ConfigurationChain<D, W, R, N> 
     }
 
     fn into_dense(mut self) -> Result<Self> {
-        self.config = match self.config {
-            Config::Sparse(s) => Config::Dense(s.into_lattice(&mut self.rng)?),
-            config => config,
-        };
+        self.config = self.config.into_stepping(Stepping::Dense, &mut self.rng)?;
         Ok(self)
     }
 
@@ -170,13 +149,7 @@ impl<R: Rng, D: QLaw, W: WallRule, N: NoiseRule> ConfigurationChain<D, W, R, N> 
                 rule: self.noise.name(),
             });
         }
-        self.config = match (self.config, stepping) {
-            (Config::Dense(l), Stepping::Sparse) => {
-                Config::Sparse(Box::new(SparseLattice::from_lattice(l)))
-            }
-            (Config::Sparse(s), Stepping::Dense) => Config::Dense(s.into_lattice(&mut self.rng)?),
-            (config, _) => config,
-        };
+        self.config = self.config.into_stepping(stepping, &mut self.rng)?;
         Ok(self)
     }
 
@@ -216,13 +189,7 @@ impl<R: Rng, D: QLaw, W: WallRule, N: NoiseRule> ConfigurationChain<D, W, R, N> 
 
     /// Whether the current configuration transmits ([docs/MODEL.md section 4](crate::model), rule 1 at `F > 0`).
     pub(super) fn transmits(&mut self) -> Result<bool> {
-        match &mut self.config {
-            Config::Dense(lattice) => {
-                self.propagator
-                    .transmits_with(lattice, self.drawing, &mut self.rng)
-            }
-            Config::Sparse(sparse) => self.propagator.transmits((&mut **sparse, &mut self.rng)),
-        }
+        each_store!(&mut self.config, c => c.transmits(&mut self.propagator, self.drawing, &mut self.rng))
     }
 
     /// The redraw that follows a stick (each number with probability `p`) or a slip
@@ -231,15 +198,11 @@ impl<R: Rng, D: QLaw, W: WallRule, N: NoiseRule> ConfigurationChain<D, W, R, N> 
         let Some(p) = self.noise.uniform(&self.params) else {
             return self.redraw_by_rule(after);
         };
-        match (&mut self.config, after) {
-            (Config::Dense(l), Phase::Slip) => l.redraw_all_with(self.drawing, &mut self.rng),
-            (Config::Dense(l), Phase::Stick) => l.redraw_fraction(p, &mut self.rng),
-            (Config::Sparse(s), Phase::Slip) => {
-                s.forget_all();
-                Ok(())
-            }
-            (Config::Sparse(s), Phase::Stick) => s.forget_fraction(p, &mut self.rng),
-        }
+        let rng = &mut self.rng;
+        each_store!(&mut self.config, c => match after {
+            Phase::Stick => c.after_stick(p, rng),
+            Phase::Slip => c.after_slip(self.drawing, rng),
+        })
     }
 
     /// The redraws with a rule that is not uniform (dense stepping only): after a
@@ -266,13 +229,9 @@ impl<R: Rng, D: QLaw, W: WallRule, N: NoiseRule> ConfigurationChain<D, W, R, N> 
             None
         };
         let stuck = Stuck::new(&self.params, field.as_ref(), &mut self.relative);
-        let sum = noise::redraw_by_rule(
-            lattice,
-            &self.noise,
-            &stuck,
-            &mut self.noise_scratch,
-            &mut self.rng,
-        )?;
+        let sum = self
+            .noise_scratch
+            .redraw(lattice, &self.noise, &stuck, &mut self.rng)?;
         let share = sum / self.params.random_numbers() as f64;
         self.share_open.0 += share;
         self.share_open.1 += 1;
@@ -324,18 +283,12 @@ impl<R, D, W, N> ConfigurationChain<D, W, R, N> {
     /// The configuration with what is known of it, with [`Stepping::Sparse`].
     #[must_use]
     pub fn sparse_lattice(&self) -> Option<&SparseLattice<D>> {
-        match &self.config {
-            Config::Sparse(s) => Some(s),
-            Config::Dense(_) => None,
-        }
+        self.config.sparse()
     }
 
     /// Dense or sparse stepping.
     #[must_use]
     pub fn stepping(&self) -> Stepping {
-        match self.config {
-            Config::Dense(_) => Stepping::Dense,
-            Config::Sparse(_) => Stepping::Sparse,
-        }
+        self.config.stepping()
     }
 }

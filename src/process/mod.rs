@@ -1,6 +1,6 @@
 //! The stick-slip process: the state machine over configurations ([docs/MODEL.md section 4](crate::model)).
 
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 
 use crate::coefficients::{QLaw, UniformQ};
 use crate::error::{Error, Result};
@@ -32,11 +32,12 @@ pub const STREAM_VERSION: u32 = 2;
 pub use crate::events::{Phase, Return, SlipEvent, Step};
 
 mod chain;
+mod config;
 #[cfg(feature = "serde")]
 mod saved;
 
-use chain::Config;
 pub use chain::ConfigurationChain;
+use config::{Config, Store, each_store};
 
 /// How a process keeps its configuration and steps: every number stored and redrawn
 /// (dense), or only the numbers propagation reads (sparse).
@@ -125,6 +126,15 @@ impl Stepping {
 pub struct StickSlipProcess<D = UniformQ, W = AnchoringWall, R = DefaultRng, N = UniformNoise> {
     /// The configurations: tested and redrawn by the rules of the unreflected chain.
     chain: ConfigurationChain<D, W, R, N>,
+    /// The counters.
+    clock: Clock,
+}
+
+/// The process's counters: the force and time indices, the slip event under way, the
+/// last return to zero and the phase of the last tested step.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub(super) struct Clock {
     k: u64,
     t: u64,
     slip_height: u64,
@@ -141,12 +151,7 @@ impl StickSlipProcess<UniformQ, AnchoringWall, DefaultRng> {
     ///
     /// None in practice; the `Result` is the one of [`with_rules`](Self::with_rules).
     pub fn new(params: Params, seed: u64) -> Result<Self> {
-        Self::with_rules(
-            params,
-            UniformQ,
-            AnchoringWall,
-            DefaultRng::seed_from_u64(seed),
-        )
+        ConfigurationChain::new(params, seed).map(Self::from_chain)
     }
 }
 
@@ -169,15 +174,17 @@ impl<R: Rng, D: QLaw, W: WallRule> StickSlipProcess<D, W, R> {
     ///
     /// [`Error::Coefficient`] if `law` produces a value outside `[0, 1]`.
     pub fn with_rules(params: Params, law: D, wall: W, rng: R) -> Result<Self> {
-        Ok(Self {
-            chain: ConfigurationChain::with_rules(params, law, wall, rng)?,
-            k: 0,
-            t: 0,
-            slip_height: 0,
-            slip_k_before: 0,
-            last_return: 0,
-            last_tested: None,
-        })
+        ConfigurationChain::with_rules(params, law, wall, rng).map(Self::from_chain)
+    }
+}
+
+impl<D, W, R, N> StickSlipProcess<D, W, R, N> {
+    /// The process at `k = t = 0` on the chain's configuration.
+    fn from_chain(chain: ConfigurationChain<D, W, R, N>) -> Self {
+        Self {
+            chain,
+            clock: Clock::default(),
+        }
     }
 }
 
@@ -205,12 +212,7 @@ impl<R: Rng, D: QLaw, W: WallRule, N: NoiseRule> StickSlipProcess<D, W, R, N> {
     pub fn with_noise<M: NoiseRule>(self, rule: M) -> Result<StickSlipProcess<D, W, R, M>> {
         Ok(StickSlipProcess {
             chain: self.chain.with_noise(rule)?,
-            k: self.k,
-            t: self.t,
-            slip_height: self.slip_height,
-            slip_k_before: self.slip_k_before,
-            last_return: self.last_return,
-            last_tested: self.last_tested,
+            clock: self.clock,
         })
     }
 
@@ -270,55 +272,55 @@ impl<R: Rng, D: QLaw, W: WallRule, N: NoiseRule> StickSlipProcess<D, W, R, N> {
     ///
     /// See the type's `# Errors`.
     pub fn step(&mut self) -> Result<Step> {
-        let tested = self.k > 0;
+        let tested = self.clock.k > 0;
         let slips = tested && self.chain.transmits()?;
-        let previous = if tested { self.last_tested } else { None };
+        let previous = if tested { self.clock.last_tested } else { None };
         let phase = if slips { Phase::Slip } else { Phase::Stick };
         let mut ended_slip_event = None;
         let mut return_time = None;
         if slips {
-            if self.slip_height == 0 {
-                self.slip_k_before = self.k;
+            if self.clock.slip_height == 0 {
+                self.clock.slip_k_before = self.clock.k;
             }
             self.chain.redraw(Phase::Slip)?;
-            self.k -= 1;
-            self.slip_height += 1;
-            if self.k == 0 {
+            self.clock.k -= 1;
+            self.clock.slip_height += 1;
+            if self.clock.k == 0 {
                 ended_slip_event = Some(self.end_slip_event(true));
-                return_time = Some(self.t - self.last_return);
-                self.last_return = self.t;
+                return_time = Some(self.clock.t - self.clock.last_return);
+                self.clock.last_return = self.clock.t;
             }
         } else {
             #[allow(
                 clippy::unnecessary_lazy_evaluations,
                 reason = "the error value is built only on failure: no work on the hot path"
             )]
-            let k = self.k.checked_add(1).ok_or_else(|| Error::Overflow {
+            let k = self.clock.k.checked_add(1).ok_or_else(|| Error::Overflow {
                 counter: "force index k",
-                value: self.k,
+                value: self.clock.k,
             })?;
             #[allow(
                 clippy::unnecessary_lazy_evaluations,
                 reason = "the error value is built only on failure: no work on the hot path"
             )]
-            let t = self.t.checked_add(1).ok_or_else(|| Error::Overflow {
+            let t = self.clock.t.checked_add(1).ok_or_else(|| Error::Overflow {
                 counter: "time index t",
-                value: self.t,
+                value: self.clock.t,
             })?;
             self.chain.redraw(Phase::Stick)?;
-            if self.slip_height > 0 {
+            if self.clock.slip_height > 0 {
                 ended_slip_event = Some(self.end_slip_event(false));
             }
-            self.k = k;
-            self.t = t;
+            self.clock.k = k;
+            self.clock.t = t;
         }
-        self.last_tested = tested.then_some(phase);
+        self.clock.last_tested = tested.then_some(phase);
         Ok(Step {
             phase,
             tested,
             previous,
-            k: self.k,
-            t: self.t,
+            k: self.clock.k,
+            t: self.clock.t,
             force: self.force(),
             time: self.time(),
             returned_to_zero: return_time.is_some(),
@@ -329,12 +331,12 @@ impl<R: Rng, D: QLaw, W: WallRule, N: NoiseRule> StickSlipProcess<D, W, R, N> {
 
     fn end_slip_event(&mut self, reached_zero: bool) -> SlipEvent {
         let event = SlipEvent {
-            height: self.slip_height,
-            t: self.t,
-            k_before: self.slip_k_before,
+            height: self.clock.slip_height,
+            t: self.clock.t,
+            k_before: self.clock.slip_k_before,
             reached_zero,
         };
-        self.slip_height = 0;
+        self.clock.slip_height = 0;
         event
     }
 
@@ -395,7 +397,7 @@ impl<R: Rng, D: QLaw, W: WallRule, N: NoiseRule> StickSlipProcess<D, W, R, N> {
         t_end: u64,
         observer: &mut O,
     ) -> Result<()> {
-        while self.t < t_end {
+        while self.clock.t < t_end {
             self.step_observed(observer)?;
         }
         Ok(())
@@ -451,19 +453,7 @@ impl<R, D, W, N> StickSlipProcess<D, W, R, N> {
         W: WallRule,
     {
         let chain = &mut self.chain;
-        let mut rng = chain.rng.clone();
-        match &chain.config {
-            Config::Dense(lattice) if lattice.is_drawn() => chain.propagator.field(lattice, force),
-            Config::Dense(lattice) => {
-                let mut lattice = lattice.clone();
-                lattice.draw_rows(lattice.rows(), &mut rng)?;
-                chain.propagator.field(&lattice, force)
-            }
-            Config::Sparse(sparse) => {
-                let mut sparse = sparse.clone();
-                chain.propagator.field((&mut *sparse, &mut rng), force)
-            }
-        }
+        each_store!(&chain.config, c => c.field(&mut chain.propagator, force, &chain.rng))
     }
 
     /// The propagator (with its wall rule).
@@ -497,24 +487,24 @@ impl<R, D, W, N> StickSlipProcess<D, W, R, N> {
     /// The force index `k` (`F = k dF`).
     #[must_use]
     pub fn k(&self) -> u64 {
-        self.k
+        self.clock.k
     }
 
     /// The time index `t`.
     #[must_use]
     pub fn t(&self) -> u64 {
-        self.t
+        self.clock.t
     }
 
     /// The force `F = k dF`.
     #[must_use]
     pub fn force(&self) -> f64 {
-        self.k as f64 * self.chain.params.force_step()
+        self.clock.k as f64 * self.chain.params.force_step()
     }
 
     /// The time `t dt`.
     #[must_use]
     pub fn time(&self) -> f64 {
-        self.t as f64 * self.chain.params.time_step()
+        self.clock.t as f64 * self.chain.params.time_step()
     }
 }

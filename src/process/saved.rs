@@ -5,14 +5,15 @@
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use super::{
-    Config, ConfigurationChain, Drawing, Error, Lattice, NoiseRule, Params, Phase, Propagator,
-    SparseLattice, Stepping, StickSlipProcess, WallRule,
+    Clock, Config, ConfigurationChain, Drawing, Error, Lattice, NoiseRule, Params, Phase,
+    Propagator, SparseLattice, Stepping, StickSlipProcess, WallRule,
 };
 use rand::Rng;
 use rand_distr::Distribution;
 
 use super::DefaultRng;
 use crate::coefficients::UniformQ;
+use crate::lattice::{Known, KnownRef};
 use crate::wall::AnchoringWall;
 
 #[derive(Serialize)]
@@ -23,12 +24,8 @@ struct ProcessRef<'a, R, D, W, N> {
     /// The noise rule (`null` for the paper's).
     noise: &'a N,
     rng: &'a R,
-    k: u64,
-    t: u64,
-    slip_height: u64,
-    slip_k_before: u64,
-    last_return: u64,
-    last_tested: Option<Phase>,
+    #[serde(flatten)]
+    clock: &'a Clock,
     drawing: Drawing,
     stepping: Stepping,
     /// With sparse stepping: the rows known whole, the list of single known numbers
@@ -50,42 +47,19 @@ struct ProcessRepr<R, D, W, N> {
     #[serde(default)]
     noise: Option<N>,
     rng: R,
-    k: u64,
-    t: u64,
-    slip_height: u64,
-    slip_k_before: u64,
-    last_return: u64,
-    last_tested: Option<Phase>,
+    #[serde(flatten)]
+    clock: Clock,
     #[serde(default)]
     drawing: Drawing,
     /// Checkpoints from before sparse stepping are dense.
     #[serde(default = "dense")]
     stepping: Stepping,
     #[serde(default)]
-    known: Option<KnownRepr>,
+    known: Option<Known>,
 }
 
 fn dense() -> Stepping {
     Stepping::Dense
-}
-
-/// What a sparse configuration knows ([`SparseLattice`]'s `# Storage`): the rows
-/// known whole, the list of single known numbers in its order with their values,
-/// and the generator outputs buffered for single draws.
-#[derive(Serialize)]
-struct KnownRef<'a> {
-    dense_rows: usize,
-    list: &'a [u32],
-    values: Vec<f64>,
-    pending: &'a [u64],
-}
-
-#[derive(Deserialize)]
-struct KnownRepr {
-    dense_rows: usize,
-    list: Vec<u32>,
-    values: Vec<f64>,
-    pending: Vec<u64>,
 }
 
 /// Every invariant of the state that the steps keep (the type's `# Model`): the
@@ -104,53 +78,53 @@ fn check_counters<R, D, W, N>(r: &ProcessRepr<R, D, W, N>) -> Result<(), Error> 
             "the lattice is L = {ll}, H = {hl} but the parameters say L = {lp}, H = {hp}"
         )));
     }
-    let (k, t) = (r.k, r.t);
+    let (k, t) = (r.clock.k, r.clock.t);
     if k > t {
         return Err(corrupt(format!(
             "force index k = {k} above the time index t = {t} (every run has k <= t)"
         )));
     }
-    if r.last_return > t {
+    if r.clock.last_return > t {
         return Err(corrupt(format!(
             "last return at t = {} after the time index t = {t}",
-            r.last_return
+            r.clock.last_return
         )));
     }
-    if k == 0 && t > 0 && r.last_return != t {
+    if k == 0 && t > 0 && r.clock.last_return != t {
         return Err(corrupt(format!(
             "k = 0 at t = {t} but the last return is at t = {} (k reaches 0 only by a return)",
-            r.last_return
+            r.clock.last_return
         )));
     }
-    if r.slip_k_before > t {
+    if r.clock.slip_k_before > t {
         return Err(corrupt(format!(
             "force index before the slip event {} above t = {t}",
-            r.slip_k_before
+            r.clock.slip_k_before
         )));
     }
-    if r.slip_height > 0 {
-        if k == 0 || r.slip_k_before != k.saturating_add(r.slip_height) {
+    if r.clock.slip_height > 0 {
+        if k == 0 || r.clock.slip_k_before != k.saturating_add(r.clock.slip_height) {
             return Err(corrupt(format!(
                 "slip event of height {} from k = {} does not end at the current k = {k} > 0",
-                r.slip_height, r.slip_k_before
+                r.clock.slip_height, r.clock.slip_k_before
             )));
         }
-        if r.last_tested != Some(Phase::Slip) {
+        if r.clock.last_tested != Some(Phase::Slip) {
             return Err(corrupt(format!(
                 "inside a slip event of height {} but the last tested step is {:?}",
-                r.slip_height, r.last_tested
+                r.clock.slip_height, r.clock.last_tested
             )));
         }
     }
-    let consistent = match r.last_tested {
-        None => (k == 0 && t == 0) || (k == 1 && r.slip_height == 0),
-        Some(Phase::Stick) => k >= 2 && r.slip_height == 0,
-        Some(Phase::Slip) => r.slip_height > 0 || k == 0,
+    let consistent = match r.clock.last_tested {
+        None => (k == 0 && t == 0) || (k == 1 && r.clock.slip_height == 0),
+        Some(Phase::Stick) => k >= 2 && r.clock.slip_height == 0,
+        Some(Phase::Slip) => r.clock.slip_height > 0 || k == 0,
     };
     if !consistent {
         return Err(corrupt(format!(
             "last tested step {:?} with k = {k}, t = {t} and a slip event of height {}: no run reaches this",
-            r.last_tested, r.slip_height
+            r.clock.last_tested, r.clock.slip_height
         )));
     }
     Ok(())
@@ -167,26 +141,10 @@ impl<R: Serialize, D: Serialize, W: WallRule + Serialize, N: Serialize> Serializ
             wall: chain.propagator.wall(),
             noise: &chain.noise,
             rng: &chain.rng,
-            k: self.k,
-            t: self.t,
-            slip_height: self.slip_height,
-            slip_k_before: self.slip_k_before,
-            last_return: self.last_return,
-            last_tested: self.last_tested,
+            clock: &self.clock,
             drawing: chain.drawing,
             stepping: chain.stepping(),
-            known: match &chain.config {
-                Config::Sparse(s) => {
-                    let (dense_rows, list, values, pending) = s.known_state();
-                    Some(KnownRef {
-                        dense_rows,
-                        list,
-                        values,
-                        pending,
-                    })
-                }
-                Config::Dense(_) => None,
-            },
+            known: chain.sparse_lattice().map(SparseLattice::known),
         }
         .serialize(serializer)
     }
@@ -247,8 +205,7 @@ where
         let config = match (r.stepping, r.known) {
             (Stepping::Dense, None) => Config::Dense(r.lattice),
             (Stepping::Sparse, Some(k)) => Config::Sparse(Box::new(
-                SparseLattice::from_known(r.lattice, k.dense_rows, k.list, &k.values, &k.pending)
-                    .map_err(bad)?,
+                SparseLattice::from_known(r.lattice, k).map_err(bad)?,
             )),
             (stepping, known) => {
                 return Err(bad(Error::corrupt(
@@ -274,12 +231,7 @@ where
                 share_open: (0.0, 0),
                 share_range: (f64::INFINITY, f64::NEG_INFINITY),
             },
-            k: r.k,
-            t: r.t,
-            slip_height: r.slip_height,
-            slip_k_before: r.slip_k_before,
-            last_return: r.last_return,
-            last_tested: r.last_tested,
+            clock: r.clock,
         })
     }
 }

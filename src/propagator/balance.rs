@@ -179,28 +179,12 @@ pub struct LoadField {
 }
 
 impl LoadField {
-    /// The half-width `L`.
-    #[must_use]
-    pub fn half_width(&self) -> usize {
-        self.half_width
-    }
-
-    /// The height `H`.
-    #[must_use]
-    pub fn height(&self) -> usize {
-        self.height
-    }
+    crate::geometry::geometry_accessors!();
 
     /// The balance of the configuration.
     #[must_use]
     pub fn balance(&self) -> ForceBalance {
         self.balance
-    }
-
-    /// The lattice's geometry: grains, neighbours, walls, parity.
-    #[must_use]
-    pub fn geometry(&self) -> crate::geometry::Geometry {
-        crate::geometry::Geometry::new(self.half_width, self.height)
     }
 
     fn index(&self, i: isize, n: usize) -> Option<usize> {

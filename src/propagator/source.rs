@@ -52,6 +52,27 @@ impl sparse::Grains for DrawnGrains<'_> {
     }
 }
 
+/// The grain-by-grain and wall parts of [`RowSource`] for a source whose rows are drawn
+/// when asked for: both read [`row`](RowSource::row). `$width` is the row width of the
+/// source.
+macro_rules! drawn_grains_and_walls {
+    ($width:expr) => {
+        type Grains<'b>
+            = DrawnGrains<'b>
+        where
+            Self: 'b;
+
+        fn grains(&mut self, n: usize) -> Result<DrawnGrains<'_>> {
+            Ok(DrawnGrains(self.row(n)?.0))
+        }
+
+        fn wall(&mut self, n: usize, side: usize) -> Result<(f64, f64)> {
+            let width = ($width)(&*self);
+            Ok(drawn_wall(self.row(n)?, width, side))
+        }
+    };
+}
+
 /// Rows of a lattice as they are; a row not drawn yet is an error.
 #[derive(Debug)]
 pub struct AsDrawn<'a, D>(pub(super) &'a Lattice<D>);
@@ -69,19 +90,7 @@ impl<D> RowSource for AsDrawn<'_, D> {
             .ok_or_else(|| Error::RowNotDrawn { row: n, drawn })
     }
 
-    type Grains<'b>
-        = DrawnGrains<'b>
-    where
-        Self: 'b;
-
-    fn grains(&mut self, n: usize) -> Result<DrawnGrains<'_>> {
-        Ok(DrawnGrains(self.row(n)?.0))
-    }
-
-    fn wall(&mut self, n: usize, side: usize) -> Result<(f64, f64)> {
-        let width = self.0.width();
-        Ok(drawn_wall(self.row(n)?, width, side))
-    }
+    drawn_grains_and_walls!(|s: &Self| s.0.width());
 }
 
 /// Rows drawn at once by lazy drawing when propagation reaches a row not drawn yet.
@@ -121,19 +130,7 @@ impl<D: QLaw, R: Rng + ?Sized> RowSource for DrawingRows<'_, D, R> {
         })
     }
 
-    type Grains<'b>
-        = DrawnGrains<'b>
-    where
-        Self: 'b;
-
-    fn grains(&mut self, n: usize) -> Result<DrawnGrains<'_>> {
-        Ok(DrawnGrains(self.row(n)?.0))
-    }
-
-    fn wall(&mut self, n: usize, side: usize) -> Result<(f64, f64)> {
-        let width = self.lattice.width();
-        Ok(drawn_wall(self.row(n)?, width, side))
-    }
+    drawn_grains_and_walls!(|s: &Self| s.lattice.width());
 }
 
 /// The configurations a propagator runs on, and the row source of each (the sealed side

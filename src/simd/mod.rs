@@ -32,6 +32,62 @@ use core::sync::atomic::{AtomicU8, Ordering};
 
 use crate::error::{Error, Result};
 
+/// The calls of a token's copies: the row kernel, the generator's bulk fill and the two
+/// conversions of random words to coefficients. Each is an `unsafe` call whose only
+/// precondition, that this CPU has the instruction set the copy is compiled for, is the
+/// token's existence.
+macro_rules! token_copies {
+    ($token:ident, $isa:literal, $row:path, $fill:path, $rows:path, $words:path) => {
+        impl $token {
+            #[doc = concat!("The row kernel compiled for ", $isa, ".")]
+            #[inline]
+            pub(crate) fn propagate_row(
+                self,
+                row: &$crate::propagator::kernel::rows::RowIn<'_>,
+                next_plus: &mut [f64],
+                next_minus: &mut [f64],
+                lanes: &mut [f64; $crate::geometry::LANES],
+            ) -> (f64, f64) {
+                // SAFETY: the token exists, so this CPU has the instruction set the copy
+                // is compiled for.
+                unsafe { $row(row, next_plus, next_minus, lanes) }
+            }
+
+            #[doc = concat!("The generator's bulk fill compiled for ", $isa, ".")]
+            #[inline]
+            pub(crate) fn fill<O: $crate::rng::lanes::Block>(
+                self,
+                s: &mut $crate::rng::lanes::State,
+                out: &mut [O],
+            ) {
+                // SAFETY: as in `propagate_row`.
+                unsafe { $fill(s, out) }
+            }
+
+            #[doc = concat!("Random bytes to the coefficients of rows, compiled for ", $isa, ".")]
+            #[inline]
+            pub(crate) fn open01_rows(
+                self,
+                bytes: &[u8],
+                q: &mut [f64],
+                stride: usize,
+                width: usize,
+                walls: &mut [[f64; 2]],
+            ) {
+                // SAFETY: as in `propagate_row`.
+                unsafe { $rows(bytes, q, stride, width, walls) }
+            }
+
+            #[doc = concat!("Random words to coefficients, compiled for ", $isa, ".")]
+            #[inline]
+            pub(crate) fn open01_words(self, words: &[[u8; 4]], out: &mut [f64]) {
+                // SAFETY: as in `propagate_row`.
+                unsafe { $words(words, out) }
+            }
+        }
+    };
+}
+
 #[cfg(target_arch = "aarch64")]
 pub(crate) mod aarch64;
 pub(crate) mod aligned;

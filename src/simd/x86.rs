@@ -6,11 +6,11 @@
 //! `avx2`. A copy's body is safe Rust: inside a function compiled with a feature, the
 //! arithmetic intrinsics of that feature are safe calls.
 
-use crate::geometry::LANES;
+use crate::coefficients::simd::copies as coefficients;
 use crate::propagator::kernel::avx2;
 use crate::propagator::kernel::avx512;
-use crate::propagator::kernel::rows::{RowFeed, RowIn, RowsIn, RowsOut};
-use crate::rng::lanes::Block;
+use crate::propagator::kernel::rows::{RowFeed, RowsIn, RowsOut};
+use crate::rng::simd::copies as rng;
 
 /// Proof that this CPU has AVX2: made only by [`Avx2::new`], after the check, and from
 /// the cache of that check (`Simd::detected`).
@@ -22,24 +22,28 @@ pub(crate) struct Avx2(pub(super) ());
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct Avx512(pub(super) ());
 
+token_copies!(
+    Avx2,
+    "AVX2",
+    avx2::row,
+    rng::fill_avx2,
+    coefficients::avx2_rows,
+    coefficients::avx2_words
+);
+
+token_copies!(
+    Avx512,
+    "AVX-512 F, DQ and VL",
+    avx512::row,
+    rng::fill_avx512,
+    coefficients::avx512_rows,
+    coefficients::avx512_words
+);
+
 impl Avx2 {
     /// The token, if this CPU has AVX2.
     pub(crate) fn new() -> Option<Self> {
         std::arch::is_x86_feature_detected!("avx2").then_some(Avx2(()))
-    }
-
-    /// [`avx2::row`].
-    #[inline]
-    pub(crate) fn propagate_row(
-        self,
-        row: &RowIn<'_>,
-        next_plus: &mut [f64],
-        next_minus: &mut [f64],
-        lanes: &mut [f64; LANES],
-    ) -> (f64, f64) {
-        // SAFETY: the token exists, so this CPU has AVX2 (`Avx2::new`), the only
-        // precondition of calling a function compiled with it enabled.
-        unsafe { avx2::row(row, next_plus, next_minus, lanes) }
     }
 
     /// [`avx2::rows`]: the threshold's sign `POSITIVE_RC`, buffers of `BUF`.
@@ -49,36 +53,9 @@ impl Avx2 {
         start: &RowsIn<'_>,
         feed: &mut F,
     ) -> RowsOut {
-        // SAFETY: as in `propagate_row`.
+        // SAFETY: the token exists, so this CPU has AVX2 (`Avx2::new`), the only
+        // precondition of calling a function compiled with it enabled.
         unsafe { avx2::rows::<POSITIVE_RC, BUF, F>(start, feed) }
-    }
-
-    /// [`crate::rng::simd::copies::fill_avx2`].
-    #[inline]
-    pub(crate) fn fill<O: Block>(self, s: &mut crate::rng::lanes::State, out: &mut [O]) {
-        // SAFETY: as in `propagate_row`.
-        unsafe { crate::rng::simd::copies::fill_avx2(s, out) }
-    }
-
-    /// [`crate::coefficients::simd::copies::avx2_rows`].
-    #[inline]
-    pub(crate) fn open01_rows(
-        self,
-        bytes: &[u8],
-        q: &mut [f64],
-        stride: usize,
-        width: usize,
-        walls: &mut [[f64; 2]],
-    ) {
-        // SAFETY: as in `propagate_row`.
-        unsafe { crate::coefficients::simd::copies::avx2_rows(bytes, q, stride, width, walls) }
-    }
-
-    /// [`crate::coefficients::simd::copies::avx2_words`].
-    #[inline]
-    pub(crate) fn open01_words(self, words: &[[u8; 4]], out: &mut [f64]) {
-        // SAFETY: as in `propagate_row`.
-        unsafe { crate::coefficients::simd::copies::avx2_words(words, out) }
     }
 }
 
@@ -91,21 +68,6 @@ impl Avx512 {
         .then_some(Avx512(()))
     }
 
-    /// [`avx512::row`].
-    #[inline]
-    pub(crate) fn propagate_row(
-        self,
-        row: &RowIn<'_>,
-        next_plus: &mut [f64],
-        next_minus: &mut [f64],
-        lanes: &mut [f64; LANES],
-    ) -> (f64, f64) {
-        // SAFETY: the token exists, so this CPU has AVX-512 F, DQ and VL
-        // (`Avx512::new`), the only precondition of calling a function compiled with
-        // them enabled.
-        unsafe { avx512::row(row, next_plus, next_minus, lanes) }
-    }
-
     /// [`avx512::rows`]: `C` chunks a row, the threshold's sign `POSITIVE_RC`.
     #[inline]
     pub(crate) fn propagate_rows<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
@@ -113,36 +75,10 @@ impl Avx512 {
         start: &RowsIn<'_>,
         feed: &mut F,
     ) -> RowsOut {
-        // SAFETY: as in `propagate_row`.
+        // SAFETY: the token exists, so this CPU has AVX-512 F, DQ and VL
+        // (`Avx512::new`), the only precondition of calling a function compiled with
+        // them enabled.
         unsafe { avx512::rows::<C, POSITIVE_RC, F>(start, feed) }
-    }
-
-    /// [`crate::rng::simd::copies::fill_avx512`].
-    #[inline]
-    pub(crate) fn fill<O: Block>(self, s: &mut crate::rng::lanes::State, out: &mut [O]) {
-        // SAFETY: as in `propagate_row`.
-        unsafe { crate::rng::simd::copies::fill_avx512(s, out) }
-    }
-
-    /// [`crate::coefficients::simd::copies::avx512_rows`].
-    #[inline]
-    pub(crate) fn open01_rows(
-        self,
-        bytes: &[u8],
-        q: &mut [f64],
-        stride: usize,
-        width: usize,
-        walls: &mut [[f64; 2]],
-    ) {
-        // SAFETY: as in `propagate_row`.
-        unsafe { crate::coefficients::simd::copies::avx512_rows(bytes, q, stride, width, walls) }
-    }
-
-    /// [`crate::coefficients::simd::copies::avx512_words`].
-    #[inline]
-    pub(crate) fn open01_words(self, words: &[[u8; 4]], out: &mut [f64]) {
-        // SAFETY: as in `propagate_row`.
-        unsafe { crate::coefficients::simd::copies::avx512_words(words, out) }
     }
 }
 

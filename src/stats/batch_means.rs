@@ -39,19 +39,14 @@ fn serialize_pending<S: serde::Serializer>(
     serializer.collect_seq(pending.iter().map(|x| x.map(SavedF64)))
 }
 
-/// The serialized form of a `Segment`, checked on the way in.
-#[cfg(feature = "serde")]
-#[derive(serde::Deserialize)]
-struct SegmentRepr {
-    values: Moments,
-    levels: Vec<Moments>,
-    pending: Vec<Option<SavedF64>>,
-}
-
-#[cfg(feature = "serde")]
-impl TryFrom<SegmentRepr> for Segment {
-    type Error = Error;
-    fn try_from(r: SegmentRepr) -> Result<Self> {
+saved_form! {
+    /// The serialized form of a `Segment`, checked on the way in.
+    struct SegmentRepr {
+        values: Moments,
+        levels: Vec<Moments>,
+        pending: Vec<Option<SavedF64>>,
+    }
+    => Segment, |r| {
         let corrupt = |m: String| Error::corrupt("batch means segment", m);
         if r.pending.len() != r.levels.len() {
             return Err(corrupt(format!(

@@ -39,18 +39,13 @@ pub struct Bin {
     pub count: u64,
 }
 
-/// The serialized form of a [`Histogram`], checked on the way in.
-#[cfg(feature = "serde")]
-#[derive(serde::Deserialize)]
-struct HistogramRepr {
-    counts: Vec<u64>,
-    total: u64,
-}
-
-#[cfg(feature = "serde")]
-impl TryFrom<HistogramRepr> for Histogram {
-    type Error = Error;
-    fn try_from(r: HistogramRepr) -> Result<Self> {
+saved_form! {
+    /// The serialized form of a [`Histogram`], checked on the way in.
+    struct HistogramRepr {
+        counts: Vec<u64>,
+        total: u64,
+    }
+    => Histogram, |r| {
         let max = Histogram::bin_of(u64::MAX) + 1;
         if r.counts.len() > max {
             return Err(Error::corrupt(

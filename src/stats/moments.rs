@@ -24,23 +24,18 @@ pub struct Moments {
     m3: f64,
 }
 
-/// The serialized form of [`Moments`], checked on the way in.
-#[cfg(feature = "serde")]
-#[derive(serde::Deserialize)]
-struct MomentsRepr {
-    count: u64,
-    #[serde(with = "crate::serde_f64")]
-    mean: f64,
-    #[serde(with = "crate::serde_f64")]
-    m2: f64,
-    #[serde(default, with = "crate::serde_f64")]
-    m3: f64,
-}
-
-#[cfg(feature = "serde")]
-impl TryFrom<MomentsRepr> for Moments {
-    type Error = Error;
-    fn try_from(r: MomentsRepr) -> Result<Self> {
+saved_form! {
+    /// The serialized form of [`Moments`], checked on the way in.
+    struct MomentsRepr {
+        count: u64,
+        #[serde(with = "crate::serde_f64")]
+        mean: f64,
+        #[serde(with = "crate::serde_f64")]
+        m2: f64,
+        #[serde(default, with = "crate::serde_f64")]
+        m3: f64,
+    }
+    => Moments, |r| {
         if r.count == 0 && (r.mean != 0.0 || r.m2 != 0.0 || r.m3 != 0.0) {
             return Err(Error::corrupt(
                 "moments",

@@ -178,6 +178,7 @@ fn grain_for<const POSITIVE_RC: bool>(
 mod tests {
     //! The chunked loop against the grain-by-grain loop it replaced.
 
+    use super::super::tests::Inputs;
     use super::*;
     use rand::{RngExt, SeedableRng};
 
@@ -239,42 +240,34 @@ mod tests {
                 })
                 .collect();
             let q: Vec<f64> = (0..stride).map(|_| rng.random()).collect();
-            let mut bulk: Vec<f64> = (0..stride)
+            let bulk: Vec<f64> = (0..stride)
                 .map(|_| f64::from(u8::from(rng.random::<bool>())))
                 .collect();
-            let mut side: Vec<f64> = (0..stride)
+            let side: Vec<f64> = (0..stride)
                 .map(|_| [-1.0, 0.0, 1.0][rng.random_range(0..3usize)])
                 .collect();
             let ones = f64::from_bits(u64::MAX);
-            let mut keep: Vec<f64> = (0..stride)
+            let keep: Vec<f64> = (0..stride)
                 .map(|_| if rng.random::<bool>() { ones } else { 0.0 })
                 .collect();
+            let mut inputs = Inputs {
+                plus,
+                minus,
+                q,
+                bulk,
+                side,
+                keep,
+            };
             if trial % 2 == 0 {
-                // A pass's layout: bulk grains between two wall grains, then padding,
-                // so that whole chunks are plain.
+                // Whole chunks plain, the wall grains at both ends.
                 let width = rng.random_range(1..=stride);
-                bulk.fill(0.0);
-                side.fill(0.0);
-                keep.fill(0.0);
-                if width > 2 {
-                    bulk[1..width - 1].fill(1.0);
-                }
-                side[0] = -1.0;
-                side[width - 1] = 1.0;
-                keep[..width].fill(ones);
+                inputs.pass_layout(width);
+                inputs.side.fill(0.0);
+                inputs.side[0] = -1.0;
+                inputs.side[width - 1] = 1.0;
             }
             let rc = [0.0, 0.5, 1.0, 2.0, 1e-300, 0.25][trial % 6];
-            let row = RowIn {
-                plus: &plus,
-                minus: &minus,
-                q: &q,
-                bulk: &bulk,
-                side: &side,
-                keep: &keep,
-                rc,
-                wall_q: [rng.random(), rng.random()],
-                plain: super::super::plain_grains(&bulk, &keep),
-            };
+            let row = inputs.row(rc, [rng.random(), rng.random()]);
             let (mut p1, mut m1, mut l1) = (vec![7.0; stride], vec![7.0; stride], [0.0; LANES]);
             let (mut p2, mut m2, mut l2) = (vec![9.0; stride], vec![9.0; stride], [0.0; LANES]);
             let a = literal(&row, &mut p1, &mut m1, &mut l1);

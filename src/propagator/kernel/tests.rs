@@ -4,6 +4,44 @@ use super::*;
 use crate::simd::{Kernel, Simd};
 use rand::{RngExt, SeedableRng};
 
+/// A row's six inputs, owned, for the tests that make random rows.
+pub(super) struct Inputs {
+    pub(super) plus: Vec<f64>,
+    pub(super) minus: Vec<f64>,
+    pub(super) q: Vec<f64>,
+    pub(super) bulk: Vec<f64>,
+    pub(super) side: Vec<f64>,
+    pub(super) keep: Vec<f64>,
+}
+
+impl Inputs {
+    /// A pass's layout: bulk grains between the wall grains `0` and `width - 1`, then
+    /// padding (`keep` zero), so that whole chunks are plain.
+    pub(super) fn pass_layout(&mut self, width: usize) {
+        self.bulk.fill(0.0);
+        self.keep.fill(0.0);
+        if width > 2 {
+            self.bulk[1..width - 1].fill(1.0);
+        }
+        self.keep[..width].fill(f64::from_bits(u64::MAX));
+    }
+
+    /// The row these inputs make with threshold `rc` and wall numbers `wall_q`.
+    pub(super) fn row(&self, rc: f64, wall_q: [f64; 2]) -> RowIn<'_> {
+        RowIn {
+            plus: &self.plus,
+            minus: &self.minus,
+            q: &self.q,
+            bulk: &self.bulk,
+            side: &self.side,
+            keep: &self.keep,
+            rc,
+            wall_q,
+            plain: plain_grains(&self.bulk, &self.keep),
+        }
+    }
+}
+
 /// `2^-54` is the last threshold whose constant rounds to 1, and for it and
 /// every smaller one the tests with `c = 1` are the exact rule.
 #[test]
@@ -27,40 +65,35 @@ fn every_copy_gives_the_same_bits() {
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
     let stride = 64;
     for trial in 0..2000 {
-        let mut plus = vec![0.0; stride];
-        let mut minus = vec![0.0; stride];
-        let mut q = vec![0.5; stride];
-        let mut bulk = vec![0.0; stride];
-        let mut side = vec![0.0; stride];
-        let mut keep = vec![0.0; stride];
+        let mut inputs = Inputs {
+            plus: vec![0.0; stride],
+            minus: vec![0.0; stride],
+            q: vec![0.5; stride],
+            bulk: vec![0.0; stride],
+            side: vec![0.0; stride],
+            keep: vec![0.0; stride],
+        };
         for j in 0..stride {
-            side[j] = [-1.0, 0.0, 1.0][rng.random_range(0..3usize)];
+            inputs.side[j] = [-1.0, 0.0, 1.0][rng.random_range(0..3usize)];
             if rng.random::<bool>() {
-                keep[j] = f64::from_bits(u64::MAX);
+                inputs.keep[j] = f64::from_bits(u64::MAX);
             }
             let kind: u32 = rng.random_range(0..5);
             let x: f64 = rng.random::<f64>() * 2f64.powi(-rng.random_range(0..1100));
             let y: f64 = rng.random();
-            (plus[j], minus[j]) = match kind {
+            (inputs.plus[j], inputs.minus[j]) = match kind {
                 0 => (0.0, 0.0),
                 1 => (x, 0.0),
                 2 => (0.0, x),
                 3 => (x, x),
                 _ => (x, y),
             };
-            q[j] = rng.random();
-            bulk[j] = f64::from(u8::from(rng.random::<bool>()));
+            inputs.q[j] = rng.random();
+            inputs.bulk[j] = f64::from(u8::from(rng.random::<bool>()));
         }
         if trial % 3 == 0 {
-            // A pass's layout: bulk grains between two wall grains, then padding, so
-            // that copies take their plain path on the inner vectors.
-            let width = rng.random_range(1..=stride);
-            bulk.fill(0.0);
-            keep.fill(0.0);
-            if width > 2 {
-                bulk[1..width - 1].fill(1.0);
-            }
-            keep[..width].fill(f64::from_bits(u64::MAX));
+            // Copies take their plain path on the inner vectors.
+            inputs.pass_layout(rng.random_range(1..=stride));
         }
         let rc = [
             0.0,
@@ -75,17 +108,9 @@ fn every_copy_gives_the_same_bits() {
             f64::from_bits(1),
         ][trial % 10];
         let (mut p1, mut m1) = (vec![0.0; stride], vec![0.0; stride]);
-        let row = RowIn {
-            plus: &plus,
-            minus: &minus,
-            q: &q,
-            bulk: &bulk,
-            side: &side,
-            keep: &keep,
-            rc,
-            wall_q: [rng.random(), rng.random()],
-            plain: plain_grains(&bulk, &keep),
-        };
+        let row = inputs.row(rc, [rng.random(), rng.random()]);
+        let plus = &inputs.plus;
+        let minus = &inputs.minus;
         let mut lanes1 = [0.0; LANES];
         let r1 = scalar::row(&row, &mut p1, &mut m1, &mut lanes1);
         // The shifted layout: next_plus[j] is grain j + 1's left output.
