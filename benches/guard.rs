@@ -17,8 +17,8 @@
 //! generic hot loop is timed as users compile it. Then, for the record and without a
 //! check, every path the CPU has (`Kernel::available()`) is timed on propagation.
 //!
-//! Run with `cargo bench --bench guard` (`.ci/bench-guard` wraps it); about half a
-//! minute once built. `cargo bench --bench guard -- chain` runs the guards whose name
+//! Run with `cargo bench -p arching-benches --bench guard` (`.ci/bench-guard` wraps it); about half a
+//! minute once built. `cargo bench -p arching-benches --bench guard -- chain` runs the guards whose name
 //! contains `chain`.
 
 use std::hint::black_box;

@@ -7,7 +7,7 @@
 //! `optimised` is the path dispatched on this CPU (`Kernel::detected()`); each path the
 //! CPU has is also timed on its own (`scalar`, `avx2`, `avx512`, `neon`).
 //!
-//! Run with `cargo bench --bench propagate`.
+//! Run with `cargo bench -p arching-benches --bench propagate`.
 
 use std::hint::black_box;
 

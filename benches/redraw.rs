@@ -2,7 +2,7 @@
 //! slip (eager, and the O(1) lazy mark), and the fraction-p redraw of a stick by
 //! geometric skipping (p = 0.01 and 0.1). Throughput is in random numbers of the lattice.
 //!
-//! Run with `cargo bench --bench redraw`.
+//! Run with `cargo bench -p arching-benches --bench redraw`.
 
 use std::hint::black_box;
 

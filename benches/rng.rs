@@ -2,7 +2,7 @@
 //! a buffer, for n = 3,843 (the random numbers of one L = 30, b = 1 configuration) and
 //! n = 65,536. Throughput is in 64-bit outputs.
 //!
-//! Run with `cargo bench --bench rng`.
+//! Run with `cargo bench -p arching-benches --bench rng`.
 
 use std::hint::black_box;
 

@@ -10,7 +10,7 @@
 //! `alpha_c(L)` is the drift zero measured by `examples/large_systems.rs` (RESULTS.md)
 //! for L <= 1000, extrapolated above.
 //!
-//! Run with `cargo bench --bench sparse`; `cargo bench --bench sparse -- chain` for the
+//! Run with `cargo bench -p arching-benches --bench sparse`; `cargo bench -p arching-benches --bench sparse -- chain` for the
 //! ratios alone.
 
 use std::hint::black_box;

@@ -4,7 +4,7 @@
 //! tests (eager drawing), so the speed-up is a ratio of one run. `lazy` and `eager` run
 //! on the path dispatched on this CPU; `eager-<kernel>` on each path the CPU has.
 //!
-//! Run with `cargo bench --bench step`.
+//! Run with `cargo bench -p arching-benches --bench step`.
 
 use std::hint::black_box;
 

@@ -4,8 +4,8 @@
 //! compare the printed wall times (the results are identical for any thread count):
 //!
 //! ```text
-//! RAYON_NUM_THREADS=1 cargo bench --bench sweep_scaling
-//! RAYON_NUM_THREADS=2 cargo bench --bench sweep_scaling
+//! RAYON_NUM_THREADS=1 cargo bench -p arching-benches --bench sweep_scaling
+//! RAYON_NUM_THREADS=2 cargo bench -p arching-benches --bench sweep_scaling
 //! ```
 
 use std::time::Instant;

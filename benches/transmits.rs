@@ -4,7 +4,7 @@
 //! the lazy path `transmits((&mut lattice, &mut rng))` on a freshly (lazily) redrawn lattice, which pays
 //! for drawing exactly the rows the load reaches.
 //!
-//! Run with `cargo bench --bench transmits`.
+//! Run with `cargo bench -p arching-benches --bench transmits`.
 
 use std::hint::black_box;
 

@@ -24,8 +24,6 @@
 //! cargo run --release --example accuracy_vs_time -- [--quick] [--out DIR]
 //! ```
 
-mod common;
-
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -10,8 +10,6 @@
 //! cargo run --release --example conventions [-- --quick | --full] [--out DIR] [--seed S]
 //! ```
 
-mod common;
-
 use common::{BoxResult, figures, parse_args};
 
 fn main() -> std::process::ExitCode {

@@ -6,8 +6,6 @@
 //! cargo run --release --example critical_laws [-- --quick | --full] [--out DIR] [--seed S]
 //! ```
 
-mod common;
-
 use common::{BoxResult, figures, parse_args};
 
 fn main() -> std::process::ExitCode {

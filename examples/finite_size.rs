@@ -7,8 +7,6 @@
 //!
 //! Writes `finite_size.csv` and `finite_size.svg` into the output folder.
 
-mod common;
-
 use common::{BoxResult, figures, parse_args};
 
 fn main() -> std::process::ExitCode {

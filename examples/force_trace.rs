@@ -15,8 +15,6 @@
 //!
 //! `reproduce.rs` draws the same figure with the same code.
 
-mod common;
-
 use common::{BoxResult, figures, parse_args};
 
 fn main() -> std::process::ExitCode {

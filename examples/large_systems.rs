@@ -42,8 +42,6 @@ use arching::{
 };
 use serde::{Deserialize, Serialize};
 
-mod common;
-
 use common::{Plot, Scale, Series, Style, plot_svg, write_csv};
 
 /// One size and aspect ratio.

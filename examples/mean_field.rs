@@ -7,8 +7,6 @@
 //! cargo run --release --example mean_field [-- --quick | --full] [--out DIR] [--seed S]
 //! ```
 
-mod common;
-
 use common::{BoxResult, figures, parse_args};
 
 fn main() -> std::process::ExitCode {

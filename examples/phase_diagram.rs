@@ -6,8 +6,6 @@
 //!
 //! Writes CSV and SVG into the output folder (default `output/`).
 
-mod common;
-
 use common::{BoxResult, figures, parse_args};
 
 fn main() -> std::process::ExitCode {

@@ -27,8 +27,6 @@
 //! cargo run --release --example precursors              # the numbers of RESULTS.md
 //! ```
 
-mod common;
-
 use std::process::ExitCode;
 use std::time::Instant;
 

@@ -12,8 +12,6 @@
 //! The numbers are the same on any number of threads: every parameter point is seeded
 //! from the base seed and its index.
 
-mod common;
-
 use std::time::Instant;
 
 use common::{BoxResult, figures, parse_args};

@@ -5,8 +5,6 @@
 //! cargo run --release --example return_times [-- --quick | --full] [--out DIR] [--seed S]
 //! ```
 
-mod common;
-
 use common::{BoxResult, figures, parse_args};
 
 fn main() -> std::process::ExitCode {

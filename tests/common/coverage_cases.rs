@@ -43,19 +43,33 @@ pub struct Case {
 pub enum Truth {
     /// Known exactly.
     Exact(f64),
-    /// A long run of the same estimator, `reference(seed)`: its error (an eighth of a
-    /// replica's at the large size) shifts all z-scores alike and is added to the mean
-    /// z-score's sampling error.
-    Reference(fn(u64) -> Estimate),
+    /// A long run of the same estimator, `run(size, seed)` at `size` samples (64 times
+    /// the large size, for the alpha_c search a target 50 times finer than the small
+    /// one): its error (an eighth of a replica's at the large size) shifts all z-scores
+    /// alike and is added to the mean z-score's sampling error.
+    Reference(fn(u64, u64) -> Estimate, u64),
 }
 
 /// Runs `replicas` replicas of `case` at `size` samples and returns their coverage
-/// (and the truth used).
+/// (and the truth used), against the case's full reference run.
 pub fn coverage(case: &Case, size: u64, replicas: u64, seed: u64) -> (Coverage, f64) {
+    coverage_against(case, size, replicas, seed, u64::MAX)
+}
+
+/// [`coverage`] with the reference run cut to at most `reference` samples (the tests at
+/// the small sizes: 64 times the replicas' size, an eighth of a replica's error, as the
+/// full reference is at the large size).
+pub fn coverage_against(
+    case: &Case,
+    size: u64,
+    replicas: u64,
+    seed: u64,
+    reference: u64,
+) -> (Coverage, f64) {
     let (truth, truth_error) = match case.truth {
         Truth::Exact(x) => (x, 0.0),
-        Truth::Reference(f) => {
-            let r = f(sweep::point_seed(seed, u64::MAX));
+        Truth::Reference(f, full) => {
+            let r = f(full.min(reference), sweep::point_seed(seed, u64::MAX));
             (r.value, r.std_error)
         }
     };
@@ -720,21 +734,13 @@ pub fn exact_cases() -> Vec<Sized> {
 /// The model cases (L = 5), against a long run of the same estimator: 64 times the
 /// large size.
 pub fn model_cases() -> Vec<Sized> {
-    macro_rules! reference {
-        ($f:ident, $size:expr) => {{
-            fn r(seed: u64) -> Estimate {
-                $f($size, seed)
-            }
-            Truth::Reference(r)
-        }};
-    }
     vec![
         Sized {
             case: Case {
                 estimator: "pi_J (StickFraction)",
                 law: "model L = 5, p = 0.05, alpha = 0.8",
                 unit: "steps",
-                truth: reference!(pi_model, 64 * 100_000),
+                truth: Truth::Reference(pi_model, 64 * 100_000),
                 replica: pi_model,
             },
             small: 20_000,
@@ -745,7 +751,7 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "pi_J (StickCycles, regenerative)",
                 law: "model L = 5, p = 0.05, alpha = 0.8",
                 unit: "steps",
-                truth: reference!(pi_cycles_model, 64 * 100_000),
+                truth: Truth::Reference(pi_cycles_model, 64 * 100_000),
                 replica: pi_cycles_model,
             },
             small: 20_000,
@@ -756,7 +762,7 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "alpha_c (analysis::alpha_c)",
                 law: "model L = 5, p = 0.05, target 1/size",
                 unit: "1 / target error",
-                truth: reference!(alpha_c_model, 5_000),
+                truth: Truth::Reference(alpha_c_model, 5_000),
                 replica: alpha_c_model,
             },
             small: 100,
@@ -767,7 +773,7 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "p_s (mean_field::p_s)",
                 law: "model L = 5, alpha = 0.8",
                 unit: "configurations",
-                truth: reference!(p_s_model, 64 * 10_000),
+                truth: Truth::Reference(p_s_model, 64 * 10_000),
                 replica: p_s_model,
             },
             small: 200,
@@ -778,7 +784,7 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "q_s (mean_field::q_s_fresh)",
                 law: "model L = 5, alpha = 0.8, p = 0.05",
                 unit: "configurations",
-                truth: reference!(q_s_model, 64 * 10_000),
+                truth: Truth::Reference(q_s_model, 64 * 10_000),
                 replica: q_s_model,
             },
             small: 500,
@@ -789,7 +795,7 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "<tau> (ReturnTimes)",
                 law: "model L = 5, alpha = 0.7",
                 unit: "time units",
-                truth: reference!(mean_tau_model, 64 * 50_000),
+                truth: Truth::Reference(mean_tau_model, 64 * 50_000),
                 replica: mean_tau_model,
             },
             small: 20_000,
@@ -800,7 +806,7 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "mean slip height",
                 law: "model L = 5, alpha = 0.7",
                 unit: "time units",
-                truth: reference!(mean_height_model, 64 * 50_000),
+                truth: Truth::Reference(mean_height_model, 64 * 50_000),
                 replica: mean_height_model,
             },
             small: 20_000,
@@ -811,7 +817,7 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "mean slip interval",
                 law: "model L = 5, alpha = 0.7",
                 unit: "time units",
-                truth: reference!(mean_interval_model, 64 * 50_000),
+                truth: Truth::Reference(mean_interval_model, 64 * 50_000),
                 replica: mean_interval_model,
             },
             small: 20_000,
@@ -822,7 +828,7 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "slip-height tail rate",
                 law: "model L = 5, alpha = 0.7",
                 unit: "time units",
-                truth: reference!(height_rate_model, 64 * 50_000),
+                truth: Truth::Reference(height_rate_model, 64 * 50_000),
                 replica: height_rate_model,
             },
             small: 20_000,
@@ -833,7 +839,7 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "<s> (measure_process)",
                 law: "model L = 5, alpha = 0.95, t = 200",
                 unit: "replicas",
-                truth: reference!(slope_model, 64 * 100),
+                truth: Truth::Reference(slope_model, 64 * 100),
                 replica: slope_model,
             },
             small: 20,
@@ -844,7 +850,7 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "alpha_c, drift zero",
                 law: "model L = 5, p = 0.05, 5 alphas",
                 unit: "steps per alpha",
-                truth: reference!(alpha_c_drift_model, 64 * 20_000),
+                truth: Truth::Reference(alpha_c_drift_model, 64 * 20_000),
                 replica: alpha_c_drift_model,
             },
             small: 5_000,
@@ -855,7 +861,7 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "tail exponent gamma",
                 law: "model L = 5, alpha = 0.75, tau in [2, 200]",
                 unit: "time units",
-                truth: reference!(gamma_model, 64 * 50_000),
+                truth: Truth::Reference(gamma_model, 64 * 50_000),
                 replica: gamma_model,
             },
             small: 20_000,
@@ -866,7 +872,7 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "alpha_c, 1/<tau>",
                 law: "model L = 5, 4 alphas 0.5 .. 0.65",
                 unit: "time units per alpha",
-                truth: reference!(alpha_c_tau_model, 64 * 50_000),
+                truth: Truth::Reference(alpha_c_tau_model, 64 * 50_000),
                 replica: alpha_c_tau_model,
             },
             small: 20_000,
@@ -877,7 +883,7 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "alpha_c, <s>",
                 law: "model L = 5, 4 alphas 0.85 .. 0.94, t = 200",
                 unit: "replicas per alpha",
-                truth: reference!(alpha_c_slope_model, 64 * 50),
+                truth: Truth::Reference(alpha_c_slope_model, 64 * 50),
                 replica: alpha_c_slope_model,
             },
             small: 20,
@@ -888,7 +894,7 @@ pub fn model_cases() -> Vec<Sized> {
                 estimator: "alpha_c, two-state prediction",
                 law: "model L = 5, p = 0.05, 5 alphas 0.7 .. 0.9",
                 unit: "configurations per alpha",
-                truth: reference!(two_state_model, 64 * 2_000),
+                truth: Truth::Reference(two_state_model, 64 * 2_000),
                 replica: two_state_model,
             },
             small: 500,

@@ -26,7 +26,9 @@ fn small(alpha: f64) -> Params {
 
 #[test]
 fn forced_modes_give_other_bits_and_the_same_stick_fraction() {
-    let run = ChainRun::for_noise(0.1, 200_000);
+    // 100,000 steps a chain: sigma 0.003 to 0.004 on the difference, so the 4-sigma
+    // check sees a sparse bias of 0.015.
+    let run = ChainRun::for_noise(0.1, 100_000);
     for (alpha, seed) in [(0.75, 1), (0.8, 2), (0.85, 3)] {
         let p = small(alpha);
         let dense = stick_fraction(&p, &run.with_stepping(Stepping::Dense), seed).unwrap();

@@ -16,15 +16,19 @@
 #[path = "../common/coverage_cases.rs"]
 mod cases;
 
-use cases::{Sized, coverage, exact_cases, model_cases};
+use cases::{Sized, coverage_against, exact_cases, model_cases};
 
 const REPLICAS: u64 = 400;
 const MODEL_REPLICAS: u64 = 200;
 const SIGMAS: f64 = 3.5;
 
+/// The reference runs of the model cases at 64 times the replicas' size (an eighth of a
+/// replica's error, as at the large size in examples/coverage.rs).
+const REFERENCE: u64 = 64;
+
 fn check(sized: &Sized, size: u64, replicas: u64, seed: u64) {
     let case = &sized.case;
-    let (c, truth) = coverage(case, size, replicas, seed);
+    let (c, truth) = coverage_against(case, size, replicas, seed, REFERENCE * size);
     println!(
         "{:32} {:44} n = {:7} used {:4}/{:4}  mean z {:+.3}  sd z {:.3}  1s {:.3}  2s {:.3}  (truth {truth:.5})",
         case.estimator,
@@ -94,7 +98,13 @@ fn the_one_call_alpha_c_has_error_bars_of_the_right_size() {
         .enumerate()
         .find(|(_, s)| s.case.estimator.starts_with("alpha_c (analysis"))
         .expect("the one-call case");
-    let (c, truth) = coverage(&sized.case, sized.small, MODEL_REPLICAS, 2000 + j as u64);
+    let (c, truth) = coverage_against(
+        &sized.case,
+        sized.small,
+        MODEL_REPLICAS,
+        2000 + j as u64,
+        u64::MAX,
+    );
     let m = c.used() as f64;
     println!(
         "one-call alpha_c: used {}/{}, mean z {:+.3}, sd z {:.3}, 1s {:.3}, 2s {:.3} (truth {truth:.5})",
@@ -131,7 +141,7 @@ fn too_short_correlated_series_say_not_enough_samples() {
     // The two-state chain has tau = 7.2: 500 steps cannot hold a burn-in of 20 tau
     // and 20 batches of 10 tau.
     let sized = &exact_cases()[0];
-    let (c, _) = coverage(&sized.case, 500, 200, 3);
+    let (c, _) = coverage_against(&sized.case, 500, 200, 3, u64::MAX);
     assert_eq!(c.used(), 0, "{c:?}");
     let e = (sized.case.replica)(500, 3);
     assert!(e.to_string().contains("not enough samples"), "{e}");

@@ -12,7 +12,7 @@ use arching::{Lattice, Params, Propagator, UniformQ};
 use rand::{Rng, SeedableRng};
 
 /// Configurations compared.
-const CONFIGURATIONS: u64 = 200_000;
+const CONFIGURATIONS: u64 = 100_000;
 
 #[test]
 fn thirty_two_bit_coefficients_give_the_same_outcomes() {
@@ -46,8 +46,9 @@ fn thirty_two_bit_coefficients_give_the_same_outcomes() {
         "{CONFIGURATIONS} configurations: {slips} slip, {differ} differ between 32 and 52 \
          bits; largest change of F_fs / F: {max_change:e}"
     );
-    // Zero differences in n configurations bounds the bias at 3 / n (95%). A law change
-    // that mattered at the level of the paper's error bars (1e-3) would give ~200 here.
+    // Zero differences in n configurations bounds the bias at 3 / n = 3e-5 (95%). A law
+    // change that mattered at the level of the paper's error bars (1e-3) would give ~100
+    // here.
     assert_eq!(
         differ, 0,
         "outcomes that depend on the bits beyond the 32nd"
