@@ -158,12 +158,13 @@ pub struct Lattice<D = UniformQ> {
 /// `2 half_width + 1` are grains: every `q` in `[0, 1]` ([`Error::GrainCoefficient`],
 /// naming the grain) and every wall number in `[0, 1]` ([`Error::WallNumber`]).
 fn check_numbers(half_width: usize, stride: usize, q: &[f64], walls: &[[f64; 2]]) -> Result<()> {
-    let w = 2 * half_width + 1;
+    let geometry = Geometry::new(half_width, 0);
+    let w = geometry.width();
     for (n, row) in q.chunks(stride).enumerate() {
         for (j, &v) in row[..w.min(row.len())].iter().enumerate() {
             if !(0.0..=1.0).contains(&v) {
                 return Err(Error::GrainCoefficient {
-                    i: Geometry::new(half_width, 0).column_i(j),
+                    i: geometry.column_i(j),
                     n,
                     value: v,
                 });

@@ -245,7 +245,7 @@ impl Signal {
     pub fn measure(self, field: &LoadField) -> f64 {
         let (l, h) = (field.half_width(), field.height());
         let force = field.balance().applied();
-        let width = 2 * l + 1;
+        let width = field.width();
         let rows = 0..=h;
         match self {
             Signal::LoadFront => {

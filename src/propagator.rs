@@ -4,7 +4,7 @@ use rand::Rng;
 
 use crate::coefficients::QLaw;
 use crate::error::{Error, Result};
-use crate::geometry::{LANES, Side, padded};
+use crate::geometry::{Geometry, LANES, Side, padded};
 #[cfg(doc)]
 use crate::lattice::SparseLattice;
 use crate::lattice::{Drawing, Lattice};
@@ -300,10 +300,9 @@ impl<W: WallRule> Propagator<W> {
     /// configuration drawn as it goes produces a value outside `[0, 1]`.
     pub fn propagate<C: Configuration>(&mut self, config: C, force: f64) -> Result<ForceBalance> {
         check_force(force)?;
-        let (l, h, rows) = config.into_source();
-        let width = 2 * l + 1;
-        let pass = self.pass(width, h + 1, rows, None)?;
-        Ok(balance(width, force, &pass))
+        let (geometry, rows) = config.into_source();
+        let pass = self.pass(geometry.width(), geometry.rows(), rows, None)?;
+        Ok(balance(geometry.width(), force, &pass))
     }
 
     /// Whether `config` (see [`propagate`](Self::propagate)) transmits any load to the
@@ -314,8 +313,11 @@ impl<W: WallRule> Propagator<W> {
     ///
     /// As [`propagate`](Self::propagate), [`Error::Force`] aside.
     pub fn transmits<C: Configuration>(&mut self, config: C) -> Result<bool> {
-        let (l, h, rows) = config.into_source();
-        Ok(self.pass(2 * l + 1, h + 1, rows, None)?.free_mantissa > 0.0)
+        let (geometry, rows) = config.into_source();
+        Ok(self
+            .pass(geometry.width(), geometry.rows(), rows, None)?
+            .free_mantissa
+            > 0.0)
     }
 
     /// Whether `lattice` transmits, drawing as `drawing` says: with [`Drawing::Lazy`]
@@ -352,27 +354,25 @@ impl<W: WallRule> Propagator<W> {
     ///
     /// As [`propagate`](Self::propagate).
     pub fn field<C: Configuration>(&mut self, config: C, force: f64) -> Result<LoadField> {
-        let (l, h, rows) = config.into_source();
-        self.field_from(l, h, rows, force)
+        let (geometry, rows) = config.into_source();
+        self.field_from(geometry, rows, force)
     }
 
-    /// The load field of the lattice of half-width `l` and height `h` whose numbers
-    /// `rows` gives.
+    /// The load field of the lattice of `geometry` whose numbers `rows` gives.
     fn field_from<S: RowSource>(
         &mut self,
-        l: usize,
-        h: usize,
+        geometry: Geometry,
         rows: S,
         force: f64,
     ) -> Result<LoadField> {
         check_force(force)?;
-        let width = 2 * l + 1;
-        let mut mantissa = vec![0.0; width * (h + 1)];
-        let mut wall = vec![[0.0; 2]; h + 1];
-        let mut row_exp = vec![0; h + 1];
+        let (width, n_rows) = (geometry.width(), geometry.rows());
+        let mut mantissa = vec![0.0; geometry.grains()];
+        let mut wall = vec![[0.0; 2]; n_rows];
+        let mut row_exp = vec![0; n_rows];
         let pass = self.pass(
             width,
-            h + 1,
+            n_rows,
             rows,
             Some(Recorder {
                 mantissa: &mut mantissa,
@@ -382,8 +382,8 @@ impl<W: WallRule> Propagator<W> {
         )?;
         let balance = balance(width, force, &pass);
         Ok(LoadField {
-            half_width: l,
-            height: h,
+            half_width: geometry.half_width(),
+            height: geometry.height(),
             unit: force / width as f64,
             mantissa,
             wall,

@@ -386,8 +386,7 @@ impl<D: QLaw> SparseLattice<D> {
     /// None in practice (no number is drawn); the `Result` is the one of
     /// [`Lattice::from_parts`].
     pub fn unknown(params: &crate::Params, law: D) -> Result<Self> {
-        let rows = params.height() + 1;
-        let w = 2 * params.half_width() + 1;
+        let (rows, w) = (params.rows(), params.width());
         let lattice = Lattice::from_parts(params, law, vec![0.5; w * rows], vec![[0.5; 2]; rows])?;
         Ok(Self::with_storage(lattice))
     }

@@ -14,7 +14,8 @@ use crate::wall::WallRule;
 
 /// How a chain keeps the configuration it tests ([docs/MODEL.md section 4](crate::model),
 /// rule 1) and redraws (rules 2 and 3). The chain's rules are written once against this;
-/// a new way of keeping the numbers adds an implementation, not a branch in the chain.
+/// a new way of keeping the numbers adds an implementation and a variant of [`Config`]
+/// (one arm of `each_store!`), not a branch at every use.
 pub(crate) trait Store<D> {
     /// The stepping this is.
     fn stepping(&self) -> Stepping;

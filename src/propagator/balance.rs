@@ -235,7 +235,7 @@ impl LoadField {
     /// # Ok::<(), arching::Error>(())
     /// ```
     pub fn row(&self, n: usize) -> impl ExactSizeIterator<Item = f64> + '_ {
-        let w = 2 * self.half_width + 1;
+        let w = self.width();
         let (range, exp) = if n > self.height {
             (0..0, 0)
         } else {
@@ -291,7 +291,7 @@ impl LoadField {
     /// is formed before the row's binary exponent is applied, and reads 0 only when the
     /// ratio itself is below the smallest `f64`.
     pub(crate) fn relative_loads(&self, out: &mut Vec<f64>) -> usize {
-        let w = 2 * self.half_width + 1;
+        let w = self.width();
         out.clear();
         let rows = self.mantissa.chunks_exact(w).zip(&self.row_exp);
         let top = rows

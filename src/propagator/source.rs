@@ -6,6 +6,7 @@ use rand::Rng;
 use super::sparse;
 use crate::coefficients::QLaw;
 use crate::error::{Error, Result};
+use crate::geometry::Geometry;
 use crate::lattice::{Lattice, SparseLattice};
 
 /// Where a pass gets each row's numbers: a drawn lattice, or a lattice whose rows are
@@ -138,41 +139,39 @@ impl<D: QLaw, R: Rng + ?Sized> RowSource for DrawingRows<'_, D, R> {
 pub trait Sealed {
     /// Where the pass gets the rows.
     type Source: RowSource;
-    /// The half-width `L`, the height `H`, and the source.
-    fn into_source(self) -> (usize, usize, Self::Source);
+    /// The lattice's geometry, and the source.
+    fn into_source(self) -> (Geometry, Self::Source);
 }
 
 impl<'a, D> Sealed for &'a Lattice<D> {
     type Source = AsDrawn<'a, D>;
-    fn into_source(self) -> (usize, usize, Self::Source) {
-        (self.half_width(), self.height(), AsDrawn(self))
+    fn into_source(self) -> (Geometry, Self::Source) {
+        (self.geometry(), AsDrawn(self))
     }
 }
 
 impl<'a, D> Sealed for &'a mut Lattice<D> {
     type Source = AsDrawn<'a, D>;
-    fn into_source(self) -> (usize, usize, Self::Source) {
+    fn into_source(self) -> (Geometry, Self::Source) {
         (&*self).into_source()
     }
 }
 
 impl<'a, D: QLaw, R: Rng + ?Sized> Sealed for (&'a mut Lattice<D>, &'a mut R) {
     type Source = DrawingRows<'a, D, R>;
-    fn into_source(self) -> (usize, usize, Self::Source) {
+    fn into_source(self) -> (Geometry, Self::Source) {
         let (lattice, rng) = self;
-        (
-            lattice.half_width(),
-            lattice.height(),
-            DrawingRows { lattice, rng },
-        )
+        (lattice.geometry(), DrawingRows { lattice, rng })
     }
 }
 
 impl<'a, D: QLaw, R: Rng + ?Sized> Sealed for (&'a mut SparseLattice<D>, &'a mut R) {
     type Source = sparse::SparseRows<'a, D, R>;
-    fn into_source(self) -> (usize, usize, Self::Source) {
+    fn into_source(self) -> (Geometry, Self::Source) {
         let (lattice, rng) = self;
-        let (l, h) = (lattice.lattice().half_width(), lattice.lattice().height());
-        (l, h, sparse::SparseRows { lattice, rng })
+        (
+            lattice.lattice().geometry(),
+            sparse::SparseRows { lattice, rng },
+        )
     }
 }
