@@ -17,9 +17,9 @@
 //! generic hot loop is timed as users compile it. Then, for the record and without a
 //! check, every path the CPU has (`Kernel::available()`) is timed on propagation.
 //!
-//! Run with `cargo bench -p arching-benches --bench guard` (`.ci/bench-guard` wraps it); about half a
-//! minute once built. `cargo bench -p arching-benches --bench guard -- chain` runs the guards whose name
-//! contains `chain`.
+//! Run with `cargo bench -p arching-benches --bench guard` (`.ci/bench-guard` wraps
+//! it); about half a minute once built. `cargo bench -p arching-benches --bench guard --
+//! chain` runs the guards whose name contains `chain`.
 
 use std::hint::black_box;
 use std::process::ExitCode;
@@ -36,6 +36,13 @@ mod reference;
 
 /// A guard fails below this share of its recorded figure.
 const TOLERANCE: f64 = 0.8;
+
+/// Measurements of a guard at most: one below its floor is measured again, and the guard
+/// fails only if every measurement is below. On this shared host a neighbour's load
+/// moves a ratio for seconds at a time (one binary's chain ratio spread from 8.9 to
+/// 11.6 over four runs in a row, the low one in a CI run); a real regression is below
+/// the floor every time.
+const ATTEMPTS: usize = 3;
 
 /// The figures recorded in BENCHMARKS.md ("The bench guard"), measured on the project's
 /// machine on the final code of the change that set them: the lowest of five idle runs
@@ -71,13 +78,19 @@ fn main() -> ExitCode {
             continue;
         }
         let t = Instant::now();
-        let ratio = guard();
         let floor = TOLERANCE * figure;
+        let mut ratio = guard();
+        let mut attempts = 1;
+        while ratio < floor && attempts < ATTEMPTS {
+            ratio = ratio.max(guard());
+            attempts += 1;
+        }
         let verdict = if ratio >= floor { "ok" } else { "FAILED" };
         println!(
             "guard {name}: {ratio:.3}x (recorded {figure}x, fails below {floor:.3}x) {verdict} \
-             [{:.1} s]",
-            t.elapsed().as_secs_f64()
+             [{:.1} s, {attempts} measurement{}]",
+            t.elapsed().as_secs_f64(),
+            if attempts == 1 { "" } else { "s" }
         );
         if ratio < floor {
             failed.push(name);

@@ -377,7 +377,7 @@ pub enum Error {
     },
     /// A row of a lazily redrawn lattice that is not drawn yet was read or written.
     #[error(
-        "row n = {row} is not drawn yet (rows 0..{drawn} are): draw it first (`Lattice::draw_rows`, or a `_drawing` method of the propagator)"
+        "row n = {row} is not drawn yet (rows 0..{drawn} are): draw it first (`Lattice::draw_rows`), or give the propagator `(&mut lattice, &mut rng)` to draw rows as the load reaches them"
     )]
     RowNotDrawn {
         /// The row asked for.

@@ -137,9 +137,9 @@ impl<T: source::Sealed> Configuration for T {}
 /// [`Error::Force`] for a force that is neither 0 nor in `[1e-300, 1e300]`;
 /// [`Error::Kernel`] from [`with_kernel`](Self::with_kernel) for a path this CPU lacks;
 /// [`Error::WallFraction`] if the wall rule returns a fraction outside `[0, 1]`;
-/// [`Error::RowNotDrawn`] if the load
-/// reaches a row of the lattice that is not drawn yet (only after
-/// [`Lattice::redraw_all_lazy`]; the `_drawing` methods draw such rows instead).
+/// [`Error::RowNotDrawn`] if the load reaches a row of a `&lattice` that is not drawn
+/// yet (only after [`Lattice::redraw_all_lazy`]; give `(&mut lattice, &mut rng)` to
+/// have such rows drawn as the load reaches them).
 #[derive(Debug, Clone)]
 pub struct Propagator<W = AnchoringWall> {
     wall: W,

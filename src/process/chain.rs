@@ -189,7 +189,8 @@ impl<R: Rng, D: QLaw, W: WallRule, N: NoiseRule> ConfigurationChain<D, W, R, N> 
 
     /// Whether the current configuration transmits ([docs/MODEL.md section 4](crate::model), rule 1 at `F > 0`).
     pub(super) fn transmits(&mut self) -> Result<bool> {
-        each_store!(&mut self.config, c => c.transmits(&mut self.propagator, self.drawing, &mut self.rng))
+        let (propagator, rng) = (&mut self.propagator, &mut self.rng);
+        each_store!(&mut self.config, c => c.transmits(propagator, self.drawing, rng))
     }
 
     /// The redraw that follows a stick (each number with probability `p`) or a slip
