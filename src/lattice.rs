@@ -307,20 +307,12 @@ impl<D: QLaw> Lattice<D> {
     /// finished before it stay drawn.
     pub fn draw_rows<R: Rng + ?Sized>(&mut self, rows: usize, rng: &mut R) -> Result<()> {
         let rows = rows.min(self.walls.len());
-        let w = self.width();
         if self.drawn >= rows {
             return Ok(());
         }
-        let (from, stride) = (self.drawn, self.stride);
-        let (done, result) = self.law.draw_rows(
-            Rows::new(
-                &mut self.q[from * stride..rows * stride],
-                stride,
-                w,
-                &mut self.walls[from..rows],
-            ),
-            rng,
-        );
+        let from = self.drawn;
+        let (law, range) = self.law_and_rows(from..rows);
+        let (done, result) = law.draw_rows(range, rng);
         self.drawn = from + done;
         result
     }
@@ -359,14 +351,20 @@ impl<D: QLaw> Lattice<D> {
         if p == 1.0 {
             return self.redraw_all(rng);
         }
-        let (w, stride, drawn) = (self.width(), self.stride, self.drawn);
+        let (law, rows) = self.law_and_rows(0..self.drawn);
+        law.redraw_fraction(p, rows, rng)
+    }
+
+    /// The law, and rows `range` of the configuration as the law fills them.
+    pub(crate) fn law_and_rows(&mut self, range: core::ops::Range<usize>) -> (&D, Rows<'_>) {
+        let (stride, width) = (self.stride, self.width());
         let rows = Rows::new(
-            &mut self.q[..drawn * stride],
+            &mut self.q[range.start * stride..range.end * stride],
             stride,
-            w,
-            &mut self.walls[..drawn],
+            width,
+            &mut self.walls[range],
         );
-        self.law.redraw_fraction(p, rows, rng)
+        (&self.law, rows)
     }
 
     /// The mirror image: `i -> -i`, `q -> 1 - q`, the two walls swapped ([docs/MODEL.md section 7](crate::model)).

@@ -7,7 +7,7 @@ use rand::{Rng, TryRng};
 use rand_distr::{Distribution, Exp1};
 
 use super::{Lattice, Side};
-use crate::coefficients::{QLaw, Rows, draw, open01};
+use crate::coefficients::{QLaw, draw, open01};
 use crate::error::{Error, Result};
 use crate::rng::buffer::Batch;
 
@@ -420,10 +420,8 @@ impl<D: QLaw> SparseLattice<D> {
             return Ok(());
         }
         if self.block > 0 {
-            let (w, stride, block) = (self.lattice.width(), self.lattice.stride, self.block);
-            let l = &mut self.lattice;
-            let rows = Rows::new(&mut l.q[..block * stride], stride, w, &mut l.walls[..block]);
-            l.law.redraw_fraction(p, rows, rng)?;
+            let (law, rows) = self.lattice.law_and_rows(0..self.block);
+            law.redraw_fraction(p, rows, rng)?;
         }
         if self.known.is_empty() {
             return Ok(());
@@ -570,14 +568,8 @@ impl<D: QLaw> SparseLattice<D> {
         let (w, stride) = (self.lattice.width(), self.lattice.stride);
         let known = self.single_known_in_row(n);
         if known == 0 {
-            let l = &mut self.lattice;
-            let rows = Rows::new(
-                &mut l.q[n * stride..(n + 1) * stride],
-                stride,
-                w,
-                &mut l.walls[n..=n],
-            );
-            let (_, result) = l.law.draw_rows(rows, rng);
+            let (law, rows) = self.lattice.law_and_rows(n..n + 1);
+            let (_, result) = law.draw_rows(rows, rng);
             result?;
         } else {
             for &(j, q) in self.rows_q[2 * n].iter().chain(&self.rows_q[2 * n + 1]) {
