@@ -81,8 +81,19 @@ pub trait QLaw: Distribution<f64> {
     /// as the load reaches it ([`Drawing::Lazy`](crate::Drawing::Lazy), its default
     /// there), and sparse stepping visits the loaded grains one at a time from the
     /// first row where fewer than half of them carry load (one in sixteen for a cheap
-    /// law). This changes which numbers a seed gives, never the law of the process.
+    /// law, or one with a fast bulk fill, [`FAST_FILL`](Self::FAST_FILL)). This changes
+    /// which numbers a seed gives, never the law of the process.
     const CHEAP: bool = false;
+
+    /// Whether the law's [`fill`](Self::fill) costs a value a few nanoseconds, much less
+    /// than a [`sample`](Distribution::sample) call (a vectorised exact sampler: `true`
+    /// for [`BetaQ`], [`TriangularQ`] and [`PertQ`]; `false`, the default). Sparse
+    /// stepping then draws such a law as it draws a cheap one, the rows it runs densely
+    /// whole and the rest grain by grain from the first row where fewer than one grain
+    /// in sixteen carries load, and takes its single draws from values the fill drew
+    /// ahead (`SparseLattice`'s `# Stream`). This changes which numbers a seed gives,
+    /// never the law of the process.
+    const FAST_FILL: bool = false;
 
     /// Fills `out` with independent values of the law, in order. The default is one
     /// checked [`sample`](Distribution::sample) call per value; a law with a faster
@@ -288,6 +299,7 @@ impl QLaw for Pert<f64> {}
 /// A borrowed law draws as the law itself (the same stream).
 impl<L: QLaw + ?Sized> QLaw for &L {
     const CHEAP: bool = L::CHEAP;
+    const FAST_FILL: bool = L::FAST_FILL;
 
     fn fill<R: Rng + ?Sized>(&self, out: &mut [f64], rng: &mut R) -> Result<()> {
         (**self).fill(out, rng)
@@ -501,6 +513,55 @@ pub fn check(q: f64) -> Result<f64> {
 
 /// Draws one `q` from `law` and checks it.
 #[inline]
+/// [`QLaw::redraw_fraction`] for a law whose bulk [`fill`](QLaw::fill) costs much less
+/// a value than its [`sample`](Distribution::sample) (the laws of [`laws`]): the walk of
+/// the default picks the numbers as it does (an [`Exp1`] gap each, from outputs read 32
+/// at a time, a wall number by [`open01`] of the next output), up to [`FILL_PICKS`]
+/// coefficients at a time, and their new values come from one `fill` call of the law,
+/// in the order they were picked (the outputs left in the batch are not used).
+pub(crate) fn redraw_fraction_filled<D, R>(
+    law: &D,
+    p: f64,
+    rows: Rows<'_>,
+    rng: &mut R,
+) -> Result<()>
+where
+    D: QLaw + ?Sized,
+    R: Rng + ?Sized,
+{
+    let (q, stride, width, walls) = rows.into_parts();
+    let mut skip = Skip::new(p, width + 2, walls.len());
+    let mut at = [0usize; FILL_PICKS];
+    let mut values = [0.0f64; FILL_PICKS];
+    loop {
+        let (mut picked, mut done) = (0, false);
+        let mut batch = Batch::new(&mut *rng);
+        while picked < FILL_PICKS {
+            match skip.next(Exp1.sample(&mut batch)) {
+                None => {
+                    done = true;
+                    break;
+                }
+                Some((n, k)) if k < width => {
+                    at[picked] = n * stride + k;
+                    picked += 1;
+                }
+                Some((n, k)) => walls[n][k - width] = open01(batch.next()),
+            }
+        }
+        law.fill(&mut values[..picked], rng)?;
+        for (&i, &v) in at[..picked].iter().zip(&values) {
+            q[i] = v;
+        }
+        if done {
+            return Ok(());
+        }
+    }
+}
+
+/// The coefficients [`redraw_fraction_filled`] draws with one `fill` call.
+const FILL_PICKS: usize = 64;
+
 pub(crate) fn draw<D, R>(law: &D, rng: &mut R) -> Result<f64>
 where
     D: Distribution<f64> + ?Sized,

@@ -39,7 +39,7 @@ use crate::error::{Error, Result};
 use crate::rng::buffer::Batch;
 
 /// The most uniform variates of an order statistic (`a + b - 1` for Beta(a, b)).
-const ORDER_MAX: usize = 8;
+use super::simd::copies::ORDER_MAX;
 
 /// The value of rank `rank` (0 the smallest) among `n <= ORDER_MAX` independent uniform
 /// variates on `(0, 1)`: Beta(rank + 1, n - rank) in law. Sorted by an odd-even
@@ -254,6 +254,19 @@ impl Distribution<f64> for BetaQ {
 }
 
 impl QLaw for BetaQ {
+    const FAST_FILL: bool = true;
+
+    /// The default walk, the picked coefficients drawn by [`fill`](QLaw::fill), 64 at
+    /// a time.
+    fn redraw_fraction<R: Rng + ?Sized>(
+        &self,
+        p: f64,
+        rows: super::Rows<'_>,
+        rng: &mut R,
+    ) -> Result<()> {
+        super::redraw_fraction_filled(self, p, rows, rng)
+    }
+
     fn fill<R: Rng + ?Sized>(&self, out: &mut [f64], rng: &mut R) -> Result<()> {
         match self.order {
             // In [0, 1] by construction: a uniform variate, or x / (x + y) with
@@ -270,63 +283,37 @@ impl QLaw for BetaQ {
     }
 }
 
-/// [`open01`] with integer operations and one subtraction, which vectorise on every
-/// target (a 64-bit integer to double conversion does not before AVX-512): `1 + m 2^-52`
-/// from the bit pattern, minus `1 - 2^-53`, is `(m + 1/2) 2^-52` exactly (Sterbenz).
-#[inline(always)]
-fn open01_bits(bits: u64) -> f64 {
-    const ONE_MINUS_HALF_ULP: f64 = 1.0 - f64::EPSILON / 2.0;
-    f64::from_bits(0x3ff0_0000_0000_0000 | (bits >> 12)) - ONE_MINUS_HALF_ULP
-}
-
-/// Values drawn per block of [`fill_order_statistic`].
-const BLOCK: usize = 128;
+use super::simd::copies::{ORDER_BLOCK as BLOCK, open01_bits};
 
 /// Fills `out` with the value of rank `rank` among `n` uniform variates, for each entry
 /// independently (Beta(rank + 1, n - rank) in law), a block of [`BLOCK`] entries at a
 /// time: the block's `n * BLOCK` uniform variates come from one call of the generator,
 /// laid out as `n` columns, and the sorting network runs across the columns, so that
-/// every operation is the same for the whole block (the compiler vectorises it).
+/// every operation is the same for the whole block: one copy per instruction set
+/// (`coefficients::simd`), all with the bits of the plain one.
 fn fill_order_statistic<R: Rng + ?Sized>(rank: u32, n: u32, out: &mut [f64], rng: &mut R) {
+    let rank = rank as usize;
     match n {
-        1 => fill_sorted::<1, R>(0, out, rng),
-        2 => fill_sorted::<2, R>(rank as usize, out, rng),
-        3 => fill_sorted::<3, R>(rank as usize, out, rng),
-        4 => fill_sorted::<4, R>(rank as usize, out, rng),
-        5 => fill_sorted::<5, R>(rank as usize, out, rng),
-        6 => fill_sorted::<6, R>(rank as usize, out, rng),
-        7 => fill_sorted::<7, R>(rank as usize, out, rng),
-        _ => fill_sorted::<8, R>(rank as usize, out, rng),
+        1 => fill_sorted::<1, R>(rank, out, rng),
+        2 => fill_sorted::<2, R>(rank, out, rng),
+        3 => fill_sorted::<3, R>(rank, out, rng),
+        4 => fill_sorted::<4, R>(rank, out, rng),
+        5 => fill_sorted::<5, R>(rank, out, rng),
+        6 => fill_sorted::<6, R>(rank, out, rng),
+        7 => fill_sorted::<7, R>(rank, out, rng),
+        _ => fill_sorted::<8, R>(rank, out, rng),
     }
 }
 
-/// [`fill_order_statistic`] for `N` variates an entry.
+/// [`fill_order_statistic`] for `N` variates a value: the bytes of one block, `N`
+/// columns of [`BLOCK`] words (no more, so that a fill clears only what it uses).
 fn fill_sorted<const N: usize, R: Rng + ?Sized>(rank: usize, out: &mut [f64], rng: &mut R) {
-    let mut bytes = [0u8; 8 * ORDER_MAX * BLOCK];
-    let mut cols = [[0.0f64; BLOCK]; N];
+    let mut bytes = [[[0u8; 8]; BLOCK]; N];
+    let bytes = bytes.as_flattened_mut();
     for chunk in out.chunks_mut(BLOCK) {
-        let len = chunk.len();
-        let bytes = &mut bytes[..8 * N * len];
-        rng.fill_bytes(bytes);
-        let words = bytes.as_chunks::<8>().0;
-        for (k, col) in cols.iter_mut().enumerate() {
-            for (u, w) in col[..len].iter_mut().zip(&words[k * len..(k + 1) * len]) {
-                *u = open01_bits(u64::from_le_bytes(*w));
-            }
-        }
-        for round in 0..N {
-            let mut i = round % 2;
-            while i + 1 < N {
-                let (lo, hi) = cols.split_at_mut(i + 1);
-                for (a, b) in lo[i][..len].iter_mut().zip(&mut hi[0][..len]) {
-                    let (x, y) = (*a, *b);
-                    *a = x.min(y);
-                    *b = x.max(y);
-                }
-                i += 2;
-            }
-        }
-        chunk.copy_from_slice(&cols[rank][..len]);
+        let words = &mut bytes[..N * chunk.len()];
+        rng.fill_bytes(words.as_flattened_mut());
+        super::simd::order_block(N, rank, words, chunk);
     }
 }
 
@@ -394,6 +381,19 @@ impl Distribution<f64> for TriangularQ {
 }
 
 impl QLaw for TriangularQ {
+    const FAST_FILL: bool = true;
+
+    /// The default walk, the picked coefficients drawn by [`fill`](QLaw::fill), 64 at
+    /// a time.
+    fn redraw_fraction<R: Rng + ?Sized>(
+        &self,
+        p: f64,
+        rows: super::Rows<'_>,
+        rng: &mut R,
+    ) -> Result<()> {
+        super::redraw_fraction_filled(self, p, rows, rng)
+    }
+
     fn fill<R: Rng + ?Sized>(&self, out: &mut [f64], rng: &mut R) -> Result<()> {
         let mut bytes = [0u8; 8 * BLOCK];
         for chunk in out.chunks_mut(BLOCK) {
@@ -477,6 +477,19 @@ impl Distribution<f64> for PertQ {
 }
 
 impl QLaw for PertQ {
+    const FAST_FILL: bool = true;
+
+    /// The default walk, the picked coefficients drawn by [`fill`](QLaw::fill), 64 at
+    /// a time.
+    fn redraw_fraction<R: Rng + ?Sized>(
+        &self,
+        p: f64,
+        rows: super::Rows<'_>,
+        rng: &mut R,
+    ) -> Result<()> {
+        super::redraw_fraction_filled(self, p, rows, rng)
+    }
+
     fn fill<R: Rng + ?Sized>(&self, out: &mut [f64], rng: &mut R) -> Result<()> {
         self.beta.fill(out, rng)
     }

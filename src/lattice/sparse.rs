@@ -63,6 +63,11 @@ use crate::rng::buffer::Batch;
 ///   the law (checked to lie in `[0, 1]`), a wall number by [`open01`] of one 64-bit
 ///   output; both from the generator's outputs read 32 at a time by one
 ///   [`Rng::fill_bytes`] call (the outputs left over are kept for the next draw).
+/// - Except for a law with a fast bulk fill ([`QLaw::FAST_FILL`]: [`BetaQ`](crate::BetaQ),
+///   [`TriangularQ`](crate::TriangularQ), [`PertQ`](crate::PertQ)), whose unknown `q`
+///   is the next of the values its [`QLaw::fill`] drew ahead, 64 at a time straight
+///   from the generator (the values left over are kept for the next draw): a single
+///   draw then costs what a value of the vectorised fill costs.
 /// - The dense block grows by one row when propagation runs that row densely: the row's
 ///   unknown numbers are drawn in the lattice's order (`q` from `i = -L` to `L`, then the
 ///   left and the right wall number) as single draws, or, if all are unknown, the row is
@@ -132,6 +137,9 @@ pub struct SparseLattice<D> {
     stale: usize,
     /// The generator's outputs for single draws.
     draws: Draws,
+    /// Values of a law with a fast bulk fill ([`QLaw::FAST_FILL`]), drawn ahead for
+    /// single draws.
+    pool: Pool,
     /// The list a row's list is rebuilt into when propagation draws in it.
     spare: Vec<(u32, f64)>,
 }
@@ -202,6 +210,98 @@ impl Draws {
     }
 }
 
+/// Values of a law drawn ahead, [`Pool::LEN`] at a time by one [`QLaw::fill`] call
+/// from the generator, and served in order, the rest kept for the next draw: the
+/// single draws of a law with [`QLaw::FAST_FILL`] cost what its bulk fill costs a
+/// value (a Beta law's order statistic, vectorised), not a call of its `sample`. The
+/// values are independent draws of the law that nobody has seen, so serving them in a
+/// fixed order, whatever they are, gives every read number its law (the type's
+/// `# Exactness`).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Pool {
+    values: [f64; Pool::LEN],
+    /// Values `pos..LEN` are still to be served.
+    pos: usize,
+}
+
+impl Pool {
+    pub(crate) const LEN: usize = 64;
+
+    fn new() -> Self {
+        Self {
+            values: [0.5; Self::LEN],
+            pos: Self::LEN,
+        }
+    }
+
+    #[inline(always)]
+    fn next<D: QLaw, R: Rng + ?Sized>(&mut self, law: &D, rng: &mut R) -> Result<f64> {
+        if self.pos == Self::LEN {
+            self.refill(law, rng)?;
+        }
+        let q = self.values[self.pos];
+        self.pos += 1;
+        Ok(q)
+    }
+
+    /// A new batch of values (the pool stays empty if the law fails).
+    #[cold]
+    #[inline(never)]
+    fn refill<D: QLaw, R: Rng + ?Sized>(&mut self, law: &D, rng: &mut R) -> Result<()> {
+        law.fill(&mut self.values, rng)?;
+        self.pos = 0;
+        Ok(())
+    }
+
+    /// The values not served yet (for checkpoints).
+    #[cfg(feature = "serde")]
+    pub(crate) fn pending(&self) -> &[f64] {
+        &self.values[self.pos..]
+    }
+
+    /// A pool with `pending` still to be served.
+    #[cfg(feature = "serde")]
+    fn with_pending(pending: &[f64]) -> Result<Self> {
+        let mut pool = Self::new();
+        if pending.len() > Self::LEN {
+            return Err(Error::corrupt(
+                "sparse configuration",
+                format!(
+                    "{} values drawn ahead, at most {}",
+                    pending.len(),
+                    Self::LEN
+                ),
+            ));
+        }
+        if let Some(v) = pending.iter().find(|v| !(0.0..=1.0).contains(*v)) {
+            return Err(Error::corrupt(
+                "sparse configuration",
+                format!("a value drawn ahead is {v}, outside [0, 1]"),
+            ));
+        }
+        pool.pos = Self::LEN - pending.len();
+        pool.values[pool.pos..].copy_from_slice(pending);
+        Ok(pool)
+    }
+}
+
+/// One fresh `q` of `law` for a single draw: from the pool for a law with a fast bulk
+/// fill ([`QLaw::FAST_FILL`]), else one [`sample`](Distribution::sample) call on the
+/// buffered outputs (the type's `# Stream`).
+#[inline(always)]
+fn draw_one<D: QLaw, R: Rng + ?Sized>(
+    law: &D,
+    pool: &mut Pool,
+    draws: &mut Draws,
+    rng: &mut R,
+) -> Result<f64> {
+    if D::FAST_FILL {
+        pool.next(law, rng)
+    } else {
+        draw(law, &mut Buffered { draws, rng })
+    }
+}
+
 /// [`Draws`] as a generator: every call takes whole outputs, in order.
 #[derive(Debug)]
 struct Buffered<'a, R: ?Sized> {
@@ -255,6 +355,7 @@ impl<D> SparseLattice<D> {
             known: Vec::new(),
             stale: 0,
             draws: Draws::new(),
+            pool: Pool::new(),
             spare: Vec::new(),
         }
     }
@@ -486,13 +587,9 @@ impl<D: QLaw> SparseLattice<D> {
         }
     }
 
-    /// One fresh `q` of the law, from the buffered outputs (the type's `# Stream`).
+    /// One fresh `q` of the law (the type's `# Stream`).
     fn draw_single<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<f64> {
-        let mut rng = Buffered {
-            draws: &mut self.draws,
-            rng,
-        };
-        draw(&self.lattice.law, &mut rng)
+        draw_one(&self.lattice.law, &mut self.pool, &mut self.draws, rng)
     }
 
     /// The wall number `(side, n)`, drawn if unknown.
@@ -535,10 +632,9 @@ impl<D: QLaw> SparseLattice<D> {
             base: (n * per_row) as u32,
             known: &mut self.known,
             law: &self.lattice.law,
-            rng: Buffered {
-                draws: &mut self.draws,
-                rng,
-            },
+            pool: &mut self.pool,
+            draws: &mut self.draws,
+            rng,
         }
     }
 
@@ -627,7 +723,9 @@ pub struct SparseGrains<'a, D, R: ?Sized> {
     base: u32,
     known: &'a mut Vec<u32>,
     law: &'a D,
-    rng: Buffered<'a, R>,
+    pool: &'a mut Pool,
+    draws: &'a mut Draws,
+    rng: &'a mut R,
 }
 
 impl<D: QLaw, R: Rng + ?Sized> crate::propagator::sparse::Grains for SparseGrains<'_, D, R> {
@@ -684,7 +782,7 @@ impl<D: QLaw, R: Rng + ?Sized> SparseGrains<'_, D, R> {
     /// line: the known case stays small).
     #[inline(never)]
     fn draw(&mut self, j: usize) -> Result<f64> {
-        let q = match draw(self.law, &mut self.rng) {
+        let q = match draw_one(self.law, self.pool, self.draws, self.rng) {
             Ok(q) => q,
             Err(e) => {
                 // The list keeps every number drawn before the error.

@@ -27,7 +27,7 @@ pub type DefaultRng = crate::rng::Xoshiro256PlusPlusX8;
 /// value-stability tests move; announced in the changelog). Saved sweep results carry
 /// it in their fingerprint ([`analysis::shard::Fingerprint`](crate::analysis::shard::Fingerprint)),
 /// so results of another stream are never mixed with new ones.
-pub const STREAM_VERSION: u32 = 2;
+pub const STREAM_VERSION: u32 = 3;
 
 pub use crate::events::{Phase, Return, SlipEvent, Step};
 

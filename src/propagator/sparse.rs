@@ -40,11 +40,14 @@ use rand::Rng;
 /// A row is run grain by grain once fewer than `W / SPARSE_SHARE` of its grains carry
 /// load: below that, visiting a loaded grain (a few nanoseconds, its number drawn one
 /// at a time) costs less than the dense kernel's row (a fraction of a nanosecond a
-/// grain, the whole row drawn). For a law that is not [`QLaw::CHEAP`], whose draws
-/// cost tens of nanoseconds, the whole row's draws cost more than visits as soon as
-/// fewer than half the grains carry load: [`DEAR_SPARSE_SHARE`].
+/// grain, the whole row drawn). The same holds for a law with a fast bulk fill
+/// ([`QLaw::FAST_FILL`]; a Beta law's step at L = 160 took the same time with one in
+/// six, BENCHMARKS.md). For a law drawn one [`sample`](rand_distr::Distribution::sample)
+/// call at a time, whose draws cost tens of nanoseconds, the whole row's draws cost
+/// more than visits as soon as fewer than half the grains carry load:
+/// [`DEAR_SPARSE_SHARE`].
 pub(crate) const SPARSE_SHARE: usize = 16;
-/// [`SPARSE_SHARE`] for a law that is not [`QLaw::CHEAP`].
+/// [`SPARSE_SHARE`] for a law that is neither [`QLaw::CHEAP`] nor [`QLaw::FAST_FILL`].
 pub(crate) const DEAR_SPARSE_SHARE: usize = 2;
 
 /// The pass's running sums, handed from the dense rows to the sparse ones and back.
@@ -359,7 +362,7 @@ pub struct SparseRows<'a, D, R: ?Sized> {
 
 impl<D: QLaw, R: Rng + ?Sized> RowSource for SparseRows<'_, D, R> {
     const SPARSE: bool = true;
-    const SPARSE_SHARE: usize = if D::CHEAP {
+    const SPARSE_SHARE: usize = if D::CHEAP || D::FAST_FILL {
         SPARSE_SHARE
     } else {
         DEAR_SPARSE_SHARE

@@ -19,7 +19,8 @@ token_copies!(
     neon::row,
     rng::fill_neon,
     coefficients::neon_rows,
-    coefficients::neon_words
+    coefficients::neon_words,
+    coefficients::neon_order
 );
 
 impl Neon {

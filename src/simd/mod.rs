@@ -1,9 +1,10 @@
 //! The instruction sets the crate has fast copies for, detected once: the crate's only
 //! `unsafe`.
 //!
-//! Three hot loops have copies for several instruction sets: propagation
-//! (`propagator::kernel`), the generator's bulk fill (`rng::simd`) and the conversion
-//! of random words to coefficients (`coefficients::simd`). Every copy gives the bits of
+//! Four hot loops have copies for several instruction sets: propagation
+//! (`propagator::kernel`), the generator's bulk fill (`rng::simd`), the conversion
+//! of random words to coefficients and the order statistics of the Beta laws
+//! (`coefficients::simd`). Every copy gives the bits of
 //! the plain-Rust one, which is the definition (tested on every path the CPU has).
 //!
 //! # Design
@@ -32,12 +33,13 @@ use core::sync::atomic::{AtomicU8, Ordering};
 
 use crate::error::{Error, Result};
 
-/// The calls of a token's copies: the row kernel, the generator's bulk fill and the two
-/// conversions of random words to coefficients. Each is an `unsafe` call whose only
+/// The calls of a token's copies: the row kernel, the generator's bulk fill, the two
+/// conversions of random words to coefficients and the order-statistic block of the
+/// Beta laws. Each is an `unsafe` call whose only
 /// precondition, that this CPU has the instruction set the copy is compiled for, is the
 /// token's existence.
 macro_rules! token_copies {
-    ($token:ident, $isa:literal, $row:path, $fill:path, $rows:path, $words:path) => {
+    ($token:ident, $isa:literal, $row:path, $fill:path, $rows:path, $words:path, $order:path) => {
         impl $token {
             #[doc = concat!("The row kernel compiled for ", $isa, ".")]
             #[inline]
@@ -83,6 +85,13 @@ macro_rules! token_copies {
             pub(crate) fn open01_words(self, words: &[[u8; 4]], out: &mut [f64]) {
                 // SAFETY: as in `propagate_row`.
                 unsafe { $words(words, out) }
+            }
+
+            #[doc = concat!("One block of order statistics of uniform variates, compiled for ", $isa, ".")]
+            #[inline]
+            pub(crate) fn order(self, n: usize, rank: usize, words: &[[u8; 8]], out: &mut [f64]) {
+                // SAFETY: as in `propagate_row`.
+                unsafe { $order(n, rank, words, out) }
             }
         }
     };

@@ -28,7 +28,8 @@ token_copies!(
     avx2::row,
     rng::fill_avx2,
     coefficients::avx2_rows,
-    coefficients::avx2_words
+    coefficients::avx2_words,
+    coefficients::avx2_order
 );
 
 token_copies!(
@@ -37,7 +38,8 @@ token_copies!(
     avx512::row,
     rng::fill_avx512,
     coefficients::avx512_rows,
-    coefficients::avx512_words
+    coefficients::avx512_words,
+    coefficients::avx512_order
 );
 
 impl Avx2 {

@@ -106,6 +106,75 @@ fn triangular_and_pert_follow_their_laws() {
     check("PERT(0.3, 4)", &PertQ::new(0.3, 4.0).unwrap(), &cdf);
 }
 
+/// The fraction-p redraw of the fast laws (the walk's picks drawn 64 at a time by the
+/// law's `fill`) gives the redrawn numbers the law: the `q` that changed under repeated
+/// redraws of a small lattice (35 coefficients, p = 0.5), about 2.5 million values of
+/// Beta(2, 3) and of Triangular(0.3), by the chi-square test above (5 sigma). How many
+/// change, number by number, is `tests/it/oracles.rs`.
+#[test]
+fn the_fraction_p_redraw_of_the_fast_laws_follows_their_laws() {
+    fn redrawn<L: QLaw + Clone>(law: &L, values: usize) -> Vec<f64> {
+        let params = arching::Params::builder()
+            .with_half_width(3)
+            .with_height(4)
+            .build()
+            .unwrap();
+        let mut rng = DefaultRng::seed_from_u64(2028);
+        let mut lattice = arching::Lattice::new(&params, law.clone(), &mut rng).unwrap();
+        let q = |l: &arching::Lattice<L>| -> Vec<f64> {
+            (0..l.rows())
+                .flat_map(|n| (-3..=3).map(move |i| (i, n)))
+                .map(|(i, n)| l.q(i, n).unwrap())
+                .collect()
+        };
+        let mut out = Vec::with_capacity(values + 64);
+        let mut before = q(&lattice);
+        while out.len() < values {
+            lattice.redraw_fraction(0.5, &mut rng).unwrap();
+            let after = q(&lattice);
+            out.extend(
+                after
+                    .iter()
+                    .zip(&before)
+                    .filter(|(a, b)| a != b)
+                    .map(|(a, _)| *a),
+            );
+            before = after;
+        }
+        out
+    }
+    let limit = 99.0 + 5.0 * 198f64.sqrt();
+    let beta = |x: f64| {
+        let y = 1.0 - x;
+        1.0 - y.powi(4) - 4.0 * x * y.powi(3)
+    };
+    let values = DRAWS / 4;
+    let c = chi_square(
+        &histogram(redrawn(&BetaQ::new(2.0, 3.0).unwrap(), values).into_iter()),
+        beta,
+    );
+    assert!(
+        c < limit,
+        "Beta(2, 3) (redraw_fraction): chi2 = {c:.1} on 99 dof"
+    );
+    let t = 0.3;
+    let triangular = move |x: f64| {
+        if x < t {
+            x * x / t
+        } else {
+            1.0 - (1.0 - x).powi(2) / (1.0 - t)
+        }
+    };
+    let c = chi_square(
+        &histogram(redrawn(&TriangularQ::new(t).unwrap(), values).into_iter()),
+        triangular,
+    );
+    assert!(
+        c < limit,
+        "Triangular(0.3) (redraw_fraction): chi2 = {c:.1} on 99 dof"
+    );
+}
+
 #[test]
 fn parameters_out_of_range_are_named() {
     for (e, name) in [

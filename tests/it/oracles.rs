@@ -15,8 +15,8 @@
 //! where it is used); every seed is fixed, so a run is reproducible.
 
 use arching::{
-    DefaultRng, Lattice, Observables, Observer, Params, PeriodicSides, Phase, Propagator, Return,
-    Side, SlipEvent, Step, StickSlipProcess, UniformQ,
+    DefaultRng, Lattice, Observables, Observer, Params, PeriodicSides, Phase, Propagator, QLaw,
+    Return, Side, SlipEvent, Step, StickSlipProcess, UniformQ,
 };
 use rand::{RngExt, SeedableRng};
 use rand_distr::Distribution;
@@ -609,17 +609,24 @@ fn q_and_wall_numbers_are_uniform() {
 /// `redraw_fraction(p)` redraws each of the `N` numbers independently with probability
 /// `p`: the total number of changes, each index's number of changes (the first and last
 /// q, the first and last wall number, and all indices at once by a chi-square), and the
-/// per-call count's binomial variance `N p (1 - p)`.
+/// per-call count's binomial variance `N p (1 - p)`. For the default law's own redraw
+/// and for the batched one of the laws with a fast fill (`BetaQ`: the walk's picks
+/// drawn 64 at a time by the law's fill).
 #[test]
 fn redraw_fraction_redraws_each_number_with_probability_p() {
+    redraws_each_number_with_probability_p(UniformQ, 6);
+    redraws_each_number_with_probability_p(arching::BetaQ::new(2.0, 3.0).unwrap(), 7);
+}
+
+fn redraws_each_number_with_probability_p<D: QLaw + Clone>(law: D, seed: u64) {
     let params = Params::builder()
         .with_half_width(3)
         .with_height(4)
         .build()
         .unwrap();
-    let mut rng = DefaultRng::seed_from_u64(6);
+    let mut rng = DefaultRng::seed_from_u64(seed);
     for &p in &[0.01, 0.1, 0.5, 0.9] {
-        let mut lattice = Lattice::uniform(&params, &mut rng).unwrap();
+        let mut lattice = Lattice::new(&params, law.clone(), &mut rng).unwrap();
         let big_n = lattice.random_numbers(); // 7 x 5 + 2 x 5 = 45
         assert_eq!(big_n, 45);
         let grains = lattice.grains();
@@ -701,7 +708,7 @@ fn redraw_fraction_redraws_each_number_with_probability_p() {
     }
 
     // The two ends: p = 0 changes nothing, p = 1 changes everything.
-    let mut lattice = Lattice::uniform(&params, &mut rng).unwrap();
+    let mut lattice = Lattice::new(&params, law, &mut rng).unwrap();
     let before = numbers(&lattice);
     lattice.redraw_fraction(0.0, &mut rng).unwrap();
     assert_eq!(numbers(&lattice), before);

@@ -818,8 +818,8 @@ fn the_sweep_hash_is_stable_and_survives_a_file() {
         (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
     });
     assert_eq!(fp.digest(), fnv1a);
-    if arching::process::STREAM_VERSION == 2 {
-        assert_eq!(format!("{:016x}", fp.digest()), "b41fb669b473bdd8");
+    if arching::process::STREAM_VERSION == 3 {
+        assert_eq!(format!("{:016x}", fp.digest()), "b41cba69b4718ecd");
     }
     // Only what the sweep is enters it: not the order of keys, not the file format.
     let mut value = serde_json::to_value(&fp).unwrap();

@@ -663,6 +663,56 @@ mod checkpoints {
         }
     }
 
+    /// A law with a fast fill keeps values drawn ahead for its single draws: the
+    /// checkpoint carries them (`drawn_ahead`), so that the resumed process draws what
+    /// the uninterrupted one draws; one outside `[0, 1]`, or more than the pool holds,
+    /// is refused.
+    #[test]
+    fn a_sparse_process_with_a_fast_law_resumes_exactly() {
+        type Beta = StickSlipProcess<arching::BetaQ, AnchoringWall, DefaultRng>;
+        let p = point(40, 1.0, 0.5, 0.86, 0.02);
+        let law = arching::BetaQ::new(2.0, 3.0).unwrap();
+        let mut process: Beta =
+            StickSlipProcess::with_rules(p, law, AnchoringWall, DefaultRng::seed_from_u64(22))
+                .unwrap()
+                .with_stepping(Stepping::Sparse)
+                .unwrap();
+        let mut pending = 0;
+        for stop in [0u64, 1, 37, 500] {
+            process.run_steps(stop, &mut ()).unwrap();
+            let saved = process.to_checkpoint().unwrap();
+            let value: serde_json::Value = serde_json::from_str(&saved).unwrap();
+            pending += value["known"]["drawn_ahead"].as_array().map_or(0, Vec::len);
+            let mut resumed: Beta = arching::checkpoint::from_json(&saved).unwrap();
+            assert_eq!(resumed.to_checkpoint().unwrap(), saved);
+            let mut a = process.clone();
+            for _ in 0..400 {
+                assert_eq!(
+                    a.step().unwrap(),
+                    resumed.step().unwrap(),
+                    "after {stop} steps"
+                );
+            }
+            assert_eq!(a.to_checkpoint().unwrap(), resumed.to_checkpoint().unwrap());
+            let refuse = |edit: &dyn Fn(&mut serde_json::Value), why: &str| {
+                let mut v = value.clone();
+                edit(&mut v);
+                let err = arching::checkpoint::from_json::<Beta>(&v.to_string()).unwrap_err();
+                assert!(matches!(err, Error::Checkpoint { .. }), "{why}: {err}");
+                assert!(err.to_string().contains(why), "{why}: {err}");
+            };
+            refuse(
+                &|v| v["known"]["drawn_ahead"] = vec![1.5].into(),
+                "outside [0, 1]",
+            );
+            refuse(
+                &|v| v["known"]["drawn_ahead"] = vec![0.5; 65].into(),
+                "at most 64",
+            );
+        }
+        assert!(pending > 0, "no checkpoint held values drawn ahead");
+    }
+
     #[test]
     fn a_corrupt_sparse_checkpoint_is_refused() {
         let p = point(10, 1.0, 0.5, 0.9, 0.02);

@@ -395,3 +395,67 @@ fn sparse_process_after_many_steps() {
     );
     pins.finish();
 }
+
+/// The stream of a law with a fast fill (`BetaQ`, `QLaw::FAST_FILL`, stream 3): the
+/// paper's point at L = 160 (sparse stepping, the default) with Beta(2, 3) coefficients
+/// after 300 steps and on to the next stick, the numbers it knows, a `q` of its dense block and one of its
+/// single known numbers (values the law's fill drew ahead), and a seeded dense lattice's
+/// first `q` (the order-statistic fill) and one after a fraction-p redraw (its picks
+/// drawn by the fill).
+const BETA_K: u64 = 5;
+const BETA_T: u64 = 153;
+const BETA_KNOWN: u64 = 97_122;
+const BETA_BLOCK_Q: u64 = 0x3fdc_584c_ba1d_9c72;
+const BETA_SINGLE_Q: u64 = 0x3fe3_dcc1_8afe_15ed;
+const BETA_LATTICE_Q: u64 = 0x3fd2_6a08_8965_ba2e;
+const BETA_REDRAWN_Q: u64 = 0x405d_500d_09d1_3816;
+
+#[test]
+fn fast_law_streams_after_many_steps() {
+    let law = arching::BetaQ::new(2.0, 3.0).unwrap();
+    let params = Params::builder()
+        .with_half_width(160)
+        .with_alpha(0.86)
+        .build()
+        .unwrap();
+    let mut process = StickSlipProcess::with_rules(
+        params,
+        law,
+        arching::AnchoringWall,
+        DefaultRng::seed_from_u64(SEED),
+    )
+    .unwrap();
+    process.run_steps(300, &mut ()).unwrap();
+    // On to the next stick, which keeps the dense block (a slip forgets everything).
+    loop {
+        let step = process.step().unwrap();
+        if step.tested && step.phase == arching::Phase::Stick {
+            break;
+        }
+    }
+    let mut pins = Pins::default();
+    pins.int("BETA_K", process.k(), BETA_K);
+    pins.int("BETA_T", process.t(), BETA_T);
+    let sparse = process.sparse_lattice().expect("sparse");
+    pins.int("BETA_KNOWN", sparse.known_numbers() as u64, BETA_KNOWN);
+    assert!(sparse.dense_rows() > 0, "a dense block");
+    pins.bits("BETA_BLOCK_Q", sparse.q(0, 0).unwrap(), BETA_BLOCK_Q);
+    let rows = sparse.lattice().rows();
+    let single = (sparse.dense_rows()..rows)
+        .flat_map(|n| (-160..=160).map(move |i| (i, n)))
+        .find_map(|(i, n)| sparse.q(i, n))
+        .expect("a single known q");
+    pins.bits("BETA_SINGLE_Q", single, BETA_SINGLE_Q);
+
+    let small = Params::builder().with_half_width(8).build().unwrap();
+    let mut rng = DefaultRng::seed_from_u64(SEED);
+    let mut lattice = Lattice::new(&small, law, &mut rng).unwrap();
+    pins.bits("BETA_LATTICE_Q", lattice.q(-8, 0).unwrap(), BETA_LATTICE_Q);
+    lattice.redraw_fraction(0.5, &mut rng).unwrap();
+    let changed = (0..lattice.rows())
+        .flat_map(|n| (-8..=8).map(move |i| (i, n)))
+        .map(|(i, n)| lattice.q(i, n).unwrap())
+        .sum::<f64>();
+    pins.close("BETA_REDRAWN_Q", changed, BETA_REDRAWN_Q);
+    pins.finish();
+}

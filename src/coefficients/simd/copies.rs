@@ -152,3 +152,93 @@ pub(crate) fn avx512_rows(
 pub(crate) fn neon_rows(b: &[u8], q: &mut [f64], stride: usize, width: usize, w: &mut [[f64; 2]]) {
     rows_body(b, q, stride, width, w, |words, out| neon_words(words, out));
 }
+
+/// Values of one block of an order-statistic fill (`laws::fill_order_statistic`).
+pub(crate) const ORDER_BLOCK: usize = 128;
+/// The most uniform variates an order statistic sorts.
+pub(crate) const ORDER_MAX: usize = 8;
+
+/// [`open01`](crate::coefficients::open01) with integer operations and one subtraction,
+/// which vectorise on every target (a 64-bit integer to double conversion does not
+/// before AVX-512): `1 + m 2^-52` from the bit pattern, minus `1 - 2^-53`, is
+/// `(m + 1/2) 2^-52` exactly (Sterbenz).
+#[inline(always)]
+pub(crate) fn open01_bits(bits: u64) -> f64 {
+    const ONE_MINUS_HALF_ULP: f64 = 1.0 - f64::EPSILON / 2.0;
+    f64::from_bits(0x3ff0_0000_0000_0000 | (bits >> 12)) - ONE_MINUS_HALF_ULP
+}
+
+/// One block of `out.len() <= ORDER_BLOCK` values of rank `rank` among `N` uniform
+/// variates each: value `i`'s variates are word `i` of the `N` columns of `out.len()`
+/// words in `words`, sorted by an odd-even transposition network in registers, one
+/// loop over the values (which the compiler vectorises; nothing is stored but the
+/// result). Each compare-exchange is a comparison and two selects (`x < y`): the bits
+/// of `min`/`max` on these values (never NaN, never a signed zero; a tie gives equal
+/// values either way), with no NaN handling for the compiler to add.
+#[inline(always)]
+fn order_body<const N: usize>(rank: usize, words: &[[u8; 8]], out: &mut [f64]) {
+    let len = out.len();
+    assert!(len <= ORDER_BLOCK && words.len() >= N * len && rank < N);
+    let cols: [&[[u8; 8]]; N] = core::array::from_fn(|k| &words[k * len..(k + 1) * len]);
+    for (i, o) in out.iter_mut().enumerate() {
+        let mut u: [f64; N] = core::array::from_fn(|k| open01_bits(u64::from_le_bytes(cols[k][i])));
+        for round in 0..N {
+            let mut k = round % 2;
+            while k + 1 < N {
+                let (x, y) = (u[k], u[k + 1]);
+                let less = x < y;
+                u[k] = if less { x } else { y };
+                u[k + 1] = if less { y } else { x };
+                k += 2;
+            }
+        }
+        let mut value = u[0];
+        for (k, &v) in u.iter().enumerate().skip(1) {
+            if k == rank {
+                value = v;
+            }
+        }
+        *o = value;
+    }
+}
+
+/// [`order_body`] for `n` variates a value (1 to [`ORDER_MAX`]).
+#[inline(always)]
+fn order_any(n: usize, rank: usize, words: &[[u8; 8]], out: &mut [f64]) {
+    match n {
+        1 => order_body::<1>(rank, words, out),
+        2 => order_body::<2>(rank, words, out),
+        3 => order_body::<3>(rank, words, out),
+        4 => order_body::<4>(rank, words, out),
+        5 => order_body::<5>(rank, words, out),
+        6 => order_body::<6>(rank, words, out),
+        7 => order_body::<7>(rank, words, out),
+        _ => order_body::<8>(rank, words, out),
+    }
+}
+
+/// The plain-Rust copy of the order-statistic block: the definition.
+pub(crate) fn scalar_order(n: usize, rank: usize, words: &[[u8; 8]], out: &mut [f64]) {
+    order_any(n, rank, words, out);
+}
+
+/// AVX2: the order-statistic block, compiled with AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub(crate) fn avx2_order(n: usize, rank: usize, words: &[[u8; 8]], out: &mut [f64]) {
+    order_any(n, rank, words, out);
+}
+
+/// AVX-512: the order-statistic block, compiled with AVX-512.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+pub(crate) fn avx512_order(n: usize, rank: usize, words: &[[u8; 8]], out: &mut [f64]) {
+    order_any(n, rank, words, out);
+}
+
+/// NEON: the order-statistic block, compiled with NEON.
+#[cfg(target_arch = "aarch64")]
+#[target_feature(enable = "neon")]
+pub(crate) fn neon_order(n: usize, rank: usize, words: &[[u8; 8]], out: &mut [f64]) {
+    order_any(n, rank, words, out);
+}

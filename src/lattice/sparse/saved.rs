@@ -3,18 +3,21 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{Draws, Lattice, SparseLattice, find};
+use super::{Draws, Lattice, Pool, SparseLattice, find};
 use crate::error::{Error, Result};
 
 /// What a sparse configuration knows beyond its lattice, as a checkpoint saves it: the
 /// rows known whole, the list of single known numbers in its order with their values,
-/// and the generator outputs buffered for single draws.
+/// the generator outputs buffered for single draws, and the values a law that is not
+/// cheap drew ahead.
 #[derive(Debug, Serialize)]
 pub(crate) struct KnownRef<'a> {
     dense_rows: usize,
     list: &'a [u32],
     values: Vec<f64>,
     pending: &'a [u64],
+    #[serde(skip_serializing_if = "<[f64]>::is_empty")]
+    drawn_ahead: &'a [f64],
 }
 
 /// [`KnownRef`] read back, checked by [`SparseLattice::from_known`].
@@ -24,6 +27,9 @@ pub(crate) struct Known {
     list: Vec<u32>,
     values: Vec<f64>,
     pending: Vec<u64>,
+    /// Absent in checkpoints written before the pool (and when it is empty).
+    #[serde(default)]
+    drawn_ahead: Vec<f64>,
 }
 
 impl<D> SparseLattice<D> {
@@ -51,6 +57,7 @@ impl<D> SparseLattice<D> {
             list: &self.known,
             values,
             pending: self.draws.pending(),
+            drawn_ahead: self.pool.pending(),
         }
     }
 
@@ -61,18 +68,20 @@ impl<D> SparseLattice<D> {
     /// # Errors
     ///
     /// [`Error::Corrupt`] if `block` is beyond the lattice, an index is outside the
-    /// lattice's numbers or repeated, a value is outside `[0, 1]`, or more outputs are
-    /// pending than the buffer holds.
+    /// lattice's numbers or repeated, a value (known or drawn ahead) is outside
+    /// `[0, 1]`, or more outputs or values are pending than the buffers hold.
     pub(crate) fn from_known(lattice: Lattice<D>, saved: Known) -> Result<Self> {
         let Known {
             dense_rows: block,
             list: known,
             values,
             pending,
+            drawn_ahead,
         } = saved;
         let corrupt = |m: String| Error::corrupt("sparse configuration", m);
         let mut s = Self::with_storage(lattice);
         s.draws = Draws::with_pending(&pending)?;
+        s.pool = Pool::with_pending(&drawn_ahead)?;
         let (rows, per_row, w) = (s.lattice.rows(), s.lattice.width() + 2, s.lattice.width());
         if block > rows {
             return Err(corrupt(format!(

@@ -80,3 +80,72 @@ fn epoch_wrap_forgets_every_row() {
         }
     }
 }
+
+/// A law with a fast fill takes its single draws from the values its fill drew ahead
+/// (`Pool`): one million single draws of Beta(2, 3) through `read_q` follow its law
+/// (chi-square on 100 equal bins against `F(x) = P(Binomial(4, x) >= 2)`, failing at 5
+/// sigma of 99 degrees of freedom: 99 + 5 sqrt(198)), the pool serves its values in
+/// order and refills 64 at a time, and a default law (whose fill is one `sample` each)
+/// still draws from the buffered outputs, not the pool.
+#[test]
+fn single_draws_of_a_fast_law_come_from_its_fill_and_follow_its_law() {
+    use crate::BetaQ;
+    let params = Params::builder()
+        .with_half_width(100)
+        .with_height(200)
+        .build()
+        .unwrap();
+    let law = BetaQ::new(2.0, 3.0).unwrap();
+    let mut rng = DefaultRng::seed_from_u64(11);
+    let mut lattice = SparseLattice::unknown(&params, law).unwrap();
+    let (w, rows) = (params.width(), params.rows());
+    let mut counts = [0u64; 100];
+    let mut values = Vec::new();
+    for _ in 0..25 {
+        for n in 0..rows {
+            for j in 0..w {
+                let q = lattice.read_q(n, j, &mut rng).unwrap();
+                counts[((q * 100.0) as usize).min(99)] += 1;
+                if values.len() < 200 {
+                    values.push(q);
+                }
+            }
+        }
+        lattice.forget_all();
+    }
+    let total: u64 = counts.iter().sum();
+    assert!(total >= 1_000_000, "{total}");
+    let cdf = |x: f64| {
+        let y = 1.0 - x;
+        1.0 - y.powi(4) - 4.0 * x * y.powi(3)
+    };
+    let chi2: f64 = (0..100)
+        .map(|k| {
+            let e = total as f64 * (cdf((k + 1) as f64 / 100.0) - cdf(k as f64 / 100.0));
+            (counts[k] as f64 - e).powi(2) / e
+        })
+        .sum();
+    assert!(
+        chi2 < 99.0 + 5.0 * 198f64.sqrt(),
+        "chi2 = {chi2:.1} on 99 dof"
+    );
+
+    // The first values are the law's fill of 64 from the generator, in order.
+    let mut rng = DefaultRng::seed_from_u64(11);
+    let mut ahead = [0.0; Pool::LEN];
+    let mut again = [0.0; Pool::LEN];
+    law.fill(&mut ahead, &mut rng).unwrap();
+    law.fill(&mut again, &mut rng).unwrap();
+    assert_eq!(values[..Pool::LEN], ahead);
+    assert_eq!(values[Pool::LEN..2 * Pool::LEN], again);
+
+    // The default law's single draws: one `sample` on the buffered outputs.
+    let mut rng = DefaultRng::seed_from_u64(11);
+    let mut lattice = SparseLattice::unknown(&params, UniformQ).unwrap();
+    let q = lattice.read_q(0, 0, &mut rng).unwrap();
+    let mut rng = DefaultRng::seed_from_u64(11);
+    let mut bytes = [0u8; 8 * 32];
+    rand::Rng::fill_bytes(&mut rng, &mut bytes);
+    let first = u64::from_le_bytes(bytes[..8].try_into().unwrap());
+    assert_eq!(q, crate::coefficients::open01_u32((first >> 32) as u32));
+}
