@@ -26,10 +26,18 @@
 //!
 //! Uniform variates are [`open01`] of one 64-bit output. [`QLaw::fill`] draws blocks
 //! of 128 values from one call of the generator each, with every operation the same
-//! for the whole block (the order statistics sort columns of variates, so the compiler
-//! vectorises them); the Marsaglia-Tsang path reads the generator's outputs 32 at a
-//! time. A single [`sample`](Distribution::sample) call reads the generator directly.
-//! All give the same law, from other numbers of the stream.
+//! for the whole block (the order statistics sort the variates of each value in
+//! registers, one loop over the block, with a copy per instruction set in
+//! `coefficients::simd`, all bit-identical); the Marsaglia-Tsang path reads the
+//! generator's outputs 32 at a time. A single [`sample`](Distribution::sample) call
+//! reads the generator directly. All give the same law, from other numbers of the
+//! stream.
+//!
+//! The three laws are [`QLaw::FAST_FILL`]: their `fill` costs a few nanoseconds a value
+//! (about 3 for Beta(2, 3) on AVX-512), much less than a `sample` call, so the crate
+//! draws them in bulk wherever it can. Sparse stepping takes their single draws from
+//! values the fill drew ahead, and their [`redraw_fraction`](QLaw::redraw_fraction)
+//! draws the numbers its walk picks by `fill`, 64 at a time.
 
 use rand::Rng;
 use rand_distr::{Distribution, Exp1, StandardNormal};
@@ -37,6 +45,25 @@ use rand_distr::{Distribution, Exp1, StandardNormal};
 use super::{QLaw, open01};
 use crate::error::{Error, Result};
 use crate::rng::buffer::Batch;
+
+/// The [`QLaw`] items the three laws share: [`QLaw::FAST_FILL`], and the fraction-p
+/// redraw whose picked coefficients are drawn by `fill`, 64 at a time.
+macro_rules! fast_fill_law {
+    () => {
+        const FAST_FILL: bool = true;
+
+        /// The default walk, the picked coefficients drawn by [`fill`](QLaw::fill), 64
+        /// at a time.
+        fn redraw_fraction<R: Rng + ?Sized>(
+            &self,
+            p: f64,
+            rows: super::Rows<'_>,
+            rng: &mut R,
+        ) -> Result<()> {
+            super::redraw_fraction_filled(self, p, rows, rng)
+        }
+    };
+}
 
 /// The most uniform variates of an order statistic (`a + b - 1` for Beta(a, b)).
 use super::simd::copies::ORDER_MAX;
@@ -254,18 +281,7 @@ impl Distribution<f64> for BetaQ {
 }
 
 impl QLaw for BetaQ {
-    const FAST_FILL: bool = true;
-
-    /// The default walk, the picked coefficients drawn by [`fill`](QLaw::fill), 64 at
-    /// a time.
-    fn redraw_fraction<R: Rng + ?Sized>(
-        &self,
-        p: f64,
-        rows: super::Rows<'_>,
-        rng: &mut R,
-    ) -> Result<()> {
-        super::redraw_fraction_filled(self, p, rows, rng)
-    }
+    fast_fill_law!();
 
     fn fill<R: Rng + ?Sized>(&self, out: &mut [f64], rng: &mut R) -> Result<()> {
         match self.order {
@@ -381,18 +397,7 @@ impl Distribution<f64> for TriangularQ {
 }
 
 impl QLaw for TriangularQ {
-    const FAST_FILL: bool = true;
-
-    /// The default walk, the picked coefficients drawn by [`fill`](QLaw::fill), 64 at
-    /// a time.
-    fn redraw_fraction<R: Rng + ?Sized>(
-        &self,
-        p: f64,
-        rows: super::Rows<'_>,
-        rng: &mut R,
-    ) -> Result<()> {
-        super::redraw_fraction_filled(self, p, rows, rng)
-    }
+    fast_fill_law!();
 
     fn fill<R: Rng + ?Sized>(&self, out: &mut [f64], rng: &mut R) -> Result<()> {
         let mut bytes = [0u8; 8 * BLOCK];
@@ -477,18 +482,7 @@ impl Distribution<f64> for PertQ {
 }
 
 impl QLaw for PertQ {
-    const FAST_FILL: bool = true;
-
-    /// The default walk, the picked coefficients drawn by [`fill`](QLaw::fill), 64 at
-    /// a time.
-    fn redraw_fraction<R: Rng + ?Sized>(
-        &self,
-        p: f64,
-        rows: super::Rows<'_>,
-        rng: &mut R,
-    ) -> Result<()> {
-        super::redraw_fraction_filled(self, p, rows, rng)
-    }
+    fast_fill_law!();
 
     fn fill<R: Rng + ?Sized>(&self, out: &mut [f64], rng: &mut R) -> Result<()> {
         self.beta.fill(out, rng)
