@@ -37,11 +37,14 @@ mod reference;
 /// A guard fails below this share of its recorded figure.
 const TOLERANCE: f64 = 0.8;
 
-/// Measurements of a guard at most: one below its floor is measured again, and the guard
-/// fails only if every measurement is below. On this shared host a neighbour's load
+/// Measurements of a guard when the first is below its floor: it is measured again, and
+/// the median of the measurements decides. On this shared host a neighbour's load
 /// moves a ratio for seconds at a time (one binary's chain ratio spread from 8.9 to
 /// 11.6 over four runs in a row, the low one in a CI run); a real regression is below
-/// the floor every time.
+/// the floor most of the time, so the median of three fails it where the best of three
+/// would let one lucky measurement pass it (a kernel made 1.3x slower gave the
+/// `propagate` guard 9.9x, 10.3x, 11.1x and 10.6x, against 13.5x to 14.0x for the same
+/// code without the slowdown).
 const ATTEMPTS: usize = 3;
 
 /// The figures recorded in BENCHMARKS.md ("The bench guard"), measured on the project's
@@ -49,14 +52,15 @@ const ATTEMPTS: usize = 3;
 /// (the CI run included), so that a guard fails on a regression, not on the spread of
 /// the runs. Each is "how many times faster than its reference".
 mod recorded {
-    /// Optimised propagation over the reference propagator.
-    pub const PROPAGATE: f64 = 11.5;
+    /// Optimised propagation over the reference propagator (best rounds, since the
+    /// guard's short rounds: 13.5x to 14.0x in eight idle runs).
+    pub const PROPAGATE: f64 = 13.5;
     /// The chain step over the reference chain step.
     pub const CHAIN: f64 = 11.2;
     /// The sparse step over the dense step at L = 300.
     pub const SPARSE: f64 = 1.2;
     /// The Beta(2, 3) step over the uniform step at L = 160 (below 1: Beta is slower).
-    pub const BETA: f64 = 0.17;
+    pub const BETA: f64 = 0.41;
 }
 
 /// A guard: its name, the recorded ratio, and the function measuring it now.
@@ -81,9 +85,12 @@ fn main() -> ExitCode {
         let floor = TOLERANCE * figure;
         let mut ratio = guard();
         let mut attempts = 1;
-        while ratio < floor && attempts < ATTEMPTS {
-            ratio = ratio.max(guard());
-            attempts += 1;
+        if ratio < floor {
+            // Measured again: the median of all the measurements decides.
+            let mut all = vec![ratio];
+            all.extend((1..ATTEMPTS).map(|_| guard()));
+            all.sort_by(f64::total_cmp);
+            (ratio, attempts) = (all[ATTEMPTS / 2], ATTEMPTS);
         }
         let verdict = if ratio >= floor { "ok" } else { "FAILED" };
         println!(
@@ -132,6 +139,32 @@ fn median_ratio(
     ratios[rounds / 2]
 }
 
+/// The ratio of the two sides' best rounds, `min reference / min timed`, over `rounds`
+/// rounds that run `reference` then `timed` (alternating which goes first). For work
+/// that is the same every round (propagating the same eight configurations), the best
+/// round is the one the host's load touched least, on each side: the ratio of the
+/// minima spreads far less than the median of the rounds' ratios, where the optimised
+/// path suffers more from a neighbour's load than the scalar reference does.
+fn best_ratio(
+    rounds: usize,
+    mut reference: impl FnMut() -> f64,
+    mut timed: impl FnMut() -> f64,
+) -> f64 {
+    let (mut best_reference, mut best_timed) = (f64::INFINITY, f64::INFINITY);
+    for round in 0..rounds {
+        let (r, t) = if round % 2 == 0 {
+            let r = reference();
+            (r, timed())
+        } else {
+            let t = timed();
+            (reference(), t)
+        };
+        best_reference = best_reference.min(r);
+        best_timed = best_timed.min(t);
+    }
+    best_reference / best_timed
+}
+
 /// Seconds per call of `f`, over `calls` calls.
 fn per_call(calls: usize, mut f: impl FnMut(usize)) -> f64 {
     let t = Instant::now();
@@ -152,7 +185,8 @@ fn paper(alpha: f64, half_width: usize) -> Params {
         .expect("valid parameters")
 }
 
-/// Optimised propagation (dispatched path) over the reference propagator, L = 30.
+/// Optimised propagation (dispatched path) over the reference propagator, L = 30: the
+/// ratio of the best of 401 short rounds of each ([`best_ratio`]).
 fn propagate_guard() -> f64 {
     let params = paper(0.0, 30);
     let mut rng = DefaultRng::seed_from_u64(3);
@@ -172,17 +206,19 @@ fn propagate_guard() -> f64 {
         );
     }
     let n = lattices.len();
-    median_ratio(
-        41,
+    // Short rounds (8 and 16 propagations, a few hundred microseconds): the best of
+    // many catches the moments the host leaves both sides alone.
+    best_ratio(
+        401,
         || {
-            per_call(64, |k| {
+            per_call(8, |k| {
                 black_box(
                     reference::propagate(black_box(&lattices[k % n]), 1.0, 0.5, wall).free_surface,
                 );
             })
         },
         || {
-            per_call(1024, |k| {
+            per_call(16, |k| {
                 black_box(
                     propagator
                         .propagate(black_box(&lattices[k % n]), 1.0)
