@@ -53,8 +53,9 @@ const ATTEMPTS: usize = 3;
 /// the runs. Each is "how many times faster than its reference".
 mod recorded {
     /// Optimised propagation over the reference propagator (best rounds, since the
-    /// guard's short rounds: 13.5x to 14.0x in eight idle runs).
-    pub const PROPAGATE: f64 = 13.5;
+    /// guard's short rounds: 12.7x to 14.3x in the idle runs of two hours, 10.85x in
+    /// the clean-clone CI run right after its builds).
+    pub const PROPAGATE: f64 = 12.5;
     /// The chain step over the reference chain step.
     pub const CHAIN: f64 = 11.2;
     /// The sparse step over the dense step at L = 300.
