@@ -511,8 +511,6 @@ pub fn check(q: f64) -> Result<f64> {
     }
 }
 
-/// Draws one `q` from `law` and checks it.
-#[inline]
 /// [`QLaw::redraw_fraction`] for a law whose bulk [`fill`](QLaw::fill) costs much less
 /// a value than its [`sample`](Distribution::sample) (the laws of [`laws`]): the walk of
 /// the default picks the numbers as it does (an [`Exp1`] gap each, from outputs read 32
@@ -562,6 +560,8 @@ where
 /// The coefficients [`redraw_fraction_filled`] draws with one `fill` call.
 const FILL_PICKS: usize = 64;
 
+/// Draws one `q` from `law` and checks it.
+#[inline]
 pub(crate) fn draw<D, R>(law: &D, rng: &mut R) -> Result<f64>
 where
     D: Distribution<f64> + ?Sized,

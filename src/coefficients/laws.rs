@@ -42,6 +42,7 @@
 use rand::Rng;
 use rand_distr::{Distribution, Exp1, StandardNormal};
 
+use super::simd::copies::{ORDER_BLOCK as BLOCK, ORDER_MAX, open01_bits};
 use super::{QLaw, open01};
 use crate::error::{Error, Result};
 use crate::rng::buffer::Batch;
@@ -65,45 +66,20 @@ macro_rules! fast_fill_law {
     };
 }
 
-/// The most uniform variates of an order statistic (`a + b - 1` for Beta(a, b)).
-use super::simd::copies::ORDER_MAX;
-
 /// The value of rank `rank` (0 the smallest) among `n <= ORDER_MAX` independent uniform
-/// variates on `(0, 1)`: Beta(rank + 1, n - rank) in law. Sorted by an odd-even
-/// transposition network of `min`/`max` pairs (no data-dependent branch; a tie, of
-/// probability below `n^2 2^-53`, sorts like any other pair).
+/// variates on `(0, 1)`, one 64-bit output each: Beta(rank + 1, n - rank) in law. The
+/// bulk fill's definition (`coefficients::simd`'s plain copy) on a block of one value:
+/// the same network, the same bits.
 #[inline]
 fn order_statistic<R: Rng + ?Sized>(rank: u32, n: u32, rng: &mut R) -> f64 {
-    // One copy per count, so that the values stay in registers.
-    match n {
-        1 => sorted::<1, R>(rng)[0],
-        2 => sorted::<2, R>(rng)[rank as usize],
-        3 => sorted::<3, R>(rng)[rank as usize],
-        4 => sorted::<4, R>(rng)[rank as usize],
-        5 => sorted::<5, R>(rng)[rank as usize],
-        6 => sorted::<6, R>(rng)[rank as usize],
-        7 => sorted::<7, R>(rng)[rank as usize],
-        _ => sorted::<8, R>(rng)[rank as usize],
+    let n = n as usize;
+    let mut words = [[0u8; 8]; ORDER_MAX];
+    for w in &mut words[..n] {
+        *w = rng.next_u64().to_le_bytes();
     }
-}
-
-/// `N` uniform variates, sorted (see [`order_statistic`]).
-#[inline(always)]
-fn sorted<const N: usize, R: Rng + ?Sized>(rng: &mut R) -> [f64; N] {
-    let mut u = [0.0f64; N];
-    for x in &mut u {
-        *x = open01(rng.next_u64());
-    }
-    for round in 0..N {
-        let mut i = round % 2;
-        while i + 1 < N {
-            let (a, b) = (u[i], u[i + 1]);
-            u[i] = a.min(b);
-            u[i + 1] = a.max(b);
-            i += 2;
-        }
-    }
-    u
+    let mut value = [0.0];
+    super::simd::copies::scalar_order(n, rank as usize, &words[..n], &mut value);
+    value[0]
 }
 
 /// The largest whole shape drawn as a sum of exponential variates.
@@ -298,8 +274,6 @@ impl QLaw for BetaQ {
         Ok(())
     }
 }
-
-use super::simd::copies::{ORDER_BLOCK as BLOCK, open01_bits};
 
 /// Fills `out` with the value of rank `rank` among `n` uniform variates, for each entry
 /// independently (Beta(rank + 1, n - rank) in law), a block of [`BLOCK`] entries at a
