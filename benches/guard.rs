@@ -47,21 +47,103 @@ const TOLERANCE: f64 = 0.8;
 /// code without the slowdown).
 const ATTEMPTS: usize = 3;
 
-/// The figures recorded in BENCHMARKS.md ("The bench guard"), measured on the project's
-/// machine on the final code of the change that set them: the lowest of five idle runs
-/// (the CI run included), so that a guard fails on a regression, not on the spread of
-/// the runs. Each is "how many times faster than its reference".
+/// The pause before each further measurement. On the Ice Lake host the AVX-512 copy
+/// has slow spells of a few seconds (4.4x slower, against 1.6x for the scalar
+/// reference, in three of eighteen runs), which a guard measuring for a fraction of a
+/// second can fall into whole; measurements a few seconds apart do not all fall into
+/// one, and a real regression is below the floor in every one.
+const PAUSE: std::time::Duration = std::time::Duration::from_secs(3);
+
+/// The figures recorded in BENCHMARKS.md ("The bench guard"), each "how many times
+/// faster than its reference", for the processors the project has been measured on. A
+/// ratio is a property of the processor as much as of the code (the AVX-512 copy is
+/// 12.5x the scalar reference on one machine and 20x on another), so a figure set on
+/// one would let a real regression pass on the other: the guard uses the figures of
+/// the processor it runs on, and the lowest figure of each guard on any other.
 mod recorded {
-    /// Optimised propagation over the reference propagator (best rounds, since the
-    /// guard's short rounds: 12.7x to 14.3x in the idle runs of two hours, 10.85x in
-    /// the clean-clone CI run right after its builds).
-    pub const PROPAGATE: f64 = 12.5;
-    /// The chain step over the reference chain step.
-    pub const CHAIN: f64 = 11.2;
-    /// The sparse step over the dense step at L = 300.
-    pub const SPARSE: f64 = 1.2;
-    /// The Beta(2, 3) step over the uniform step at L = 160 (below 1: Beta is slower).
-    pub const BETA: f64 = 0.41;
+    /// One processor's figures: propagate, chain, sparse, Beta.
+    #[derive(Clone, Copy)]
+    pub struct Figures {
+        /// Which processor (as BENCHMARKS.md names it).
+        pub name: &'static str,
+        /// `vendor_id`, `cpu family` and `model` of `/proc/cpuinfo` (`None`: any model).
+        pub cpu: (&'static str, u32, Option<u32>),
+        /// Optimised propagation over the reference propagator (best rounds).
+        pub propagate: f64,
+        /// The chain step over the reference chain step.
+        pub chain: f64,
+        /// The sparse step over the dense step at L = 300.
+        pub sparse: f64,
+        /// The Beta(2, 3) step over the uniform step at L = 160 (below 1: Beta is
+        /// slower).
+        pub beta: f64,
+    }
+
+    /// The machines measured.
+    pub const MACHINES: [Figures; 2] = [
+        // 2-vCPU AMD EPYC (Zen 5 class), 2026-12-21: the lowest of five idle runs and
+        // the CI run (propagate 12.7x to 14.3x idle, 10.85x right after the CI builds;
+        // the host ran at half speed for an hour).
+        Figures {
+            name: "AMD EPYC (Zen 5 class)",
+            cpu: ("AuthenticAMD", 26, None),
+            propagate: 12.5,
+            chain: 11.2,
+            sparse: 1.2,
+            beta: 0.41,
+        },
+        // 2-vCPU Intel Xeon (Ice Lake-SP, 2.6 GHz), 2026-12-22: the medians of eight
+        // runs, one of them the clean-clone CI run (propagate 18.8x to 22.4x, chain
+        // 13.0x to 13.9x, sparse 1.05x to 1.32x, Beta 0.491x to 0.545x), so that a
+        // kernel made 1.3x slower fails here (BENCHMARKS.md "The bench guard").
+        Figures {
+            name: "Intel Xeon (Ice Lake-SP)",
+            cpu: ("GenuineIntel", 6, Some(106)),
+            propagate: 20.5,
+            chain: 13.5,
+            sparse: 1.18,
+            beta: 0.50,
+        },
+    ];
+
+    /// The figures for this processor, or, on one not measured, the lowest figure of
+    /// each guard over the machines measured.
+    pub fn for_this_cpu() -> Figures {
+        let cpu = this_cpu();
+        if let Some(m) = MACHINES.iter().find(|m| {
+            cpu.as_ref().is_some_and(|(vendor, family, model)| {
+                m.cpu.0 == vendor && m.cpu.1 == *family && m.cpu.2.is_none_or(|x| x == *model)
+            })
+        }) {
+            return *m;
+        }
+        let low = |f: fn(&Figures) -> f64| MACHINES.iter().map(f).fold(f64::INFINITY, f64::min);
+        Figures {
+            name: "a processor not measured (the lowest figures)",
+            cpu: ("", 0, None),
+            propagate: low(|m| m.propagate),
+            chain: low(|m| m.chain),
+            sparse: low(|m| m.sparse),
+            beta: low(|m| m.beta),
+        }
+    }
+
+    /// `vendor_id`, `cpu family` and `model` of the first processor in
+    /// `/proc/cpuinfo`, where there is one.
+    fn this_cpu() -> Option<(String, u32, u32)> {
+        let info = std::fs::read_to_string("/proc/cpuinfo").ok()?;
+        let field = |key: &str| {
+            info.lines()
+                .find(|l| l.split(':').next().is_some_and(|k| k.trim() == key))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_owned())
+        };
+        Some((
+            field("vendor_id")?,
+            field("cpu family")?.parse().ok()?,
+            field("model")?.parse().ok()?,
+        ))
+    }
 }
 
 /// A guard: its name, the recorded ratio, and the function measuring it now.
@@ -70,11 +152,13 @@ type Guard = (&'static str, f64, fn() -> f64);
 fn main() -> ExitCode {
     // `cargo bench` passes `--bench`; a further argument filters the guards by name.
     let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with("--"));
+    let figures = recorded::for_this_cpu();
+    println!("bench guard: the figures of {}", figures.name);
     let guards: [Guard; 4] = [
-        ("propagate", recorded::PROPAGATE, propagate_guard),
-        ("chain", recorded::CHAIN, chain_guard),
-        ("sparse", recorded::SPARSE, sparse_guard),
-        ("beta", recorded::BETA, beta_guard),
+        ("propagate", figures.propagate, propagate_guard),
+        ("chain", figures.chain, chain_guard),
+        ("sparse", figures.sparse, sparse_guard),
+        ("beta", figures.beta, beta_guard),
     ];
     let start = Instant::now();
     let mut failed = Vec::new();
@@ -89,7 +173,10 @@ fn main() -> ExitCode {
         if ratio < floor {
             // Measured again: the median of all the measurements decides.
             let mut all = vec![ratio];
-            all.extend((1..ATTEMPTS).map(|_| guard()));
+            all.extend((1..ATTEMPTS).map(|_| {
+                std::thread::sleep(PAUSE);
+                guard()
+            }));
             all.sort_by(f64::total_cmp);
             (ratio, attempts) = (all[ATTEMPTS / 2], ATTEMPTS);
         }
