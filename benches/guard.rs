@@ -1,7 +1,7 @@
 //! The bench guard: the hot paths users rely on, each timed as a ratio to a reference
 //! measured in the same run, and checked against the figure BENCHMARKS.md records for
-//! it ("The bench guard"). A guard fails when its ratio falls more than 20% below the
-//! recorded figure: a real regression, not noise.
+//! it on the processor it runs on ("The bench guard"). A guard fails when its ratio
+//! falls more than 20% below the recorded figure: a real regression, not noise.
 //!
 //! | guard | what is timed | against |
 //! |---|---|---|
@@ -61,13 +61,15 @@ const PAUSE: std::time::Duration = std::time::Duration::from_secs(3);
 /// one would let a real regression pass on the other: the guard uses the figures of
 /// the processor it runs on, and the lowest figure of each guard on any other.
 mod recorded {
+    /// A processor as `/proc/cpuinfo` names it: `vendor_id`, `cpu family` and `model`
+    /// (`None`: any model of the family).
+    type Cpu = (&'static str, u32, Option<u32>);
+
     /// One processor's figures: propagate, chain, sparse, Beta.
     #[derive(Clone, Copy)]
     pub struct Figures {
         /// Which processor (as BENCHMARKS.md names it).
         pub name: &'static str,
-        /// `vendor_id`, `cpu family` and `model` of `/proc/cpuinfo` (`None`: any model).
-        pub cpu: (&'static str, u32, Option<u32>),
         /// Optimised propagation over the reference propagator (best rounds).
         pub propagate: f64,
         /// The chain step over the reference chain step.
@@ -80,47 +82,55 @@ mod recorded {
     }
 
     /// The machines measured.
-    pub const MACHINES: [Figures; 2] = [
+    const MACHINES: [(Cpu, Figures); 2] = [
         // 2-vCPU AMD EPYC (Zen 5 class), 2026-12-21: the lowest of five idle runs and
         // the CI run (propagate 12.7x to 14.3x idle, 10.85x right after the CI builds;
         // the host ran at half speed for an hour).
-        Figures {
-            name: "AMD EPYC (Zen 5 class)",
-            cpu: ("AuthenticAMD", 26, None),
-            propagate: 12.5,
-            chain: 11.2,
-            sparse: 1.2,
-            beta: 0.41,
-        },
+        (
+            ("AuthenticAMD", 26, None),
+            Figures {
+                name: "AMD EPYC (Zen 5 class)",
+                propagate: 12.5,
+                chain: 11.2,
+                sparse: 1.2,
+                beta: 0.41,
+            },
+        ),
         // 2-vCPU Intel Xeon (Ice Lake-SP, 2.6 GHz), 2026-12-22: the medians of eight
         // runs, one of them the clean-clone CI run (propagate 18.8x to 22.4x, chain
-        // 13.0x to 13.9x, sparse 1.05x to 1.32x, Beta 0.491x to 0.545x), so that a
-        // kernel made 1.3x slower fails here (BENCHMARKS.md "The bench guard").
-        Figures {
-            name: "Intel Xeon (Ice Lake-SP)",
-            cpu: ("GenuineIntel", 6, Some(106)),
-            propagate: 20.5,
-            chain: 13.5,
-            sparse: 1.18,
-            beta: 0.50,
-        },
+        // 13.0x to 13.9x, sparse 1.05x to 1.32x, Beta 0.491x to 0.545x). A kernel made
+        // 1.5x slower failed here every time, one 1.13x to 1.28x slower 2 times in 12
+        // (BENCHMARKS.md "The bench guard").
+        (
+            ("GenuineIntel", 6, Some(106)),
+            Figures {
+                name: "Intel Xeon (Ice Lake-SP)",
+                propagate: 20.5,
+                chain: 13.5,
+                sparse: 1.18,
+                beta: 0.50,
+            },
+        ),
     ];
 
     /// The figures for this processor, or, on one not measured, the lowest figure of
     /// each guard over the machines measured.
     pub fn for_this_cpu() -> Figures {
-        let cpu = this_cpu();
-        if let Some(m) = MACHINES.iter().find(|m| {
-            cpu.as_ref().is_some_and(|(vendor, family, model)| {
-                m.cpu.0 == vendor && m.cpu.1 == *family && m.cpu.2.is_none_or(|x| x == *model)
-            })
-        }) {
-            return *m;
+        if let Some((vendor, family, model)) = this_cpu()
+            && let Some((_, figures)) = MACHINES
+                .iter()
+                .find(|((v, f, m), _)| *v == vendor && *f == family && m.is_none_or(|m| m == model))
+        {
+            return *figures;
         }
-        let low = |f: fn(&Figures) -> f64| MACHINES.iter().map(f).fold(f64::INFINITY, f64::min);
+        let low = |f: fn(&Figures) -> f64| {
+            MACHINES
+                .iter()
+                .map(|(_, m)| f(m))
+                .fold(f64::INFINITY, f64::min)
+        };
         Figures {
             name: "a processor not measured (the lowest figures)",
-            cpu: ("", 0, None),
             propagate: low(|m| m.propagate),
             chain: low(|m| m.chain),
             sparse: low(|m| m.sparse),
