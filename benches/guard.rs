@@ -140,7 +140,7 @@ mod recorded {
 
     /// `vendor_id`, `cpu family` and `model` of the first processor in
     /// `/proc/cpuinfo`, where there is one.
-    fn this_cpu() -> Option<(String, u32, u32)> {
+    pub fn this_cpu() -> Option<(String, u32, u32)> {
         let info = std::fs::read_to_string("/proc/cpuinfo").ok()?;
         let field = |key: &str| {
             info.lines()
@@ -163,7 +163,16 @@ fn main() -> ExitCode {
     // `cargo bench` passes `--bench`; a further argument filters the guards by name.
     let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with("--"));
     let figures = recorded::for_this_cpu();
-    println!("bench guard: the figures of {}", figures.name);
+    // The processor as the table of figures keys it, so that a new machine's line can
+    // be added.
+    let cpu = recorded::this_cpu().map_or_else(
+        || "not read".to_owned(),
+        |(vendor, family, model)| format!("{vendor}, family {family}, model {model}"),
+    );
+    println!(
+        "bench guard: the figures of {} (this processor: {cpu})",
+        figures.name
+    );
     let guards: [Guard; 4] = [
         ("propagate", figures.propagate, propagate_guard),
         ("chain", figures.chain, chain_guard),
