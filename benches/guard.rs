@@ -113,13 +113,13 @@ mod recorded {
         ),
     ];
 
-    /// The figures for this processor, or, on one not measured, the lowest figure of
-    /// each guard over the machines measured.
-    pub fn for_this_cpu() -> Figures {
-        if let Some((vendor, family, model)) = this_cpu()
+    /// The figures for processor `cpu` (as [`this_cpu`] reads it), or, for one not
+    /// measured or not read, the lowest figure of each guard over the machines measured.
+    pub fn for_cpu(cpu: Option<&(String, u32, u32)>) -> Figures {
+        if let Some((vendor, family, model)) = cpu
             && let Some((_, figures)) = MACHINES
                 .iter()
-                .find(|((v, f, m), _)| *v == vendor && *f == family && m.is_none_or(|m| m == model))
+                .find(|((v, f, m), _)| v == vendor && f == family && m.is_none_or(|m| m == *model))
         {
             return *figures;
         }
@@ -162,10 +162,11 @@ type Guard = (&'static str, f64, fn() -> f64);
 fn main() -> ExitCode {
     // `cargo bench` passes `--bench`; a further argument filters the guards by name.
     let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with("--"));
-    let figures = recorded::for_this_cpu();
+    let cpu = recorded::this_cpu();
+    let figures = recorded::for_cpu(cpu.as_ref());
     // The processor as the table of figures keys it, so that a new machine's line can
     // be added.
-    let cpu = recorded::this_cpu().map_or_else(
+    let cpu = cpu.map_or_else(
         || "not read".to_owned(),
         |(vendor, family, model)| format!("{vendor}, family {family}, model {model}"),
     );
