@@ -144,8 +144,8 @@ mod recorded {
         let info = std::fs::read_to_string("/proc/cpuinfo").ok()?;
         let field = |key: &str| {
             info.lines()
-                .find(|l| l.split(':').next().is_some_and(|k| k.trim() == key))
-                .and_then(|l| l.split_once(':'))
+                .filter_map(|l| l.split_once(':'))
+                .find(|(k, _)| k.trim() == key)
                 .map(|(_, v)| v.trim().to_owned())
         };
         Some((
