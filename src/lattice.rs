@@ -583,6 +583,17 @@ impl<D> Lattice<D> {
             (&self.q[start..start + self.stride], self.walls[n])
         })
     }
+
+    /// The drawn rows from `n` on: their `q` with padding, one stride a row, and their
+    /// wall numbers (empty from the first row not drawn).
+    #[inline]
+    pub(crate) fn drawn_from(&self, n: usize) -> (&[f64], &[[f64; 2]]) {
+        let n = n.min(self.drawn);
+        (
+            &self.q[n * self.stride..self.drawn * self.stride],
+            &self.walls[n..self.drawn],
+        )
+    }
 }
 
 /// Validated deserialization: a saved lattice is checked like

@@ -22,7 +22,7 @@ use feed::*;
 use kernel::rows::{RESCALE_BELOW, RESCALE_BITS, RESCALE_BY, lane_sum};
 use source::*;
 
-use balance::scale_by_pow2;
+use balance::scaled;
 pub use balance::{ForceBalance, LoadField};
 
 /// What a [`Propagator`] runs on: a drawn [`Lattice`] (`&lattice`), a lattice drawn as
@@ -179,6 +179,9 @@ struct Scratch {
     plain: core::ops::Range<usize>,
     /// The loaded grains of the sparse rows ([`sparse::finish`]).
     frontier: sparse::Lists,
+    /// The wall fractions of a block of rows for the register kernel (`register_rows`).
+    #[cfg(target_arch = "x86_64")]
+    wall_q: Vec<[f64; 2]>,
 }
 
 impl Scratch {
@@ -479,35 +482,25 @@ impl<W: WallRule> Propagator<W> {
         {
             // The whole row in registers (or L1) from row 1 up; the same arithmetic, in the
             // same order.
-            let mut feed = Feed {
-                rows,
-                walls: &walls,
-                width,
-                periodic,
-                stride,
-                exp,
-                walls_total,
-                error: None,
-            };
-            let start = kernel::RowsIn {
-                plus: &s.next_plus,
-                minus: &s.next_minus,
-                bulk: &s.bulk,
-                side: &s.side,
-                keep: &s.keep,
-                rc,
-                width,
-                periodic,
-                n_rows,
+            let mut state = kernel::RowsState {
+                plus: &mut s.next_plus,
+                minus: &mut s.next_minus,
                 lanes,
                 wall_lanes,
+                walls_total,
+                exp,
             };
-            let end = rows_kernel.run(&start, &mut feed);
-            if let Some(e) = feed.error {
-                return Err(e);
-            }
-            let walls_total = feed.walls_total + scaled(lane_sum(end.wall_lanes), feed.exp);
-            return Ok(Pass::new(walls_total, lane_sum(end.lanes), feed.exp));
+            register_rows(
+                rows_kernel,
+                &mut rows,
+                &walls,
+                [&s.bulk, &s.side, &s.keep],
+                &mut s.wall_q,
+                (rc, width, n_rows, periodic),
+                &mut state,
+            )?;
+            let walls_total = state.walls_total + scaled(lane_sum(state.wall_lanes), state.exp);
+            return Ok(Pass::new(walls_total, lane_sum(state.lanes), state.exp));
         }
 
         for n in 1..n_rows {

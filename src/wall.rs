@@ -154,6 +154,29 @@ pub trait WallRule: Send + Sync + Debug {
     fn boundary(&self) -> Boundary {
         Boundary::Walls
     }
+
+    /// Whether this rule is the crate's [`AnchoringWall`], whose fractions the register
+    /// kernels compute in their row loop (for any other rule the pass asks the rule
+    /// before each block of rows). Sealed: no rule outside the crate can implement it,
+    /// since its argument's type cannot be named there; forwarding rules forward it.
+    #[doc(hidden)]
+    fn is_anchoring_wall(&self, _: sealed::Token) -> bool {
+        false
+    }
+}
+
+/// The argument type of [`WallRule::is_anchoring_wall`], which only this crate can name.
+mod sealed {
+    #[derive(Debug, Clone, Copy)]
+    pub struct Token;
+}
+
+/// Whether `rule` is the crate's [`AnchoringWall`] (through any `&` and `Box`), for
+/// the register kernels (x86-64).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub(crate) fn is_anchoring_wall<W: WallRule + ?Sized>(rule: &W) -> bool {
+    rule.is_anchoring_wall(sealed::Token)
 }
 
 impl<T: WallRule + ?Sized> WallRule for &T {
@@ -163,6 +186,9 @@ impl<T: WallRule + ?Sized> WallRule for &T {
     fn boundary(&self) -> Boundary {
         (**self).boundary()
     }
+    fn is_anchoring_wall(&self, token: sealed::Token) -> bool {
+        (**self).is_anchoring_wall(token)
+    }
 }
 
 impl<T: WallRule + ?Sized> WallRule for Box<T> {
@@ -171,6 +197,9 @@ impl<T: WallRule + ?Sized> WallRule for Box<T> {
     }
     fn boundary(&self) -> Boundary {
         (**self).boundary()
+    }
+    fn is_anchoring_wall(&self, token: sealed::Token) -> bool {
+        (**self).is_anchoring_wall(token)
     }
 }
 
@@ -199,6 +228,10 @@ impl WallRule for AnchoringWall {
         } else {
             grain.outward()
         }
+    }
+
+    fn is_anchoring_wall(&self, _: sealed::Token) -> bool {
+        true
     }
 }
 
@@ -281,11 +314,17 @@ impl WallRule for PeriodicSides {
     }
 }
 
+/// Whether a rule's answer is a fraction, in `[0, 1]` (not NaN).
+#[inline]
+pub(crate) fn is_fraction(f: f64) -> bool {
+    (0.0..=1.0).contains(&f)
+}
+
 /// Evaluates a rule and checks its answer.
 #[inline]
 pub(crate) fn checked_fraction<W: WallRule + ?Sized>(rule: &W, grain: &WallGrain) -> Result<f64> {
     let f = rule.wall_fraction(grain);
-    if (0.0..=1.0).contains(&f) {
+    if is_fraction(f) {
         Ok(f)
     } else {
         Err(Error::WallFraction {

@@ -25,6 +25,12 @@ pub(super) fn scale_by_pow2(mut x: f64, mut e: i64) -> f64 {
     x * f64::powi(2.0, e as i32)
 }
 
+/// `x * 2^exp` for a pass's exponent (`exp <= 0`).
+#[inline]
+pub(super) fn scaled(x: f64, exp: i64) -> f64 {
+    if exp == 0 { x } else { scale_by_pow2(x, exp) }
+}
+
 /// Where the applied force went: into the walls or to the free surface.
 ///
 /// # Model

@@ -3,12 +3,6 @@
 
 use super::*;
 
-/// `x * 2^exp` for a pass's exponent (`exp <= 0`).
-#[inline]
-pub(super) fn scaled(x: f64, exp: i64) -> f64 {
-    if exp == 0 { x } else { scale_by_pow2(x, exp) }
-}
-
 /// Adds the parts of a row's two wall grains to the pass's lane sums: what they send
 /// inwards to the lane totals of the next row, what they give the walls to the walls'
 /// lanes; the left wall grain in lane 0, the right one in lane `last`.
@@ -36,71 +30,90 @@ impl Pass {
     }
 }
 
+/// Rows a register-kernel call propagates at most: the pass asks a wall rule other
+/// than [`AnchoringWall`] for their fractions before the call.
 #[cfg(target_arch = "x86_64")]
-/// The per-row bookkeeping of [`Propagator::pass`] for the register kernel: the row's
-/// numbers and wall fractions, and the walls' total across rescalings.
-pub(super) struct Feed<'a, S, W> {
-    pub(super) rows: S,
-    pub(super) walls: &'a WallSplitter<'a, W>,
-    pub(super) width: usize,
-    pub(super) periodic: bool,
-    pub(super) stride: usize,
-    pub(super) exp: i64,
-    pub(super) walls_total: f64,
-    /// The first failure, which stopped the kernel.
-    pub(super) error: Option<Error>,
-}
+const BLOCK_ROWS: usize = 64;
 
-/// Keeps `e` as the feed's failure (out of line: the kernel's row loop holds no error).
+/// Rows `1..n_rows` of a pass by the register kernel, from `state` (row 1's inputs and
+/// the sums after row 0), in blocks: the rows the source has drawn from the first row
+/// the load reaches, at most [`BLOCK_ROWS`]. The crate's [`AnchoringWall`] is computed
+/// in the kernel's row loop; any other rule is asked for a block's fractions before
+/// the kernel runs it. A source that draws as it goes draws a row when the load
+/// reaches it, as in the row loop, and a wall rule's failure counts only at a row the
+/// load reaches: the same rows drawn, the same errors and the same bits as the row
+/// kernel row by row.
 #[cfg(target_arch = "x86_64")]
-#[cold]
-#[inline(never)]
-pub(super) fn keep_error(slot: &mut Option<Error>, e: Error) {
-    *slot = Some(e);
-}
-
-#[cfg(target_arch = "x86_64")]
-impl<S: RowSource, W: WallRule> kernel::RowFeed for Feed<'_, S, W> {
-    #[inline(always)]
-    fn row(&mut self, n: usize) -> Option<kernel::RowStart<'_>> {
-        let Feed {
-            rows,
-            walls,
+pub(super) fn register_rows<S: RowSource, W: WallRule>(
+    kernel: kernel::RowsKernel,
+    rows: &mut S,
+    walls: &WallSplitter<'_, W>,
+    masks: [&[f64]; 3],
+    wall_q: &mut Vec<[f64; 2]>,
+    (rc, width, n_rows, periodic): (f64, usize, usize, bool),
+    state: &mut kernel::RowsState<'_>,
+) -> Result<()> {
+    let [bulk, side, keep] = masks;
+    let stride = bulk.len();
+    let anchoring = !periodic && crate::wall::is_anchoring_wall(walls.rule);
+    wall_q.resize(BLOCK_ROWS, [0.0; 2]);
+    let mut n = 1;
+    while n < n_rows && state.carries_load() {
+        // The load reaches row `n`: drawn now by a source that draws as it goes (or an
+        // error for a row not drawn).
+        rows.row(n)?;
+        let (q, a) = rows.drawn(n);
+        let most = a.len().min(BLOCK_ROWS).min(n_rows - n);
+        assert!(most > 0, "row {n} was drawn just above");
+        let (len, fractions) = if anchoring {
+            let fractions = kernel::Anchoring {
+                a: &a[..most],
+                first_row: n,
+                height: walls.height,
+                width,
+                alpha: walls.alpha,
+            };
+            (most, kernel::Fractions::Anchoring(fractions))
+        } else {
+            let mut len = 0;
+            while len < most {
+                let row = &q[len * stride..(len + 1) * stride];
+                wall_q[len] = if periodic {
+                    [0.5, 0.5]
+                } else {
+                    match walls.fractions(width, n + len, row, a[len]) {
+                        Ok([fl, fr]) => [fl, 1.0 - fr],
+                        // At the block's first row the load is there: the pass fails.
+                        Err(e) if len == 0 => return Err(e),
+                        // Further up it may never get there: the block ends before it,
+                        // and the next one starts with it.
+                        Err(_) => break,
+                    }
+                };
+                len += 1;
+            }
+            (len, kernel::Fractions::Given(kernel::Given(&wall_q[..len])))
+        };
+        let block = kernel::RowsIn {
+            bulk,
+            side,
+            keep,
+            rc,
             width,
             periodic,
-            stride,
-            error,
-            ..
-        } = self;
-        let (q, a) = match rows.row(n) {
-            Ok(row) => row,
-            Err(e) => {
-                keep_error(error, e);
-                return None;
-            }
+            q: &q[..len * stride],
         };
-        let [fl, fr] = if *periodic {
-            [0.5, 0.5]
-        } else {
-            match walls.fractions(*width, n, q, a) {
-                Ok(f) => f,
-                Err(e) => {
-                    keep_error(error, e);
-                    return None;
-                }
-            }
-        };
-        Some(kernel::RowStart {
-            q: &q[..*stride],
-            wall_q: [fl, 1.0 - fr],
-        })
+        let done = kernel.run(&block, &fractions, state);
+        if done < len && state.carries_load() {
+            // The kernel stopped before a row the load reaches, where the anchoring
+            // rule failed: its error.
+            let row = &q[done * stride..(done + 1) * stride];
+            let e = walls.fractions(width, n + done, row, a[done]);
+            return Err(e.expect_err("the kernel stops only where the wall rule fails"));
+        }
+        n += len;
     }
-
-    #[cold]
-    fn rescale(&mut self, wall_lanes: [f64; LANES]) {
-        self.walls_total += scaled(lane_sum(wall_lanes), self.exp);
-        self.exp -= i64::from(RESCALE_BITS);
-    }
+    Ok(())
 }
 
 pub(super) fn balance(width: usize, force: f64, pass: &Pass) -> ForceBalance {

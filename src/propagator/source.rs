@@ -20,6 +20,14 @@ pub trait RowSource {
     const SPARSE_SHARE: usize = sparse::SPARSE_SHARE;
     /// Row `n` of `q` with its padding, and the row's wall numbers.
     fn row(&mut self, n: usize) -> Result<(&[f64], [f64; 2])>;
+    /// The rows from `n` on that are drawn already, with no drawing: their `q`, one
+    /// padded stride a row, and their wall numbers, one pair a row; none for a source
+    /// that draws its numbers when read (the register kernel, which reads these, never
+    /// runs on one).
+    fn drawn(&self, n: usize) -> (&[f64], &[[f64; 2]]) {
+        let _ = n;
+        (&[], &[])
+    }
     /// Row `n`'s coefficients one grain at a time (for the sparse rows).
     type Grains<'a>: sparse::Grains
     where
@@ -91,6 +99,11 @@ impl<D> RowSource for AsDrawn<'_, D> {
             .ok_or_else(|| Error::RowNotDrawn { row: n, drawn })
     }
 
+    #[inline]
+    fn drawn(&self, n: usize) -> (&[f64], &[[f64; 2]]) {
+        self.0.drawn_from(n)
+    }
+
     drawn_grains_and_walls!(|s: &Self| s.0.width());
 }
 
@@ -129,6 +142,11 @@ impl<D: QLaw, R: Rng + ?Sized> RowSource for DrawingRows<'_, D, R> {
             row: n,
             height: self.lattice.height(),
         })
+    }
+
+    #[inline]
+    fn drawn(&self, n: usize) -> (&[f64], &[[f64; 2]]) {
+        self.lattice.drawn_from(n)
     }
 
     drawn_grains_and_walls!(|s: &Self| s.lattice.width());

@@ -9,7 +9,7 @@
 use crate::coefficients::simd::copies as coefficients;
 use crate::propagator::kernel::avx2;
 use crate::propagator::kernel::avx512;
-use crate::propagator::kernel::rows::{RowFeed, RowsIn, RowsOut};
+use crate::propagator::kernel::rows::{RowFractions, RowsIn, RowsState};
 use crate::rng::simd::copies as rng;
 
 /// Proof that this CPU has AVX2: made only by [`Avx2::new`], after the check, and from
@@ -50,14 +50,15 @@ impl Avx2 {
 
     /// [`avx2::rows`]: the threshold's sign `POSITIVE_RC`, buffers of `BUF`.
     #[inline]
-    pub(crate) fn propagate_rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
+    pub(crate) fn propagate_rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFractions>(
         self,
-        start: &RowsIn<'_>,
-        feed: &mut F,
-    ) -> RowsOut {
+        block: &RowsIn<'_>,
+        fractions: &F,
+        state: &mut RowsState<'_>,
+    ) -> usize {
         // SAFETY: the token exists, so this CPU has AVX2 (`Avx2::new`), the only
         // precondition of calling a function compiled with it enabled.
-        unsafe { avx2::rows::<POSITIVE_RC, BUF, F>(start, feed) }
+        unsafe { avx2::rows::<POSITIVE_RC, BUF, F>(block, fractions, state) }
     }
 }
 
@@ -72,15 +73,16 @@ impl Avx512 {
 
     /// [`avx512::rows`]: `C` chunks a row, the threshold's sign `POSITIVE_RC`.
     #[inline]
-    pub(crate) fn propagate_rows<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
+    pub(crate) fn propagate_rows<const C: usize, const POSITIVE_RC: bool, F: RowFractions>(
         self,
-        start: &RowsIn<'_>,
-        feed: &mut F,
-    ) -> RowsOut {
+        block: &RowsIn<'_>,
+        fractions: &F,
+        state: &mut RowsState<'_>,
+    ) -> usize {
         // SAFETY: the token exists, so this CPU has AVX-512 F, DQ and VL
         // (`Avx512::new`), the only precondition of calling a function compiled with
         // them enabled.
-        unsafe { avx512::rows::<C, POSITIVE_RC, F>(start, feed) }
+        unsafe { avx512::rows::<C, POSITIVE_RC, F>(block, fractions, state) }
     }
 }
 

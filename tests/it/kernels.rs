@@ -7,7 +7,8 @@
 
 use arching::{
     AnchoringWall, ConstantQ, DefaultRng, Error, FrictionWall, Kernel, Lattice, Observables,
-    Params, PeriodicSides, Propagator, ReflectingWall, StickSlipProcess, UniformQ, WallRule,
+    Params, PeriodicSides, Propagator, ReflectingWall, StickSlipProcess, UniformQ, WallGrain,
+    WallRule,
 };
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -242,6 +243,133 @@ fn every_kernel_runs_the_same_process() {
         let want = run(Kernel::Scalar);
         for kernel in Kernel::available() {
             assert_eq!(run(kernel), want, "{kernel}, R_c = {rc:e}");
+        }
+    }
+}
+
+/// A rule that anchors like the paper's walls below row `bad` and answers 2, which is
+/// not a fraction, from row `bad` up: the pass fails exactly when the load reaches row
+/// `bad`.
+#[derive(Debug, Clone)]
+struct FailsFrom(usize);
+
+impl WallRule for FailsFrom {
+    fn wall_fraction(&self, grain: &WallGrain) -> f64 {
+        if grain.row >= self.0 {
+            2.0
+        } else {
+            AnchoringWall.wall_fraction(grain)
+        }
+    }
+}
+
+/// The paper's anchoring rule written out by a user: the register kernels take its
+/// fractions from the pass, block by block, where they compute the crate's own
+/// `AnchoringWall` in their row loop.
+#[derive(Debug, Clone)]
+struct UserAnchoring;
+
+impl WallRule for UserAnchoring {
+    fn wall_fraction(&self, grain: &WallGrain) -> f64 {
+        if grain.a < grain.alpha {
+            1.0
+        } else {
+            grain.outward()
+        }
+    }
+}
+
+/// What a lazily drawn pass does on `kernel`: its result (or error), how many rows it
+/// drew, where it left the generator, and the balance of the lattice drawn whole.
+fn lazy_outcome<W: WallRule>(
+    params: &Params,
+    wall: W,
+    undrawn: &Lattice,
+    rng: &DefaultRng,
+    kernel: Kernel,
+) -> String {
+    let mut p = Propagator::with_wall(params, wall)
+        .with_kernel(kernel)
+        .expect("available kernel");
+    let (mut lattice, mut rng) = (undrawn.clone(), rng.clone());
+    let transmits = p.transmits((&mut lattice, &mut rng));
+    let drawn = lattice.drawn_rows();
+    let next = rng.random::<u64>();
+    lattice
+        .draw_rows(lattice.height() + 1, &mut rng)
+        .expect("valid law");
+    let balance = p
+        .propagate(&lattice, 1.0)
+        .map(|b| [b.walls(), b.free_surface()].map(f64::to_bits));
+    format!("{transmits:?} {drawn} {next} {balance:?}")
+}
+
+/// The register kernels run a pass in blocks of rows (at most 64, and no further than
+/// the rows drawn): across block ends, with lazy drawing and with wall rules that fail
+/// above the load or where it is, every kernel draws the same rows, leaves the
+/// generator in the same state, and gives the same bits and the same errors as the
+/// scalar kernel row by row; the crate's anchoring rule, computed in the kernels' row
+/// loop, gives the bits of the same rule asked by the pass (a user's copy, a boxed
+/// one). `L = 1` with `alpha = 1` is a load that dies out after row 1.
+#[test]
+fn register_blocks_draw_fail_and_round_as_the_row_loop() {
+    for (half_width, heights) in [
+        (1, &[1, 8, 9, 70][..]),
+        (5, &[7, 63, 64, 65, 66, 129][..]),
+        (31, &[8, 65, 200][..]),
+        (60, &[9, 64, 130][..]),
+    ] {
+        for &height in heights {
+            for alpha in [0.5, 1.0] {
+                let params = Params::builder()
+                    .with_half_width(half_width)
+                    .with_height(height)
+                    .with_alpha(alpha)
+                    .build()
+                    .expect("valid parameters");
+                let mut rng = DefaultRng::seed_from_u64((half_width * 1000 + height) as u64);
+                let mut undrawn = Lattice::uniform(&params, &mut rng).expect("valid lattice");
+                undrawn.redraw_all_lazy();
+                let what = format!("L = {half_width}, H = {height}, alpha = {alpha}");
+                let each = |kernel: Kernel| {
+                    let mut runs = vec![
+                        lazy_outcome(&params, AnchoringWall, &undrawn, &rng, kernel),
+                        lazy_outcome(&params, ReflectingWall, &undrawn, &rng, kernel),
+                        lazy_outcome(&params, PeriodicSides, &undrawn, &rng, kernel),
+                    ];
+                    for bad in [1, 2, 3, 9, 64, 65, height] {
+                        runs.push(lazy_outcome(
+                            &params,
+                            FailsFrom(bad),
+                            &undrawn,
+                            &rng,
+                            kernel,
+                        ));
+                    }
+                    let boxed: Box<dyn WallRule> = Box::new(AnchoringWall);
+                    let by_ref: &dyn WallRule = &AnchoringWall;
+                    for same in [
+                        lazy_outcome(&params, UserAnchoring, &undrawn, &rng, kernel),
+                        lazy_outcome(&params, boxed, &undrawn, &rng, kernel),
+                        lazy_outcome(&params, by_ref, &undrawn, &rng, kernel),
+                    ] {
+                        assert_eq!(same, runs[0], "{kernel}, the anchoring rule: {what}");
+                    }
+                    runs
+                };
+                let want = each(Kernel::Scalar);
+                if half_width == 1 && height == 70 && alpha == 1.0 {
+                    // The load dies out after row 1: only the eight rows drawn with row 0
+                    // (lazy drawing draws eight at a time), and a rule failing from row 2
+                    // up is never asked.
+                    assert!(want[0].starts_with("Ok(false) 8 "), "{}", want[0]);
+                    assert!(want[4].starts_with("Ok(false) 8 "), "{}", want[4]);
+                    assert!(want[3].starts_with("Err(WallFraction"), "{}", want[3]);
+                }
+                for kernel in Kernel::available() {
+                    assert_eq!(each(kernel), want, "{kernel}: {what}");
+                }
+            }
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The row kernel for AVX2: [`scalar::row`](super::scalar::row)'s operations, four
 //! grains per instruction, the rule written once (`decide`).
 
-use super::rows::{RowFeed, RowIn, RowsIn, RowsOut, check_lengths, rule_constant};
+use super::rows::{RowFractions, RowIn, RowsIn, RowsState, check_lengths, rule_constant};
 use crate::geometry::LANES;
 use crate::simd::x86::mem::{load_pd4, store_pd4};
 
@@ -182,11 +182,12 @@ fn halves_mut(a: &mut [f64; 8]) -> (&mut [f64; 4], &mut [f64; 4]) {
     (lo.try_into().expect("4 f64"), hi.try_into().expect("4 f64"))
 }
 
-/// The register kernel for AVX2: rows `1..start.n_rows` with the operations of [`row`]
+/// The register kernel for AVX2: the rows of `block` with the operations of [`row`]
 /// on the same values, in the same order, and the pass's per-row bookkeeping (the lane
 /// totals, the stop when no lane is positive, the rescaling below `2^-RESCALE_BITS`,
-/// the walls' parts) done inline, with no call and no dispatch between rows. `BUF` is
-/// one of [`ROWS_BUFFERS`], at least the stride and two vectors.
+/// the walls' parts) done inline, with no call and no dispatch between rows; it starts
+/// from `state` and leaves the next row's inputs and the sums there. `BUF` is one of
+/// [`ROWS_BUFFERS`], at least the stride and two vectors.
 ///
 /// Sixteen ymm registers cannot hold a row of 64 grains, so the row stays in L1: two
 /// pairs of buffers on the stack ([`Buffers`]), one read and one written by each row,
@@ -204,10 +205,11 @@ fn halves_mut(a: &mut [f64; 8]) -> (&mut [f64; 4], &mut [f64; 4]) {
 /// grain's vector are never in the plain run: the walls' parts come from them. The
 /// lane totals stay in registers throughout, and no part checks bounds per vector.
 #[target_feature(enable = "avx2")]
-pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
-    start: &RowsIn<'_>,
-    feed: &mut F,
-) -> RowsOut {
+pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFractions>(
+    block: &RowsIn<'_>,
+    fractions: &F,
+    state: &mut RowsState<'_>,
+) -> usize {
     use core::arch::x86_64::{
         __m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_LT_OQ, _CMP_NEQ_OQ, _mm256_add_pd, _mm256_and_pd,
         _mm256_andnot_pd, _mm256_blendv_pd, _mm256_castpd_si256, _mm256_castsi256_pd,
@@ -215,29 +217,30 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
         _mm256_set1_epi64x, _mm256_set1_pd, _mm256_setzero_pd, _mm256_sub_pd, _mm256_xor_pd,
     };
     const V: usize = 4;
-    let stride = start.plus.len();
-    let width = start.width;
+    let stride = state.plus.len();
+    let width = block.width;
     assert!(
         stride.is_multiple_of(LANES)
             && stride >= LANES
             && stride + 2 * V <= BUF
             && BUF.is_multiple_of(V)
             && [
-                start.minus.len(),
-                start.bulk.len(),
-                start.side.len(),
-                start.keep.len(),
+                state.minus.len(),
+                block.bulk.len(),
+                block.side.len(),
+                block.keep.len(),
             ]
             .iter()
             .all(|&n| n == stride)
             && width >= 1
             && width <= stride
-            && (!start.periodic || (width < stride && width % 2 == 1)),
+            && block.q.len() == fractions.rows() * stride
+            && (!block.periodic || (width < stride && width % 2 == 1)),
         "register kernel slices of one padded stride"
     );
     assert_eq!(
         POSITIVE_RC,
-        start.rc > 0.0,
+        block.rc > 0.0,
         "the copy for the threshold's sign"
     );
     let at = |s: &[f64], j: usize| load_pd4(s[j..j + V].try_into().expect("4 f64"));
@@ -253,9 +256,9 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
     let one = _mm256_set1_pd(1.0);
     let sign = _mm256_set1_pd(-0.0);
     let cv = _mm256_set1_pd(if POSITIVE_RC {
-        rule_constant(start.rc)
+        rule_constant(block.rc)
     } else {
-        start.rc
+        block.rc
     });
     let by = _mm256_set1_pd(super::rows::RESCALE_BY);
     let below = _mm256_set1_pd(super::rows::RESCALE_BELOW);
@@ -290,9 +293,9 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
     let mut a = Buffers::<BUF>::ZERO;
     let mut b = Buffers::<BUF>::ZERO;
     let mut kb = [0.0f64; BUF];
-    a.p[1..=stride].copy_from_slice(start.plus);
-    a.m[..stride].copy_from_slice(start.minus);
-    kb[..stride].copy_from_slice(start.keep);
+    a.p[1..=stride].copy_from_slice(state.plus);
+    a.m[..stride].copy_from_slice(state.minus);
+    kb[..stride].copy_from_slice(block.keep);
     let n_vec = stride / V;
     // The wall grains: grain 0 (lane 0 of vector 0) and grain `W - 1` (lane `last % 4`
     // of vector `wall_v`, lane `last` of the lane totals).
@@ -303,7 +306,7 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
     let all_ones = _mm256_set1_epi64x(-1);
     let is_plain = |v: usize| {
         let j = V * v;
-        let bulk = _mm256_cmp_pd::<_CMP_EQ_OQ>(at(start.bulk, j), one);
+        let bulk = _mm256_cmp_pd::<_CMP_EQ_OQ>(at(block.bulk, j), one);
         let keep = _mm256_cmpeq_epi64(_mm256_castpd_si256(at(&kb, j + 1)), all_ones);
         _mm256_movemask_pd(_mm256_and_pd(bulk, _mm256_castsi256_pd(keep))) == 0b1111
     };
@@ -316,7 +319,7 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
         a[i] = f64::from_bits(u64::MAX);
         load_pd4(&a)
     };
-    let (left_mask, right_mask) = if start.periodic {
+    let (left_mask, right_mask) = if block.periodic {
         (zero, zero)
     } else {
         (lane_mask(0), lane_mask(last % V))
@@ -367,8 +370,8 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
                     four(&$src.p, j + 1),
                     four(&$src.m, j),
                     four($q, j),
-                    four(start.bulk, j),
-                    four(start.side, j),
+                    four(block.bulk, j),
+                    four(block.side, j),
                     four(&kb, j + 1)
                 ],
                 [four_mut(&mut $dst.p, j), four_mut(&mut $dst.m, j + 1)],
@@ -426,9 +429,10 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
         unpair((this, next), plain.end)
     };
     let (mut src, mut dst) = (&mut a, &mut b);
-    let mut acc = [at(&start.lanes, 0), at(&start.lanes, V)];
-    let mut wall_acc = [at(&start.wall_lanes, 0), at(&start.wall_lanes, V)];
-    for n in 1..start.n_rows {
+    let mut acc = [at(&state.lanes, 0), at(&state.lanes, V)];
+    let mut wall_acc = [at(&state.wall_lanes, 0), at(&state.wall_lanes, V)];
+    let mut done = 0;
+    for (i, q) in block.q.chunks_exact(stride).enumerate() {
         let positive = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NEQ_OQ>(acc[0], zero))
             | _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NEQ_OQ>(acc[1], zero));
         if positive == 0 {
@@ -441,7 +445,7 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
             let mut w = [0.0f64; LANES];
             put(&mut w, 0, wall_acc[0]);
             put(&mut w, V, wall_acc[1]);
-            feed.rescale(w);
+            state.rescale(w);
             wall_acc = [zero; 2];
             for x in src
                 .p
@@ -453,13 +457,11 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
                 store_pd4(x, _mm256_mul_pd(load_pd4(x), by));
             }
         }
-        let Some(row) = feed.row(n) else {
-            // The feed failed (it keeps the error): stop here.
+        let Some(wall_q) = fractions.wall_q(i, q) else {
+            // The wall rule fails at this row: the pass makes the error.
             break;
         };
-        let q = row.q;
-        assert_eq!(q.len(), stride);
-        let walls = (_mm256_set1_pd(row.wall_q[0]), _mm256_set1_pd(row.wall_q[1]));
+        let walls = (_mm256_set1_pd(wall_q[0]), _mm256_set1_pd(wall_q[1]));
         // The row in the order of the grains (the order of the lane totals' additions):
         // vector 0, the vectors before the plain run (none in a pass's layout), the
         // plain run, the vectors after it; vector 0's and vector `wall_v`'s outputs,
@@ -485,8 +487,8 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
             &vectors(&q[e..])[..n],
         );
         let (bulk, side, keep) = (
-            &vectors(&start.bulk[e..])[..n],
-            &vectors(&start.side[e..])[..n],
+            &vectors(&block.bulk[e..])[..n],
+            &vectors(&block.side[e..])[..n],
             &vectors(&kb[e + 1..])[..n],
         );
         let Buffers { p: dp, m: dm } = &mut *dst;
@@ -519,7 +521,7 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
             acc[1] = _mm256_add_pd(acc[1], _mm256_and_pd(at_wall.0, right_mask));
             wall_acc[1] = _mm256_add_pd(wall_acc[1], _mm256_and_pd(at_wall.1, right_mask));
         }
-        if start.periodic {
+        if block.periodic {
             // Column -L and column +L are neighbours.
             dst.p[width] = lane(first.0, 0);
             dst.m[0] = dst.m[width];
@@ -529,16 +531,16 @@ pub(crate) fn rows<const POSITIVE_RC: bool, const BUF: usize, F: RowFeed>(
             debug_assert!(dst.p[stride] == 0.0 && dst.m[0] == 0.0);
         }
         core::mem::swap(&mut src, &mut dst);
+        done = i + 1;
     }
-    let mut out = RowsOut {
-        lanes: [0.0; LANES],
-        wall_lanes: [0.0; LANES],
-    };
-    put(&mut out.lanes, 0, acc[0]);
-    put(&mut out.lanes, V, acc[1]);
-    put(&mut out.wall_lanes, 0, wall_acc[0]);
-    put(&mut out.wall_lanes, V, wall_acc[1]);
-    out
+    // The next row's inputs, back in the pass's layout (`plus` one slot to the left).
+    state.plus.copy_from_slice(&src.p[1..=stride]);
+    state.minus.copy_from_slice(&src.m[..stride]);
+    put(&mut state.lanes, 0, acc[0]);
+    put(&mut state.lanes, V, acc[1]);
+    put(&mut state.wall_lanes, 0, wall_acc[0]);
+    put(&mut state.wall_lanes, V, wall_acc[1]);
+    done
 }
 
 #[cfg(test)]

@@ -3,13 +3,14 @@
 //! ([`rule`]), used by the row kernel ([`row`]) and by the register kernel ([`rows`]),
 //! which keeps a whole row of up to 64 grains in registers from row to row.
 
-use super::rows::{RowFeed, RowIn, RowsIn, RowsOut, check_lengths, rule_constant};
+use super::rows::{RowFractions, RowIn, RowsIn, RowsState, check_lengths, rule_constant};
 use crate::geometry::LANES;
 use crate::simd::x86::mem::{load_pd8, store_pd8};
 
 /// The register kernel for AVX-512 (F and DQ), `C` chunks of eight grains a row:
-/// the operations of [`row`] on the same values, but the row's inputs stay in
-/// registers from one row to the next, and so do the pass's lane sums.
+/// the operations of [`row`] on the same values, over the rows of `block`, but the
+/// row's inputs stay in registers from one row to the next, and so do the pass's lane
+/// sums; they are loaded from `state` at the start and stored back at the end.
 ///
 /// The wall grains are told apart by data, not by masks: their lanes of the rule's
 /// threshold hold `+inf`, so that neither arching condition ever holds there
@@ -19,10 +20,11 @@ use crate::simd::x86::mem::{load_pd8, store_pd8};
 /// the masked path's bits. Only the bulk-grain mask of the lane totals and the
 /// keep mask of the last chunk remain, in the first and last chunks.
 #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-pub(crate) fn rows<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
-    start: &RowsIn<'_>,
-    feed: &mut F,
-) -> RowsOut {
+pub(crate) fn rows<const C: usize, const POSITIVE_RC: bool, F: RowFractions>(
+    block: &RowsIn<'_>,
+    fractions: &F,
+    state: &mut RowsState<'_>,
+) -> usize {
     use core::arch::x86_64::{
         __m512d, __mmask8, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_LT_OQ, _CMP_NEQ_OQ, _mm512_add_pd,
         _mm512_alignr_epi64, _mm512_castpd_si512, _mm512_castsi512_pd, _mm512_cmp_pd_mask,
@@ -31,20 +33,21 @@ pub(crate) fn rows<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
         _mm512_set1_pd, _mm512_setzero_pd, _mm512_setzero_si512, _mm512_sub_pd,
     };
     let stride = C * LANES;
-    let width = start.width;
+    let width = block.width;
     assert!(
         [
-            start.plus.len(),
-            start.minus.len(),
-            start.bulk.len(),
-            start.side.len(),
-            start.keep.len(),
+            state.plus.len(),
+            state.minus.len(),
+            block.bulk.len(),
+            block.side.len(),
+            block.keep.len(),
         ]
         .iter()
         .all(|&n| n == stride)
+            && block.q.len() == fractions.rows() * stride
             && width >= 1
             && width <= stride
-            && (!start.periodic || (width < stride && width % 2 == 1)),
+            && (!block.periodic || (width < stride && width % 2 == 1)),
         "register kernel slices of one padded stride"
     );
     // Eight f64 from a slice of eight, or to an array.
@@ -54,20 +57,28 @@ pub(crate) fn rows<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
         store_pd8(&mut c, v);
         c
     };
+    let store_chunk = |s: &mut [f64], k: usize, v: __m512d| {
+        store_pd8(
+            (&mut s[k * LANES..(k + 1) * LANES])
+                .try_into()
+                .expect("8 f64"),
+            v,
+        );
+    };
     let chunk = |s: &[f64], k: usize| load(&s[k * LANES..(k + 1) * LANES]);
     let zero = _mm512_setzero_pd();
     let one = _mm512_set1_pd(1.0);
     // The rule's constant: `c` for `R_c > 0`, the threshold itself (0) otherwise.
     let rcv = _mm512_set1_pd(if POSITIVE_RC {
-        rule_constant(start.rc)
+        rule_constant(block.rc)
     } else {
-        start.rc
+        block.rc
     });
     let by = _mm512_set1_pd(super::rows::RESCALE_BY);
     let below = _mm512_set1_pd(super::rows::RESCALE_BELOW);
     assert_eq!(
         POSITIVE_RC,
-        start.rc > 0.0,
+        block.rc > 0.0,
         "the copy for the threshold's sign"
     );
     // [a1, ..., a7, b0] and [a7, b0, ..., b6].
@@ -90,14 +101,14 @@ pub(crate) fn rows<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
     let mut rcs = [rcv; C];
     let (mut left_lane, mut right_lane): (__mmask8, __mmask8) = (0, 0);
     for k in 0..C {
-        p[k] = chunk(start.plus, k);
-        m[k] = chunk(start.minus, k);
-        let b = chunk(start.bulk, k);
+        p[k] = chunk(state.plus, k);
+        m[k] = chunk(state.minus, k);
+        let b = chunk(block.bulk, k);
         let is_wall = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(b, zero);
         is_bulk[k] = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(b, one);
         // `w * bulk` is a masked add only where bulk is exactly 0 or 1.
         assert_eq!(is_wall | is_bulk[k], 0xff, "bulk entries 0 or 1");
-        let side = chunk(start.side, k);
+        let side = chunk(block.side, k);
         let is_side = !_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(side, zero);
         if k == 0 {
             left_lane = is_side & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(side, zero);
@@ -108,7 +119,7 @@ pub(crate) fn rows<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
         // The rule never applies at the wall grains (nor in the padding, which
         // carries no load).
         rcs[k] = _mm512_mask_mov_pd(rcv, is_wall, _mm512_set1_pd(f64::INFINITY));
-        let kp = _mm512_castpd_si512(chunk(start.keep, k));
+        let kp = _mm512_castpd_si512(chunk(block.keep, k));
         keep[k] = _mm512_cmpeq_epi64_mask(kp, _mm512_set1_epi64(-1));
         // The `and` with the keep bits is a zeroing move only for these two patterns.
         assert_eq!(
@@ -122,7 +133,7 @@ pub(crate) fn rows<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
     // chunk's lane `(W - 1) mod 8`.
     let last = (width - 1) % LANES;
     let plain = |k: usize| k > 0 && k + 1 < C;
-    let (left_wall, right_wall): (__mmask8, __mmask8) = if start.periodic {
+    let (left_wall, right_wall): (__mmask8, __mmask8) = if block.periodic {
         (0, 0)
     } else {
         (1, 1 << last)
@@ -136,36 +147,36 @@ pub(crate) fn rows<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
     // With periodic sides, slot `W` of the last chunk passes the wrapped load.
     let wrap = width % LANES;
     let wrap_idx = _mm512_set1_epi64(wrap as i64);
-    let mut acc = load(&start.lanes);
-    let mut wall_acc = load(&start.wall_lanes);
-    for n in 1..start.n_rows {
+    let mut acc = load(&state.lanes);
+    let mut wall_acc = load(&state.wall_lanes);
+    let mut done = 0;
+    for (i, q) in block.q.chunks_exact(stride).enumerate() {
         if _mm512_cmp_pd_mask::<_CMP_NEQ_OQ>(acc, zero) == 0 {
             // No load beyond this row: the rest is never read (nor drawn).
             break;
         }
         if _mm512_cmp_pd_mask::<_CMP_GE_OQ>(acc, below) == 0 {
-            feed.rescale(store(wall_acc));
+            state.rescale(store(wall_acc));
             wall_acc = zero;
             for k in 0..C {
                 p[k] = _mm512_mul_pd(p[k], by);
                 m[k] = _mm512_mul_pd(m[k], by);
             }
         }
-        let Some(row) = feed.row(n) else {
-            // The feed failed (it keeps the error): stop here.
+        let Some(wall_q) = fractions.wall_q(i, q) else {
+            // The wall rule fails at this row: the pass makes the error.
             break;
         };
-        assert_eq!(row.q.len(), stride);
         let mut left = [zero; C];
         let mut right = [zero; C];
         acc = zero;
         for k in 0..C {
-            let mut qv = chunk(row.q, k);
+            let mut qv = chunk(q, k);
             if k == 0 && left_wall != 0 {
-                qv = _mm512_mask_mov_pd(qv, left_wall, _mm512_set1_pd(row.wall_q[0]));
+                qv = _mm512_mask_mov_pd(qv, left_wall, _mm512_set1_pd(wall_q[0]));
             }
             if k == C - 1 && right_wall != 0 {
-                qv = _mm512_mask_mov_pd(qv, right_wall, _mm512_set1_pd(row.wall_q[1]));
+                qv = _mm512_mask_mov_pd(qv, right_wall, _mm512_set1_pd(wall_q[1]));
             }
             let rck = if plain(k) { rcv } else { rcs[k] };
             let (w, l) = rule::<POSITIVE_RC>(p[k], m[k], qv, rck, 0, 0, [zero, zero]);
@@ -196,7 +207,7 @@ pub(crate) fn rows<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
                 _mm512_maskz_mov_pd(keep[k], up)
             };
         }
-        if start.periodic {
+        if block.periodic {
             // Column -L and column +L are neighbours: slot `W - 1` of `plus` gets
             // what grain 0 sends upper-left, slot 0 of `minus` what slot `W` got.
             let left0 = _mm512_permutexvar_pd(_mm512_setzero_si512(), left[0]);
@@ -205,11 +216,15 @@ pub(crate) fn rows<const C: usize, const POSITIVE_RC: bool, F: RowFeed>(
             m[0] = _mm512_mask_blend_pd(1, m[0], moved);
             m[C - 1] = _mm512_maskz_mov_pd(!(1u8 << wrap), m[C - 1]);
         }
+        done = i + 1;
     }
-    RowsOut {
-        lanes: store(acc),
-        wall_lanes: store(wall_acc),
+    for k in 0..C {
+        store_chunk(state.plus, k, p[k]);
+        store_chunk(state.minus, k, m[k]);
     }
+    state.lanes = store(acc);
+    state.wall_lanes = store(wall_acc);
+    done
 }
 
 /// The arching rule on one chunk of eight grains with inputs `p` (from the lower

@@ -76,10 +76,11 @@ impl RowKernel {
 }
 
 #[cfg(target_arch = "x86_64")]
-/// The register kernel: rows `1..n_rows` with the row kept close (in registers with
+/// The register kernel: a block of rows with the row kept close (in registers with
 /// AVX-512, up to 64 padded grains a row; in L1 with AVX2, up to
 /// [`avx2::ROWS_MAX_STRIDE`]), the per-row bookkeeping of the pass done inline; the
-/// same results, bit for bit, as the row kernel called once per row by the pass.
+/// same results, bit for bit, as the row kernel called once per row by the pass. The
+/// pass gathers each block's rows and wall fractions first (`Propagator::pass`).
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum RowsKernel {
     /// [`avx512::rows`], with the chunks of [`LANES`] grains a row, 1 to 8.
@@ -107,31 +108,55 @@ impl RowsKernel {
         }
     }
 
-    /// Rows `1..start.n_rows`.
-    #[inline]
-    pub(crate) fn run<F: RowFeed>(self, start: &RowsIn<'_>, feed: &mut F) -> RowsOut {
+    /// The rows of `block`, from and back to `state`, with the wall fractions of
+    /// `fractions`; returns the rows propagated (fewer than the block's if the load
+    /// dies out, or if the wall rule fails at the next row). Not generic and not
+    /// inlined: every copy of the register kernels is compiled once, in this crate,
+    /// whatever the pass's row source, q law and wall rule.
+    #[inline(never)]
+    pub(crate) fn run(
+        self,
+        block: &RowsIn<'_>,
+        fractions: &Fractions<'_>,
+        state: &mut RowsState<'_>,
+    ) -> usize {
+        match fractions {
+            Fractions::Given(f) => self.run_with(block, f, state),
+            Fractions::Anchoring(f) => self.run_with(block, f, state),
+        }
+    }
+
+    /// [`run`](Self::run) with the fractions of `F`.
+    #[inline(always)]
+    fn run_with<F: RowFractions>(
+        self,
+        block: &RowsIn<'_>,
+        fractions: &F,
+        state: &mut RowsState<'_>,
+    ) -> usize {
         let (t, chunks) = match self {
             RowsKernel::Avx2(t) => {
                 // The smallest buffers that hold the row (`avx2::ROWS_BUFFERS`).
                 const B: [usize; 3] = avx2::ROWS_BUFFERS;
-                let need = start.plus.len() + 2 * 4;
-                return match (start.rc > 0.0, need) {
-                    (true, n) if n <= B[0] => t.propagate_rows::<true, { B[0] }, F>(start, feed),
-                    (true, n) if n <= B[1] => t.propagate_rows::<true, { B[1] }, F>(start, feed),
-                    (true, _) => t.propagate_rows::<true, { B[2] }, F>(start, feed),
-                    (false, n) if n <= B[0] => t.propagate_rows::<false, { B[0] }, F>(start, feed),
-                    (false, n) if n <= B[1] => t.propagate_rows::<false, { B[1] }, F>(start, feed),
-                    (false, _) => t.propagate_rows::<false, { B[2] }, F>(start, feed),
+                let need = state.plus.len() + 2 * 4;
+                let (f, s) = (fractions, state);
+                return match (block.rc > 0.0, need) {
+                    (true, n) if n <= B[0] => t.propagate_rows::<true, { B[0] }, F>(block, f, s),
+                    (true, n) if n <= B[1] => t.propagate_rows::<true, { B[1] }, F>(block, f, s),
+                    (true, _) => t.propagate_rows::<true, { B[2] }, F>(block, f, s),
+                    (false, n) if n <= B[0] => t.propagate_rows::<false, { B[0] }, F>(block, f, s),
+                    (false, n) if n <= B[1] => t.propagate_rows::<false, { B[1] }, F>(block, f, s),
+                    (false, _) => t.propagate_rows::<false, { B[2] }, F>(block, f, s),
                 };
             }
             RowsKernel::Avx512(t, chunks) => (t, chunks),
         };
         macro_rules! chunks {
             ($($c:literal)*) => {
-                match (chunks, start.rc > 0.0) {
+                match (chunks, block.rc > 0.0) {
                     $(
-                        ($c, true) => t.propagate_rows::<$c, true, F>(start, feed),
-                        ($c, false) => t.propagate_rows::<$c, false, F>(start, feed),
+                        ($c, true) => t.propagate_rows::<$c, true, F>(block, fractions, state),
+                        ($c, false) => t.propagate_rows::<$c, false, F>(block, fractions, state),
                     )*
                     _ => unreachable!("1 to 8 chunks (`RowsKernel::new`)"),
                 }

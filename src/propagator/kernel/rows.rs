@@ -1,7 +1,14 @@
-//! What the row kernels take and give: a row's inputs, the feed of the register
-//! kernels and their outputs, the rule's constant and the checks every copy makes.
+//! What the row kernels take and give: a row's inputs, the block of rows and the
+//! carried state of the register kernels, the rule's constant and the checks every
+//! copy makes.
 
 use crate::geometry::LANES;
+#[cfg(target_arch = "x86_64")]
+use crate::geometry::Side;
+#[cfg(target_arch = "x86_64")]
+use crate::propagator::balance::scaled;
+#[cfg(target_arch = "x86_64")]
+use crate::wall::{AnchoringWall, WallGrain, WallRule, is_fraction};
 
 /// A row whose lane totals (in internal units; see `Propagator::pass`) all fall below
 /// `2^-RESCALE_BITS` is multiplied by `2^RESCALE_BITS`, exactly, and the row's exponent
@@ -83,38 +90,11 @@ pub(crate) fn plain_grains(bulk: &[f64], keep: &[f64]) -> core::ops::Range<usize
 }
 
 #[cfg(target_arch = "x86_64")]
-/// What [`RowFeed::row`] gives the register kernel for one row.
-pub(crate) struct RowStart<'a> {
-    /// The row's coefficients, `stride` long.
-    pub(crate) q: &'a [f64],
-    /// The fraction sent upper-left by a non-bulk grain: `[left side, right side]`.
-    pub(crate) wall_q: [f64; 2],
-}
-
-#[cfg(target_arch = "x86_64")]
-/// The pass's bookkeeping between rows, called by the register kernel.
-///
-/// The feed is infallible inside the kernels: a failure (a row not drawn, a wall rule
-/// out of range) is kept by the feed, which returns `None`, and the kernel stops. No
-/// error value lives in the row loop, so the kernel keeps its registers (an error, with
-/// its drop glue, in the loop made every row spill to the stack).
-pub(crate) trait RowFeed {
-    /// Row `n`'s numbers (called only for rows the load reaches), or `None` after a
-    /// failure that the feed keeps.
-    fn row(&mut self, n: usize) -> Option<RowStart<'_>>;
-    /// Before the kernel rescales a row's inputs by `2^RESCALE_BITS`: the walls'
-    /// lane sums since the last rescaling, in the units before it.
-    fn rescale(&mut self, wall_lanes: [f64; LANES]);
-}
-
-#[cfg(target_arch = "x86_64")]
-/// The register kernel's inputs: row 1's inputs and the row masks, all `stride`
-/// long (a multiple of [`LANES`]), and the pass's sums after row 0.
+/// One call of a register kernel: the row masks, all `stride` long (a multiple of
+/// [`LANES`]), and the block of rows it propagates, whose numbers the pass gathered
+/// before the call (the kernels are not generic: the wall rule and the row source stay
+/// out of them, and the row loop makes no call but the rare rescaling).
 pub(crate) struct RowsIn<'a> {
-    /// Row 1's `plus`.
-    pub(crate) plus: &'a [f64],
-    /// Row 1's `minus`.
-    pub(crate) minus: &'a [f64],
     /// 1 at bulk grains, 0 elsewhere.
     pub(crate) bulk: &'a [f64],
     /// Negative at the left wall grain.
@@ -127,21 +107,129 @@ pub(crate) struct RowsIn<'a> {
     pub(crate) width: usize,
     /// Periodic sides: the pass's wrap of the outputs, done in registers.
     pub(crate) periodic: bool,
-    /// Rows `1..n_rows` are propagated.
-    pub(crate) n_rows: usize,
-    /// The lane totals of the load entering row 1.
-    pub(crate) lanes: [f64; LANES],
-    /// The walls' lane sums of row 0.
-    pub(crate) wall_lanes: [f64; LANES],
+    /// The block's rows' coefficients, one padded stride a row.
+    pub(crate) q: &'a [f64],
 }
 
 #[cfg(target_arch = "x86_64")]
-/// What the register kernel leaves: the lane totals of the load the last row
-/// propagated sends on (all zero if the load died out), and the walls' lane sums
-/// since the last rescaling.
-pub(crate) struct RowsOut {
+/// Where a register kernel takes each row's `wall_q` from: the fraction sent
+/// upper-left by a non-bulk grain, `[left side, right side]` (the wall rule's `fl` and
+/// `1 - fr`).
+pub(crate) enum Fractions<'a> {
+    /// Given, one pair a row of the block (the pass asked the wall rule for them).
+    Given(Given<'a>),
+    /// The crate's [`AnchoringWall`], computed in the row loop.
+    Anchoring(Anchoring<'a>),
+}
+
+#[cfg(target_arch = "x86_64")]
+/// A row's `wall_q` for the register kernels, which are compiled for the two sources
+/// of [`Fractions`] only.
+pub(crate) trait RowFractions {
+    /// The rows of the block.
+    fn rows(&self) -> usize;
+    /// Row `i` of the block's `wall_q` (its coefficients `q`), or `None` if the wall
+    /// rule fails there (no error value: the kernel stops before the row, and the pass
+    /// makes the error).
+    fn wall_q(&self, i: usize, q: &[f64]) -> Option<[f64; 2]>;
+}
+
+#[cfg(target_arch = "x86_64")]
+/// Fractions given, one pair a row.
+pub(crate) struct Given<'a>(pub(crate) &'a [[f64; 2]]);
+
+#[cfg(target_arch = "x86_64")]
+impl RowFractions for Given<'_> {
+    #[inline(always)]
+    fn rows(&self) -> usize {
+        self.0.len()
+    }
+
+    #[inline(always)]
+    fn wall_q(&self, i: usize, _: &[f64]) -> Option<[f64; 2]> {
+        self.0.get(i).copied()
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+/// The fractions of the crate's [`AnchoringWall`] (its own `wall_fraction`, checked as
+/// the pass checks every rule's): computed in the kernel's row loop, where they cost
+/// no time of their own beside the loads' arithmetic.
+pub(crate) struct Anchoring<'a> {
+    /// The block's rows' wall numbers.
+    pub(crate) a: &'a [[f64; 2]],
+    /// The block's first row.
+    pub(crate) first_row: usize,
+    /// The lattice's height `H`.
+    pub(crate) height: usize,
+    /// The lattice's width `W`.
+    pub(crate) width: usize,
+    /// The walls' jamming ability.
+    pub(crate) alpha: f64,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl RowFractions for Anchoring<'_> {
+    #[inline(always)]
+    fn rows(&self) -> usize {
+        self.a.len()
+    }
+
+    #[inline(always)]
+    fn wall_q(&self, i: usize, q: &[f64]) -> Option<[f64; 2]> {
+        let [al, ar] = *self.a.get(i)?;
+        let grain = |side, a, q| WallGrain {
+            side,
+            row: self.first_row + i,
+            height: self.height,
+            a,
+            q,
+            alpha: self.alpha,
+        };
+        let fl = AnchoringWall.wall_fraction(&grain(Side::Left, al, q[0]));
+        let fr = AnchoringWall.wall_fraction(&grain(Side::Right, ar, q[self.width - 1]));
+        (is_fraction(fl) && is_fraction(fr)).then_some([fl, 1.0 - fr])
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+/// What a register kernel carries from row to row, from one call to the next: the
+/// next row's inputs, the pass's lane sums and its rescaling. A call stops early,
+/// before a row, when no lane is positive (the rest is never read, nor drawn).
+pub(crate) struct RowsState<'a> {
+    /// The next row's `plus`, `stride` long.
+    pub(crate) plus: &'a mut [f64],
+    /// The next row's `minus`, `stride` long.
+    pub(crate) minus: &'a mut [f64],
+    /// The lane totals of the load entering the next row.
     pub(crate) lanes: [f64; LANES],
+    /// The walls' lane sums since the last rescaling.
     pub(crate) wall_lanes: [f64; LANES],
+    /// The walls' total before the last rescaling, in true units.
+    pub(crate) walls_total: f64,
+    /// The pass's exponent: a true load is a stored one times `2^exp`.
+    pub(crate) exp: i64,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl RowsState<'_> {
+    /// Whether the load entering the next row is positive: some lane is (the test
+    /// of every kernel before a row, `lane != 0` and not NaN).
+    #[inline]
+    pub(crate) fn carries_load(&self) -> bool {
+        self.lanes.iter().any(|&v| v.abs() > 0.0)
+    }
+
+    /// Before a kernel rescales a row's inputs by `2^RESCALE_BITS`: adds the walls'
+    /// lane sums since the last rescaling (`wall_lanes`, in the units before it) to the
+    /// walls' total, and lowers the exponent. Out of line: rare, and the row loops
+    /// keep their registers without it.
+    #[cold]
+    #[inline(never)]
+    pub(crate) fn rescale(&mut self, wall_lanes: [f64; LANES]) {
+        self.walls_total += scaled(lane_sum(wall_lanes), self.exp);
+        self.exp -= i64::from(RESCALE_BITS);
+    }
 }
 
 /// Panics unless every slice has the row's padded stride.
