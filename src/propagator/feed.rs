@@ -1,5 +1,6 @@
-//! The pieces of a pass: the totals it finds, the row feed of the kernels (which
-//! rescales and splits the wall grains), and the sums of the lanes.
+//! The pieces of a pass: the totals it finds, the blocks of rows the register kernels
+//! run (their rows and wall fractions), the wall rule's split of the wall grains, and
+//! the sums of the lanes.
 
 use super::*;
 
@@ -44,6 +45,7 @@ const BLOCK_ROWS: usize = 64;
 /// load reaches: the same rows drawn, the same errors and the same bits as the row
 /// kernel row by row.
 #[cfg(target_arch = "x86_64")]
+#[inline(never)]
 pub(super) fn register_rows<S: RowSource, W: WallRule>(
     kernel: kernel::RowsKernel,
     rows: &mut S,
