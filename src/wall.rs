@@ -94,6 +94,24 @@ impl WallGrain {
         }
     }
 
+    /// The two wall grains of row `row` of a lattice `width` grains wide and `height`
+    /// high: the left one with `q[0]` and `a[0]`, the right one with `q[width - 1]` and
+    /// `a[1]`.
+    #[inline]
+    pub(crate) fn of_row(
+        width: usize,
+        row: usize,
+        height: usize,
+        alpha: f64,
+        q: &[f64],
+        a: [f64; 2],
+    ) -> [Self; 2] {
+        [
+            Self::new(Side::Left, row, height, a[0], q[0], alpha),
+            Self::new(Side::Right, row, height, a[1], q[width - 1], alpha),
+        ]
+    }
+
     /// The fraction of the grain's own split aimed outside the lattice: `q` at the left
     /// wall (upper-left is outside), `1 - q` at the right wall.
     #[must_use]

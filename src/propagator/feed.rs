@@ -147,28 +147,9 @@ impl<W: WallRule> WallSplitter<'_, W> {
         q: &[f64],
         a: [f64; 2],
     ) -> Result<[f64; 2]> {
-        let fl = checked_fraction(
-            self.rule,
-            &WallGrain {
-                side: Side::Left,
-                row: n,
-                height: self.height,
-                a: a[0],
-                q: q[0],
-                alpha: self.alpha,
-            },
-        )?;
-        let fr = checked_fraction(
-            self.rule,
-            &WallGrain {
-                side: Side::Right,
-                row: n,
-                height: self.height,
-                a: a[1],
-                q: q[width - 1],
-                alpha: self.alpha,
-            },
-        )?;
+        let [left, right] = WallGrain::of_row(width, n, self.height, self.alpha, q, a);
+        let fl = checked_fraction(self.rule, &left)?;
+        let fr = checked_fraction(self.rule, &right)?;
         Ok([fl, fr])
     }
 

@@ -4,8 +4,6 @@
 
 use crate::geometry::LANES;
 #[cfg(target_arch = "x86_64")]
-use crate::geometry::Side;
-#[cfg(target_arch = "x86_64")]
 use crate::propagator::balance::scaled;
 #[cfg(target_arch = "x86_64")]
 use crate::wall::{AnchoringWall, WallGrain, WallRule, is_fraction};
@@ -177,17 +175,11 @@ impl RowFractions for Anchoring<'_> {
 
     #[inline(always)]
     fn wall_q(&self, i: usize, q: &[f64]) -> Option<[f64; 2]> {
-        let [al, ar] = *self.a.get(i)?;
-        let grain = |side, a, q| WallGrain {
-            side,
-            row: self.first_row + i,
-            height: self.height,
-            a,
-            q,
-            alpha: self.alpha,
-        };
-        let fl = AnchoringWall.wall_fraction(&grain(Side::Left, al, q[0]));
-        let fr = AnchoringWall.wall_fraction(&grain(Side::Right, ar, q[self.width - 1]));
+        let a = *self.a.get(i)?;
+        let row = self.first_row + i;
+        let [left, right] = WallGrain::of_row(self.width, row, self.height, self.alpha, q, a);
+        let fl = AnchoringWall.wall_fraction(&left);
+        let fr = AnchoringWall.wall_fraction(&right);
         (is_fraction(fl) && is_fraction(fr)).then_some([fl, 1.0 - fr])
     }
 }
