@@ -37,9 +37,9 @@ pub struct CriticalPoint {
     pub drift: CriticalEstimate,
     /// The number of chain steps it used in total.
     pub drift_steps: u64,
-    /// 1/<tau> fit (sliding side).
+    /// `1/<tau>` fit (sliding side).
     pub tau: CriticalEstimate,
-    /// <s> fit (jammed side).
+    /// `<s>` fit (jammed side).
     pub slope: CriticalEstimate,
     /// The sliding-side process points.
     pub sliding: Vec<ProcessPoint>,

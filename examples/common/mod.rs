@@ -1,7 +1,7 @@
 //! Shared helpers of the figure examples: command line, output folder, CSV, SVG plots,
 //! progress bars, and the figure functions themselves (in `figures`), so that each
 //! example and `reproduce.rs` run the very same code. A library of the workspace
-//! (`examples/common/Cargo.toml`), a dev-dependency of `arching`: compiled once.
+//! (`examples/common/Cargo.toml`, which also declares the examples): compiled once.
 
 pub mod figures;
 
