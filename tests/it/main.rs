@@ -12,6 +12,7 @@ mod checkpoint;
 mod coverage;
 mod kernels;
 mod laws;
+mod layout;
 mod lazy_drawing;
 mod noise;
 mod oracles;

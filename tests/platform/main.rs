@@ -1,6 +1,8 @@
 //! The integration tests that pin the numbers on every platform, for CI's aarch64 leg
 //! (`.ci/aarch64`, under qemu-user): the modules of `tests/it` whose tests it runs there,
-//! the same files, compiled without the other modules.
+//! the same files, compiled without the other modules. `.ci/aarch64` picks its tests by
+//! module; `layout::the_aarch64_leg_runs_modules_that_tests_platform_compiles` in
+//! `tests/it` checks that each module it names is compiled here.
 //!
 //! `cargo test` does not build this crate (`test = false` in Cargo.toml): on the host
 //! these tests run in `tests/it`, once. `cargo test --test platform` builds and runs it.
