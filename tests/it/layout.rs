@@ -45,7 +45,8 @@ fn every_example_file_is_declared_in_the_examples_package() {
 /// `tests/platform` compiles modules of `tests/it` for the aarch64 leg, which picks its
 /// tests by module (`.ci/aarch64`): each module it names must be one that
 /// `tests/platform` compiles (a filter that matches nothing runs nothing, and passes),
-/// and each of those must still be a module of `tests/it`.
+/// each module compiled there must be named (or it is built for nothing), and each must
+/// still be a module of `tests/it`.
 #[test]
 fn the_aarch64_leg_runs_modules_that_tests_platform_compiles() {
     let platform = read(&root().join("tests/platform/main.rs"));
@@ -78,7 +79,7 @@ fn the_aarch64_leg_runs_modules_that_tests_platform_compiles() {
         .iter()
         .position(|&a| a == "--")
         .expect("test arguments");
-    let mut filters = 0;
+    let mut named = Vec::new();
     let mut rest = args[dashes + 1..].iter();
     while let Some(&arg) = rest.next() {
         match arg {
@@ -92,9 +93,14 @@ fn the_aarch64_leg_runs_modules_that_tests_platform_compiles() {
                     modules.contains(&module),
                     ".ci/aarch64 runs `{arg}`, but tests/platform does not compile `{module}`"
                 );
-                filters += 1;
+                named.push(module);
             }
         }
     }
-    assert!(filters >= modules.len(), "filters: {filters}");
+    for m in &modules {
+        assert!(
+            named.contains(m),
+            "tests/platform compiles `{m}`, which .ci/aarch64 does not run"
+        );
+    }
 }
