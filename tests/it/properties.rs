@@ -10,7 +10,8 @@
 //!   loaded grains);
 //! - the early-exit `transmits` path agrees with `free_surface > 0`.
 //!
-//! Every property runs 1024 cases from a fixed proptest seed, so a failure reproduces.
+//! Every property runs 1024 cases from a fixed proptest seed, so a failure reproduces
+//! (`PROPTEST_CASES` runs fewer: see `config`).
 
 use crate::common;
 
@@ -35,10 +36,16 @@ const TOL: f64 = 1e-12;
 /// when this file was written.
 const CASES: u32 = 1024;
 
-/// A fixed seed, so that a failure reproduces; change it locally to explore.
+/// A fixed seed, so that a failure reproduces; change it locally to explore. `CASES`
+/// cases, or the first `PROPTEST_CASES` of the same seed when that variable is set (CI's
+/// aarch64 leg, emulated, runs the first 256; the host runs all 1024).
 fn config() -> ProptestConfig {
+    let cases = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(CASES);
     ProptestConfig {
-        cases: CASES,
+        cases,
         rng_seed: RngSeed::Fixed(0x5ca1_ab1e),
         ..ProptestConfig::default()
     }
