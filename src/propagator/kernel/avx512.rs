@@ -246,8 +246,8 @@ fn rule<const POSITIVE_RC: bool>(
 ) -> (core::arch::x86_64::__m512d, core::arch::x86_64::__m512d) {
     use core::arch::x86_64::{
         _CMP_GE_OQ, _CMP_NGE_UQ, _mm512_add_pd, _mm512_cmp_pd_mask, _mm512_mask_blend_pd,
-        _mm512_mask_cmp_pd_mask, _mm512_mask_mov_pd, _mm512_maskz_mul_pd, _mm512_mul_pd,
-        _mm512_set1_pd, _mm512_setzero_pd, _mm512_sub_pd, _mm512_xor_pd,
+        _mm512_mask_cmp_pd_mask, _mm512_mask_mov_pd, _mm512_mask_mul_pd, _mm512_maskz_mul_pd,
+        _mm512_mul_pd, _mm512_set1_pd, _mm512_setzero_pd, _mm512_sub_pd, _mm512_xor_pd,
     };
     let w = _mm512_add_pd(p, m);
     let [wall_left, wall_right] = walls;
@@ -260,14 +260,20 @@ fn rule<const POSITIVE_RC: bool>(
         // right only, and `w` where it goes left only: the products `w * 0` (+0,
         // as w >= 0) and `w * 1` of the baseline. `not_right` is "not m >= c p",
         // true for the NaN of `inf * 0` (lanes where c is infinite).
+        //
+        // Without wall lanes, the two masks select the result directly: `w q` where
+        // `not_right` (+0 elsewhere), then, where `left_all`, `w` times 1 (left only)
+        // or `q` (both). No operation on the masks themselves: on AMD's Zen 5 the
+        // `kor`/`kand` of the masks made propagation 1.12x slower.
         let not_right = _mm512_cmp_pd_mask::<_CMP_NGE_UQ>(m, _mm512_mul_pd(rcv, p));
         let left_all = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(p, _mm512_mul_pd(rcv, m));
-        let split = not_right | left_all;
-        let left_only = not_right & left_all;
         if wall == 0 {
-            let l = _mm512_maskz_mul_pd(split, w, qv);
-            _mm512_mask_mov_pd(l, left_only, w)
+            let v = _mm512_mask_mov_pd(qv, not_right, _mm512_set1_pd(1.0));
+            let l = _mm512_maskz_mul_pd(not_right, w, qv);
+            _mm512_mask_mul_pd(l, left_all, w, v)
         } else {
+            let split = not_right | left_all;
+            let left_only = not_right & left_all;
             let qwall = _mm512_mask_blend_pd(is_left, wall_right, wall_left);
             let qv = _mm512_mask_blend_pd(wall, qv, qwall);
             let l = _mm512_maskz_mul_pd(split | wall, w, qv);
