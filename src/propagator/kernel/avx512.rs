@@ -358,7 +358,12 @@ fn row_copy<const POSITIVE_RC: bool>(
     let mut prev_right = _mm512_setzero_pd();
     let mut left0 = 0.0;
     let mut np_prev: Option<&mut [f64]> = None;
-    for (((((((p, m), qc), b), sd), kp), np), nm) in row
+    // Chunk `k` is plain when its grains are bulk grains (`w * 1` is `w`) and its
+    // `keep` lanes, which take the parts of grains `8k - 1..8k + 7`, are all ones:
+    // grains `8k - 1..8k + 8` inside `row.plain`. There the wall and mask operations
+    // change nothing, and are skipped.
+    let plain = |k: usize| k > 0 && row.plain.start < k * LANES && (k + 1) * LANES <= row.plain.end;
+    for (k, (((((((p, m), qc), b), sd), kp), np), nm)) in row
         .plus
         .chunks_exact(LANES)
         .zip(row.minus.chunks_exact(LANES))
@@ -368,21 +373,30 @@ fn row_copy<const POSITIVE_RC: bool>(
         .zip(row.keep.chunks_exact(LANES))
         .zip(next_plus.chunks_exact_mut(LANES))
         .zip(next_minus.chunks_exact_mut(LANES))
+        .enumerate()
     {
-        let bv = load(b);
-        let is_wall = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(bv, zero);
-        let is_left = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(load(sd), zero);
-        let (w, left) = rule::<POSITIVE_RC>(
-            load(p),
-            load(m),
-            load(qc),
-            rcv,
-            is_wall,
-            is_left,
-            [wall_left, wall_right],
-        );
+        let is_plain = plain(k);
+        let (w, left) = if is_plain {
+            rule::<POSITIVE_RC>(load(p), load(m), load(qc), rcv, 0, 0, [zero, zero])
+        } else {
+            let is_wall = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(load(b), zero);
+            let is_left = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(load(sd), zero);
+            rule::<POSITIVE_RC>(
+                load(p),
+                load(m),
+                load(qc),
+                rcv,
+                is_wall,
+                is_left,
+                [wall_left, wall_right],
+            )
+        };
         let right = _mm512_sub_pd(w, left);
-        acc = _mm512_add_pd(acc, _mm512_mul_pd(w, bv));
+        acc = if is_plain {
+            _mm512_add_pd(acc, w)
+        } else {
+            _mm512_add_pd(acc, _mm512_mul_pd(w, load(b)))
+        };
         match np_prev.take() {
             None => {
                 let mut first = [0.0f64; LANES];
@@ -391,7 +405,15 @@ fn row_copy<const POSITIVE_RC: bool>(
             }
             Some(prev) => store(prev, shift_down(prev_left, left)),
         }
-        store(nm, _mm512_and_pd(shift_up(prev_right, right), load(kp)));
+        let up = shift_up(prev_right, right);
+        store(
+            nm,
+            if is_plain {
+                up
+            } else {
+                _mm512_and_pd(up, load(kp))
+            },
+        );
         np_prev = Some(np);
         prev_left = left;
         prev_right = right;
