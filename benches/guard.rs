@@ -83,31 +83,36 @@ mod recorded {
 
     /// The machines measured.
     const MACHINES: [(Cpu, Figures); 2] = [
-        // 2-vCPU AMD EPYC (Zen 5 class), 2026-12-21: the lowest of five idle runs and
-        // the CI run (propagate 12.7x to 14.3x idle, 10.85x right after the CI builds;
-        // the host ran at half speed for an hour).
+        // 2-vCPU AMD EPYC (Zen 5 class), 2026-12-24, after the AVX-512 kernels' rule
+        // without mask operations and the row kernel's plain chunks: about the lowest
+        // of six runs (propagate 13.1x to 16.8x, chain 12.8x to 15.0x, sparse 0.89x
+        // to 0.98x, Beta 0.488x to 0.535x). The sparse figure fell from 1.2x because
+        // the dense step it is a ratio to got 1.28x faster.
         (
             ("AuthenticAMD", 26, None),
             Figures {
                 name: "AMD EPYC (Zen 5 class)",
-                propagate: 12.5,
-                chain: 11.2,
-                sparse: 1.2,
-                beta: 0.41,
+                propagate: 13.0,
+                chain: 12.8,
+                sparse: 0.88,
+                beta: 0.48,
             },
         ),
         // 2-vCPU Intel Xeon (Ice Lake-SP, 2.6 GHz), 2026-12-22: the medians of eight
         // runs, one of them the clean-clone CI run (propagate 18.8x to 22.4x, chain
         // 13.0x to 13.9x, sparse 1.05x to 1.32x, Beta 0.491x to 0.545x). A kernel made
         // 1.5x slower failed here every time, one 1.13x to 1.28x slower 2 times in 12
-        // (BENCHMARKS.md "The bench guard").
+        // (BENCHMARKS.md "The bench guard"). The sparse figure, 1.18x then, is 0.8x
+        // since the AVX-512 row kernel's plain chunks made the dense step faster: the
+        // Zen 5 ratio scaled by what that change did to it there (1.28x to 0.89x), not
+        // measured on this processor.
         (
             ("GenuineIntel", 6, Some(106)),
             Figures {
                 name: "Intel Xeon (Ice Lake-SP)",
                 propagate: 20.5,
                 chain: 13.5,
-                sparse: 1.18,
+                sparse: 0.8,
                 beta: 0.50,
             },
         ),
