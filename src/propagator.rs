@@ -433,11 +433,12 @@ impl<W: WallRule> Propagator<W> {
 
         // Row 0: every grain carries 1 and splits with its q (nothing below it).
         let (q0, a0) = rows.row(0)?;
-        for (j, &q) in q0[..width].iter().enumerate() {
-            if j > 0 {
-                s.next_plus[j - 1] = q;
-            }
-            s.next_minus[j + 1] = 1.0 - q;
+        // Grain `j` sends `q` to slot `j - 1` of the plus inputs and `1 - q` to slot
+        // `j + 1` of the minus inputs (as slices, so that the loops vectorise).
+        let q0w = &q0[..width];
+        s.next_plus[..width - 1].copy_from_slice(&q0w[1..]);
+        for (m, &q) in s.next_minus[1..=width].iter_mut().zip(q0w) {
+            *m = 1.0 - q;
         }
         if periodic {
             s.next_plus[width - 1] = q0[0];
@@ -449,10 +450,16 @@ impl<W: WallRule> Propagator<W> {
         }
         // The lane totals of the load entering the next row, and the walls' lane sums.
         let mut lanes = [0.0f64; LANES];
-        for j in 0..width {
-            if periodic || (j > 0 && j + 1 < width) {
-                lanes[j % LANES] += 1.0;
-            }
+        // Each carries 1: lane `l` counts the grains `j = l mod 8` that do (a sum of
+        // ones, exact, so the same bits as adding them one by one).
+        let loaded = if periodic { 0..width } else { 1..width - 1 };
+        for (l, v) in lanes.iter_mut().enumerate() {
+            let first = loaded.start + (l + LANES - loaded.start % LANES) % LANES;
+            *v = if first < loaded.end {
+                ((loaded.end - 1 - first) / LANES + 1) as f64
+            } else {
+                0.0
+            };
         }
         let mut wall_lanes = [0.0f64; LANES];
         if !periodic {
