@@ -83,19 +83,19 @@ mod recorded {
 
     /// The machines measured.
     const MACHINES: [(Cpu, Figures); 2] = [
-        // 2-vCPU AMD EPYC (Zen 5 class), 2026-12-24, after the AVX-512 kernels' rule
-        // without mask operations and the row kernel's plain chunks: about the lowest
-        // of six runs (propagate 13.1x to 16.8x, chain 12.8x to 15.0x, sparse 0.89x
-        // to 0.98x, Beta 0.488x to 0.535x). The sparse figure fell from 1.2x because
-        // the dense step it is a ratio to got 1.28x faster.
+        // 2-vCPU AMD EPYC (Zen 5 class), 2026-12-24 (second stop), after row 0 of the
+        // pass lost its scalar loops: about the lowest of six runs (propagate 13.59x
+        // to 13.74x, chain 14.62x to 14.90x, sparse 0.852x to 0.888x, Beta 0.475x to
+        // 0.513x). The stop before, after the AVX-512 kernels' rule without mask
+        // operations: propagate 13.1x to 16.8x, chain 12.8x to 15.0x in six runs.
         (
             ("AuthenticAMD", 26, None),
             Figures {
                 name: "AMD EPYC (Zen 5 class)",
-                propagate: 13.0,
-                chain: 12.8,
-                sparse: 0.88,
-                beta: 0.48,
+                propagate: 13.5,
+                chain: 14.5,
+                sparse: 0.85,
+                beta: 0.475,
             },
         ),
         // 2-vCPU Intel Xeon (Ice Lake-SP, 2.6 GHz), 2026-12-22: the medians of eight
