@@ -84,15 +84,16 @@ mod recorded {
     /// The machines measured.
     const MACHINES: [(Cpu, Figures); 2] = [
         // 2-vCPU AMD EPYC (Zen 5 class), 2026-12-24 (second stop), after row 0 of the
-        // pass lost its scalar loops: about the lowest of six runs (propagate 13.59x
-        // to 13.74x, chain 14.62x to 14.90x, sparse 0.852x to 0.888x, Beta 0.475x to
-        // 0.513x). The stop before, after the AVX-512 kernels' rule without mask
-        // operations: propagate 13.1x to 16.8x, chain 12.8x to 15.0x in six runs.
+        // pass lost its scalar loops: about the lowest of six runs (chain 14.62x to
+        // 14.90x, sparse 0.852x to 0.888x, Beta 0.475x to 0.513x). Propagate since
+        // the guard times fresh configurations each round: 32.49x to 32.88x in six
+        // runs (13.59x to 13.74x on eight configurations the branch predictor had
+        // learnt).
         (
             ("AuthenticAMD", 26, None),
             Figures {
                 name: "AMD EPYC (Zen 5 class)",
-                propagate: 13.5,
+                propagate: 32.5,
                 chain: 14.5,
                 sparse: 0.85,
                 beta: 0.475,
@@ -105,7 +106,11 @@ mod recorded {
         // (BENCHMARKS.md "The bench guard"). The sparse figure, 1.18x then, is 0.8x
         // since the AVX-512 row kernel's plain chunks made the dense step faster: the
         // Zen 5 ratio scaled by what that change did to it there (1.28x to 0.89x), not
-        // measured on this processor.
+        // measured on this processor. Its propagate figure was measured on eight
+        // configurations timed again and again. On fresh ones the reference has nothing
+        // for the branch predictor to learn, so it is as fast or slower, and the ratio
+        // there is expected as high or higher: 20.5x is now a looser floor (not
+        // re-measured, the host was not available).
         (
             ("GenuineIntel", 6, Some(106)),
             Figures {
@@ -253,29 +258,64 @@ fn median_ratio(
 }
 
 /// The ratio of the two sides' best rounds, `min reference / min timed`, over `rounds`
-/// rounds that run `reference` then `timed` (alternating which goes first). For work
-/// that is the same every round (propagating the same eight configurations), the best
-/// round is the one the host's load touched least, on each side: the ratio of the
-/// minima spreads far less than the median of the rounds' ratios, where the optimised
-/// path suffers more from a neighbour's load than the scalar reference does.
+/// rounds that run `reference` then `timed` (alternating which goes first) on the
+/// configurations of `fresh`, redrawn before each round. Propagating eight fresh
+/// configurations is nearly the same work every round, and the best round is the one
+/// the host's load touched least, on each side: the ratio of the minima spreads far less
+/// than the median of the rounds' ratios, where the optimised path suffers more from a
+/// neighbour's load than the scalar reference does.
+///
+/// Fresh configurations, because the literal reference branches on every grain's loads:
+/// on the same eight configurations, round after round, a processor's branch predictor
+/// learns their branches, and the reference ran 2.4x faster than on fresh ones on the
+/// AMD EPYC (Zen 5 class) host (11.2 against 27.4 us a propagation), which made it a
+/// yardstick whose length depends on what the predictor remembered. The optimised
+/// paths have no such branches (0.81 against 0.82 us).
 fn best_ratio(
     rounds: usize,
-    mut reference: impl FnMut() -> f64,
-    mut timed: impl FnMut() -> f64,
+    fresh: &mut Fresh,
+    mut reference: impl FnMut(&[Lattice]) -> f64,
+    mut timed: impl FnMut(&[Lattice]) -> f64,
 ) -> f64 {
     let (mut best_reference, mut best_timed) = (f64::INFINITY, f64::INFINITY);
     for round in 0..rounds {
+        let lattices = fresh.redraw();
         let (r, t) = if round % 2 == 0 {
-            let r = reference();
-            (r, timed())
+            let r = reference(lattices);
+            (r, timed(lattices))
         } else {
-            let t = timed();
-            (reference(), t)
+            let t = timed(lattices);
+            (reference(lattices), t)
         };
         best_reference = best_reference.min(r);
         best_timed = best_timed.min(t);
     }
     best_reference / best_timed
+}
+
+/// Eight configurations of the propagation guards (L = 30, b = 1, `alpha = 0`: every
+/// row carries load), redrawn whole between rounds.
+struct Fresh {
+    rng: DefaultRng,
+    lattices: Vec<Lattice>,
+}
+
+impl Fresh {
+    fn new(params: &Params) -> Self {
+        let mut rng = DefaultRng::seed_from_u64(3);
+        let lattices = (0..8)
+            .map(|_| Lattice::uniform(params, &mut rng).expect("uniform law"))
+            .collect();
+        Self { rng, lattices }
+    }
+
+    /// Every number of every configuration redrawn (the work of a slip, not timed).
+    fn redraw(&mut self) -> &[Lattice] {
+        for lattice in &mut self.lattices {
+            lattice.redraw_all(&mut self.rng).expect("uniform law");
+        }
+        &self.lattices
+    }
 }
 
 /// Seconds per call of `f`, over `calls` calls.
@@ -302,14 +342,11 @@ fn paper(alpha: f64, half_width: usize) -> Params {
 /// ratio of the best of 401 short rounds of each ([`best_ratio`]).
 fn propagate_guard() -> f64 {
     let params = paper(0.0, 30);
-    let mut rng = DefaultRng::seed_from_u64(3);
-    let lattices: Vec<Lattice> = (0..8)
-        .map(|_| Lattice::uniform(&params, &mut rng).expect("uniform law"))
-        .collect();
+    let mut fresh = Fresh::new(&params);
     let wall = reference::RefWall::Anchoring { alpha: 0.0 };
     let mut propagator = Propagator::new(&params);
     // Agreement first: a fast wrong answer is no speed-up.
-    for lat in &lattices {
+    for lat in fresh.redraw() {
         let fast = propagator.propagate(lat, 1.0).expect("valid force");
         let slow = reference::propagate(lat, 1.0, 0.5, wall);
         let diff = (fast.free_surface() - slow.free_surface).abs();
@@ -318,23 +355,23 @@ fn propagate_guard() -> f64 {
             "optimised and reference disagree by {diff:e}"
         );
     }
-    let n = lattices.len();
     // Short rounds (8 and 16 propagations, a few hundred microseconds): the best of
     // many catches the moments the host leaves both sides alone.
     best_ratio(
         401,
-        || {
+        &mut fresh,
+        |lattices| {
             per_call(8, |k| {
                 black_box(
-                    reference::propagate(black_box(&lattices[k % n]), 1.0, 0.5, wall).free_surface,
+                    reference::propagate(black_box(&lattices[k % 8]), 1.0, 0.5, wall).free_surface,
                 );
             })
         },
-        || {
+        |lattices| {
             per_call(16, |k| {
                 black_box(
                     propagator
-                        .propagate(black_box(&lattices[k % n]), 1.0)
+                        .propagate(black_box(&lattices[k % 8]), 1.0)
                         .expect("valid force"),
                 );
             })
@@ -459,12 +496,9 @@ fn beta_guard() -> f64 {
 /// best of the rounds) with its ratio to the reference propagator, for BENCHMARKS.md.
 fn every_path() {
     let params = paper(0.0, 30);
-    let mut rng = DefaultRng::seed_from_u64(3);
-    let lattices: Vec<Lattice> = (0..8)
-        .map(|_| Lattice::uniform(&params, &mut rng).expect("uniform law"))
-        .collect();
+    // Fresh configurations every round, as for the guard ([`best_ratio`]).
+    let mut fresh = Fresh::new(&params);
     let wall = reference::RefWall::Anchoring { alpha: 0.0 };
-    let n = lattices.len();
     let mut reference_best = f64::INFINITY;
     let mut paths: Vec<(Kernel, Propagator, f64)> = Kernel::available()
         .map(|kernel| {
@@ -475,16 +509,17 @@ fn every_path() {
         })
         .collect();
     for _ in 0..60 {
+        let lattices = fresh.redraw();
         reference_best = reference_best.min(per_call(8, |k| {
             black_box(
-                reference::propagate(black_box(&lattices[k % n]), 1.0, 0.5, wall).free_surface,
+                reference::propagate(black_box(&lattices[k % 8]), 1.0, 0.5, wall).free_surface,
             );
         }));
         for (_, propagator, best) in &mut paths {
             *best = best.min(per_call(16, |k| {
                 black_box(
                     propagator
-                        .propagate(black_box(&lattices[k % n]), 1.0)
+                        .propagate(black_box(&lattices[k % 8]), 1.0)
                         .expect("valid force"),
                 );
             }));
