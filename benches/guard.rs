@@ -363,7 +363,8 @@ fn propagate_guard() -> f64 {
         |lattices| {
             per_call(8, |k| {
                 black_box(
-                    reference::propagate(black_box(&lattices[k % 8]), 1.0, 0.5, wall).free_surface,
+                    reference::propagate(black_box(&lattices[k % lattices.len()]), 1.0, 0.5, wall)
+                        .free_surface,
                 );
             })
         },
@@ -371,7 +372,7 @@ fn propagate_guard() -> f64 {
             per_call(16, |k| {
                 black_box(
                     propagator
-                        .propagate(black_box(&lattices[k % 8]), 1.0)
+                        .propagate(black_box(&lattices[k % lattices.len()]), 1.0)
                         .expect("valid force"),
                 );
             })
@@ -512,14 +513,15 @@ fn every_path() {
         let lattices = fresh.redraw();
         reference_best = reference_best.min(per_call(8, |k| {
             black_box(
-                reference::propagate(black_box(&lattices[k % 8]), 1.0, 0.5, wall).free_surface,
+                reference::propagate(black_box(&lattices[k % lattices.len()]), 1.0, 0.5, wall)
+                    .free_surface,
             );
         }));
         for (_, propagator, best) in &mut paths {
             *best = best.min(per_call(16, |k| {
                 black_box(
                     propagator
-                        .propagate(black_box(&lattices[k % 8]), 1.0)
+                        .propagate(black_box(&lattices[k % lattices.len()]), 1.0)
                         .expect("valid force"),
                 );
             }));

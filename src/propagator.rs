@@ -449,17 +449,13 @@ impl<W: WallRule> Propagator<W> {
             r.mantissa[..width].fill(1.0);
         }
         // The lane totals of the load entering the next row, and the walls' lane sums.
+        // Each bulk grain carries 1 (`bulk` is 1 there, 0 elsewhere): lane `l` counts
+        // the bulk grains `j = l mod 8`, a sum of ones and zeros, exact in any order.
         let mut lanes = [0.0f64; LANES];
-        // Each carries 1: lane `l` counts the grains `j = l mod 8` that do (a sum of
-        // ones, exact, so the same bits as adding them one by one).
-        let loaded = if periodic { 0..width } else { 1..width - 1 };
-        for (l, v) in lanes.iter_mut().enumerate() {
-            let first = loaded.start + (l + LANES - loaded.start % LANES) % LANES;
-            *v = if first < loaded.end {
-                ((loaded.end - 1 - first) / LANES + 1) as f64
-            } else {
-                0.0
-            };
+        for chunk in s.bulk.as_chunks::<LANES>().0 {
+            for (v, &b) in lanes.iter_mut().zip(chunk) {
+                *v += b;
+            }
         }
         let mut wall_lanes = [0.0f64; LANES];
         if !periodic {
