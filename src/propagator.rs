@@ -515,7 +515,13 @@ impl<W: WallRule> Propagator<W> {
             }
             if S::SPARSE
                 && !periodic
-                && sparse::few_loaded(&s.next_plus, &s.next_minus, width, S::SPARSE_SHARE)
+                && sparse::few_loaded(
+                    self.simd,
+                    &s.next_plus,
+                    &s.next_minus,
+                    width,
+                    S::SPARSE_SHARE,
+                )
             {
                 let mut state = sparse::State {
                     lanes,

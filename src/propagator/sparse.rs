@@ -34,6 +34,7 @@ use super::{
 use crate::coefficients::QLaw;
 use crate::error::Result;
 use crate::lattice::SparseLattice;
+use crate::simd::Simd;
 use crate::wall::WallRule;
 use rand::Rng;
 
@@ -59,28 +60,80 @@ pub(super) struct State {
     pub(super) total: f64,
 }
 
-/// Whether fewer than `W / share` grains of the next row carry load.
-pub(super) fn few_loaded(plus: &[f64], minus: &[f64], width: usize, share: usize) -> bool {
-    // A load is never negative, so a slot carries load exactly when its bits are not
-    // all zero (`+0`); integer operations on whole chunks, which vectorise.
-    let count = |p: &[f64], m: &[f64]| -> usize {
-        p.iter()
-            .zip(m)
-            .map(|(p, m)| usize::from((p.to_bits() | m.to_bits()) != 0))
-            .sum()
-    };
+/// Whether fewer than `W / share` grains of the next row carry load, the slots counted
+/// on `simd`'s copy of [`count_body`].
+pub(super) fn few_loaded(
+    simd: Simd,
+    plus: &[f64],
+    minus: &[f64],
+    width: usize,
+    share: usize,
+) -> bool {
     // Enough loaded grains to stay dense: in a dense row the count passes it after the
     // first few chunks, so the scan stops there.
     let enough = width.div_ceil(share);
     let (p, m) = (&plus[..width], &minus[..width]);
     let mut loaded = 0;
     for (p, m) in p.chunks(8 * LANES).zip(m.chunks(8 * LANES)) {
-        loaded += count(p, m);
+        loaded += count_on(simd, p, m);
         if loaded >= enough {
             return false;
         }
     }
     loaded * share < width
+}
+
+/// [`count_body`] on `simd`.
+#[inline]
+fn count_on(simd: Simd, plus: &[f64], minus: &[f64]) -> usize {
+    match simd {
+        Simd::Scalar => scalar_count(plus, minus),
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx2(t) => t.count_loaded(plus, minus),
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx512(t) => t.count_loaded(plus, minus),
+        #[cfg(target_arch = "aarch64")]
+        Simd::Neon(t) => t.count_loaded(plus, minus),
+    }
+}
+
+/// How many of the slots `j` carry load, `plus[j]` or `minus[j]` positive (the two of
+/// one length). A load is never negative, so a slot carries load exactly when the bits
+/// of its two inputs are not both zero (`+0`): integer operations on whole chunks,
+/// which vectorise. Each instruction set's copy is this body compiled with it; a count
+/// is exact, so every copy gives the same.
+#[inline(always)]
+fn count_body(plus: &[f64], minus: &[f64]) -> usize {
+    plus.iter()
+        .zip(minus)
+        .map(|(p, m)| usize::from((p.to_bits() | m.to_bits()) != 0))
+        .sum()
+}
+
+/// [`count_body`] for the target's baseline.
+pub(crate) fn scalar_count(plus: &[f64], minus: &[f64]) -> usize {
+    count_body(plus, minus)
+}
+
+/// [`count_body`] compiled with AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub(crate) fn avx2_count(plus: &[f64], minus: &[f64]) -> usize {
+    count_body(plus, minus)
+}
+
+/// [`count_body`] compiled with AVX-512 F, DQ and VL.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+pub(crate) fn avx512_count(plus: &[f64], minus: &[f64]) -> usize {
+    count_body(plus, minus)
+}
+
+/// [`count_body`] compiled with NEON.
+#[cfg(target_arch = "aarch64")]
+#[target_feature(enable = "neon")]
+pub(crate) fn neon_count(plus: &[f64], minus: &[f64]) -> usize {
+    count_body(plus, minus)
 }
 
 /// Rows `rows` of a pass (non-periodic sides), grain by grain. On entry `s.next_plus`
@@ -403,4 +456,63 @@ pub trait Grains {
     /// Ends the walk.
     #[inline]
     fn finish(&mut self) {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simd::Kernel;
+
+    /// Every path counts the slots with a positive input on either side, subnormal
+    /// loads included, on slices of every length around the vector widths; and
+    /// `few_loaded` switches at the same count on every path: one loaded grain fewer
+    /// than `W / share` is few, `W / share` (rounded up) is not.
+    #[test]
+    fn every_path_counts_the_loaded_slots() {
+        let values = [
+            0.0,
+            0.0,
+            0.0,
+            1.0,
+            0.5,
+            5e-324,
+            f64::MIN_POSITIVE / 4.0,
+            1e300,
+        ];
+        let pick = |k: usize| values[(k.wrapping_mul(0x9E37_79B9) >> 7) % values.len()];
+        let plus: Vec<f64> = (0..700).map(pick).collect();
+        let minus: Vec<f64> = (0..700).map(|k| pick(k + 1000)).collect();
+        for len in [0, 1, 3, 4, 7, 8, 9, 16, 63, 64, 65, 601, 700] {
+            let (p, m) = (&plus[..len], &minus[..len]);
+            let want = (0..len).filter(|&j| p[j] > 0.0 || m[j] > 0.0).count();
+            assert_eq!(scalar_count(p, m), want, "length {len}");
+            for kernel in Kernel::available() {
+                let simd = Simd::new(kernel).expect("available");
+                assert_eq!(count_on(simd, p, m), want, "{kernel}, length {len}");
+            }
+        }
+        let (width, share): (usize, usize) = (601, SPARSE_SHARE);
+        let threshold = width.div_ceil(share);
+        for loaded in [0, 1, threshold - 1, threshold, threshold + 1, width] {
+            // The loaded grains spread over the row, one side or the other.
+            let mut p = vec![0.0; width];
+            let mut m = vec![0.0; width];
+            for k in 0..loaded {
+                let j = k * width / loaded.max(1);
+                if k % 2 == 0 {
+                    p[j] = 0.25
+                } else {
+                    m[j] = 5e-324
+                }
+            }
+            for kernel in Kernel::available() {
+                let simd = Simd::new(kernel).expect("available");
+                assert_eq!(
+                    few_loaded(simd, &p, &m, width, share),
+                    loaded < threshold,
+                    "{kernel}, {loaded} loaded grains"
+                );
+            }
+        }
+    }
 }

@@ -6,6 +6,7 @@
 
 use crate::coefficients::simd::copies as coefficients;
 use crate::propagator::kernel::neon;
+use crate::propagator::sparse;
 use crate::rng::simd::copies as rng;
 
 /// Proof that this CPU has NEON: made only by [`Neon::new`], after the check, and from
@@ -20,7 +21,8 @@ token_copies!(
     rng::fill_neon,
     coefficients::neon_rows,
     coefficients::neon_words,
-    coefficients::neon_order
+    coefficients::neon_order,
+    sparse::neon_count
 );
 
 impl Neon {

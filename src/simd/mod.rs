@@ -1,10 +1,11 @@
 //! The instruction sets the crate has fast copies for, detected once: the crate's only
 //! `unsafe`.
 //!
-//! Four hot loops have copies for several instruction sets: propagation
+//! Five hot loops have copies for several instruction sets: propagation
 //! (`propagator::kernel`), the generator's bulk fill (`rng::simd`), the conversion
 //! of random words to coefficients and the order statistics of the Beta laws
-//! (`coefficients::simd`). Every copy gives the bits of
+//! (`coefficients::simd`), and the count of loaded grains that tells sparse stepping
+//! when to go grain by grain (`propagator::sparse`). Every copy gives the bits of
 //! the plain-Rust one, which is the definition (tested on every path the CPU has).
 //!
 //! # Design
@@ -34,12 +35,13 @@ use core::sync::atomic::{AtomicU8, Ordering};
 use crate::error::{Error, Result};
 
 /// The calls of a token's copies: the row kernel, the generator's bulk fill, the two
-/// conversions of random words to coefficients and the order-statistic block of the
-/// Beta laws. Each is an `unsafe` call whose only
+/// conversions of random words to coefficients, the order-statistic block of the
+/// Beta laws and the count of loaded slots of sparse stepping. Each is an `unsafe` call whose only
 /// precondition, that this CPU has the instruction set the copy is compiled for, is the
 /// token's existence.
 macro_rules! token_copies {
-    ($token:ident, $isa:literal, $row:path, $fill:path, $rows:path, $words:path, $order:path) => {
+    ($token:ident, $isa:literal, $row:path, $fill:path, $rows:path, $words:path, $order:path,
+     $count:path) => {
         impl $token {
             #[doc = concat!("The row kernel compiled for ", $isa, ".")]
             #[inline]
@@ -92,6 +94,13 @@ macro_rules! token_copies {
             pub(crate) fn order(self, n: usize, rank: usize, words: &[[u8; 8]], out: &mut [f64]) {
                 // SAFETY: as in `propagate_row`.
                 unsafe { $order(n, rank, words, out) }
+            }
+
+            #[doc = concat!("The count of loaded slots of sparse stepping, compiled for ", $isa, ".")]
+            #[inline]
+            pub(crate) fn count_loaded(self, plus: &[f64], minus: &[f64]) -> usize {
+                // SAFETY: as in `propagate_row`.
+                unsafe { $count(plus, minus) }
             }
         }
     };

@@ -10,6 +10,7 @@ use crate::coefficients::simd::copies as coefficients;
 use crate::propagator::kernel::avx2;
 use crate::propagator::kernel::avx512;
 use crate::propagator::kernel::rows::{RowFractions, RowsIn, RowsState};
+use crate::propagator::sparse;
 use crate::rng::simd::copies as rng;
 
 /// Proof that this CPU has AVX2: made only by [`Avx2::new`], after the check, and from
@@ -29,7 +30,8 @@ token_copies!(
     rng::fill_avx2,
     coefficients::avx2_rows,
     coefficients::avx2_words,
-    coefficients::avx2_order
+    coefficients::avx2_order,
+    sparse::avx2_count
 );
 
 token_copies!(
@@ -39,7 +41,8 @@ token_copies!(
     rng::fill_avx512,
     coefficients::avx512_rows,
     coefficients::avx512_words,
-    coefficients::avx512_order
+    coefficients::avx512_order,
+    sparse::avx512_count
 );
 
 impl Avx2 {
