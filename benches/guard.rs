@@ -85,7 +85,9 @@ mod recorded {
     const MACHINES: [(Cpu, Figures); 2] = [
         // 2-vCPU AMD EPYC (Zen 5 class), 2026-12-24 (second stop), after row 0 of the
         // pass lost its scalar loops: about the lowest of six runs (chain 14.62x to
-        // 14.90x, sparse 0.852x to 0.888x, Beta 0.475x to 0.513x). Propagate since
+        // 14.90x, Beta 0.475x to 0.513x). Sparse since the count of loaded grains has
+        // a copy per instruction set: 0.919x to 0.963x in six runs (0.852x to 0.888x
+        // before). Propagate since
         // the guard times fresh configurations each round: 32.49x to 32.88x in six
         // runs (13.59x to 13.74x on eight configurations the branch predictor had
         // learnt).
@@ -95,7 +97,7 @@ mod recorded {
                 name: "AMD EPYC (Zen 5 class)",
                 propagate: 32.5,
                 chain: 14.5,
-                sparse: 0.85,
+                sparse: 0.92,
                 beta: 0.475,
             },
         ),
