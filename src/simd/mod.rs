@@ -35,10 +35,10 @@ use core::sync::atomic::{AtomicU8, Ordering};
 use crate::error::{Error, Result};
 
 /// The calls of a token's copies: the row kernel, the generator's bulk fill, the two
-/// conversions of random words to coefficients, the order-statistic block of the
-/// Beta laws and the count of loaded slots of sparse stepping. Each is an `unsafe` call whose only
-/// precondition, that this CPU has the instruction set the copy is compiled for, is the
-/// token's existence.
+/// conversions of random words to coefficients, the order-statistic block of the Beta
+/// laws and the count of loaded slots of sparse stepping. Each is an `unsafe` call
+/// whose only precondition, that this CPU has the instruction set the copy is compiled
+/// for, is the token's existence.
 macro_rules! token_copies {
     ($token:ident, $isa:literal, $row:path, $fill:path, $rows:path, $words:path, $order:path,
      $count:path) => {
